@@ -1,0 +1,144 @@
+//! The trait a block implements: its physics, apart from any FMI concern.
+//!
+//! The split follows the FMI 2.0 Model Exchange view of a model, so that
+//! Model Exchange can later be exported from the same blocks:
+//! - [`Block::derivatives`] — the continuous dynamics `dx/dt = f(t, x, u)`;
+//! - [`Block::outputs`] — the algebraic outputs `y = g(t, x, u)`;
+//! - [`Block::discrete_update`] — reactions to inputs at a communication
+//!   point (triggers, on/off), before the states are integrated over the step.
+//!
+//! The co-simulation stepping (holding inputs, sub-stepping, landing on
+//! `t + h`) lives in [`crate::instance`], never in a block.
+
+use std::fmt;
+use std::path::Path;
+
+use crate::error::BlockError;
+use crate::variables::Variables;
+
+/// One equation of a block's documentation, with where it comes from.
+#[derive(Clone, Copy, Debug)]
+pub struct Equation {
+    /// The equation in plain text (rendered in a monospace block).
+    pub text: &'static str,
+    /// Its source: a textbook with section, the seed, or "definition".
+    pub source: &'static str,
+}
+
+/// What the generated `documentation/index.html` says about a block.
+#[derive(Clone, Copy, Debug)]
+pub struct Documentation {
+    /// The block's name in the IMPACT Toolbox v3.00.
+    pub impact_name: &'static str,
+    /// One paragraph: what the block does and how it connects.
+    pub purpose: &'static str,
+    pub equations: &'static [Equation],
+    /// The notional default data and its basis.
+    pub default_data: &'static str,
+    /// Limits of validity and simplifications.
+    pub limitations: &'static str,
+}
+
+/// A data file the block ships in the FMU's `resources/` folder.
+#[derive(Clone, Copy, Debug)]
+pub struct Resource {
+    pub file_name: &'static str,
+    /// The file's bytes, `include_str!`-ed from the library's `resources/`.
+    pub contents: &'static str,
+}
+
+/// The experiment the FMU suggests (`DefaultExperiment` in the XML).
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// Where a block may report something worth a user's attention without
+/// failing: a warning goes to the logger under the `logStatusWarning` category.
+/// Formatting happens only when a warning is actually sent.
+pub trait Log {
+    /// Something is not as it should be (a tank ran dry, a battery is full);
+    /// the step returns fmi2Warning.
+    fn warning(&mut self, message: fmt::Arguments<'_>);
+    /// A discrete event worth tracing (`logEvents`, off unless asked for).
+    fn event(&mut self, message: fmt::Arguments<'_>);
+}
+
+/// A logger that drops everything (direct Rust use, benchmarks).
+pub struct NoLog;
+
+impl Log for NoLog {
+    fn warning(&mut self, _message: fmt::Arguments<'_>) {}
+    fn event(&mut self, _message: fmt::Arguments<'_>) {}
+}
+
+/// Where a block finds its data files at initialization.
+pub struct Resources<'a> {
+    /// The unpacked FMU's `resources/` folder.
+    pub dir: &'a Path,
+}
+
+impl Resources<'_> {
+    /// Resolves a file name given by a String parameter: an absolute path as
+    /// it is, a relative one inside the FMU's `resources/`.
+    pub fn resolve(&self, file_name: &str) -> std::path::PathBuf {
+        let path = Path::new(file_name);
+        if path.is_absolute() { path.to_path_buf() } else { self.dir.join(path) }
+    }
+}
+
+/// A block: its variables (declared with [`crate::block_variables!`]) and
+/// its physics.
+pub trait Block: Variables + Clone + Send + 'static {
+    /// The FMU identifier: `.fmu` file name, `modelIdentifier`, binary name.
+    const IDENTIFIER: &'static str;
+    /// One line for the XML's `description` attribute.
+    const DESCRIPTION: &'static str;
+    const DOCUMENTATION: Documentation;
+    const DEFAULT_EXPERIMENT: DefaultExperiment;
+    /// Data files shipped in `resources/`.
+    const RESOURCES: &'static [Resource] = &[];
+
+    /// Data loaded at initialization (lookup tables); `()` for none.
+    type Tables: Send + Sync + 'static;
+
+    /// Loads the tables named by the block's parameters. Called when the
+    /// instance leaves initialization mode, after the parameters are final.
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<Self::Tables, BlockError>;
+
+    /// Checks parameter combinations that a min/max cannot express (a zero
+    /// time constant, a table that does not fit the ratings). Per-variable
+    /// ranges from the declaration are checked by the runtime.
+    fn validate(&self, _tables: &Self::Tables) -> Result<(), BlockError> {
+        Ok(())
+    }
+
+    /// Sets the continuous states from the parameters (e.g. `speedInitial`)
+    /// once, when initialization mode is left.
+    fn initialize(&mut self, _tables: &Self::Tables) {}
+
+    /// The largest internal integration step (s), from the block's own
+    /// `integrator.maxStep` parameter; `None` for a block without states.
+    fn max_internal_step(&self) -> Option<f64> {
+        None
+    }
+
+    /// Reacts to the inputs at a communication point, before the step's
+    /// integration: triggers, on/off, resets. May change states.
+    fn discrete_update(
+        &mut self,
+        _time: f64,
+        _tables: &Self::Tables,
+        _log: &mut dyn Log,
+    ) -> Result<(), BlockError> {
+        Ok(())
+    }
+
+    /// Writes the derivative variables from the states and inputs.
+    fn derivatives(&mut self, _time: f64, _tables: &Self::Tables) {}
+
+    /// Writes the outputs from the states and inputs.
+    fn outputs(&mut self, time: f64, tables: &Self::Tables);
+}

@@ -1,0 +1,88 @@
+//! Typed errors. Each is turned into an `fmi2Status` and one logger message
+//! once, at the C boundary (`ffi.rs`); everything inside returns `Result`.
+
+use std::fmt;
+
+use crate::state_machine::ModelState;
+
+/// What a block can get wrong: its parameters, its data, its physics.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BlockError {
+    /// A parameter value the physics cannot work with.
+    InvalidParameter { name: &'static str, value: f64, reason: &'static str },
+    /// A data file that is missing or malformed.
+    Table { file: String, reason: String },
+    /// A physical impossibility requested through the inputs (e.g. taking
+    /// more energy out of a flywheel than it stores).
+    Physics { variable: &'static str, value: f64, reason: &'static str },
+}
+
+impl fmt::Display for BlockError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BlockError::InvalidParameter { name, value, reason } => {
+                write!(f, "parameter \"{name}\" = {value} is invalid: {reason}")
+            }
+            BlockError::Table { file, reason } => write!(f, "table file \"{file}\": {reason}"),
+            BlockError::Physics { variable, value, reason } => {
+                write!(f, "\"{variable}\" = {value}: {reason}")
+            }
+        }
+    }
+}
+
+/// Everything a call into an FMU can fail with. Messages leave out the
+/// function's name: the boundary puts it in front (`fmi2DoStep: ...`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum FmiError {
+    IllegalCall { state: ModelState },
+    UnknownValueReference { vr: u32 },
+    WrongType { variable: &'static str, declared: &'static str, requested: &'static str },
+    NotFinite { variable: &'static str, value: f64 },
+    OutOfRange { variable: &'static str, value: f64, min: f64, max: f64 },
+    NotSettable { variable: &'static str, causality: &'static str, state: ModelState },
+    NullPointer { argument: &'static str },
+    BadStep { reason: String },
+    Unsupported { why: &'static str },
+    BadState { reason: String },
+    Block(BlockError),
+}
+
+impl From<BlockError> for FmiError {
+    fn from(e: BlockError) -> Self {
+        FmiError::Block(e)
+    }
+}
+
+impl fmt::Display for FmiError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FmiError::IllegalCall { state } => write!(f, "illegal call in state {}", state.name()),
+            FmiError::UnknownValueReference { vr } => write!(f, "unknown value reference {vr}"),
+            FmiError::WrongType { variable, declared, requested } => write!(
+                f,
+                "variable \"{variable}\" is of type {declared}, not {requested}"
+            ),
+            FmiError::NotFinite { variable, value } => {
+                write!(f, "variable \"{variable}\" set to {value}: only finite values are accepted")
+            }
+            FmiError::OutOfRange { variable, value, min, max } => write!(
+                f,
+                "variable \"{variable}\" set to {value}: outside its range [{min}, {max}]"
+            ),
+            FmiError::NotSettable { variable, causality, state } => write!(
+                f,
+                "variable \"{variable}\" ({causality}) cannot be set in state {}",
+                state.name()
+            ),
+            FmiError::NullPointer { argument } => write!(f, "argument \"{argument}\" is NULL"),
+            FmiError::BadStep { reason } => f.write_str(reason),
+            FmiError::Unsupported { why } => write!(f, "not supported: {why}"),
+            FmiError::BadState { reason } => write!(f, "FMU state: {reason}"),
+            FmiError::Block(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for FmiError {}
+impl std::error::Error for BlockError {}

@@ -1,0 +1,959 @@
+//! The C boundary: the only module of the project with `unsafe` code.
+//!
+//! [`export_fmi2!`](crate::export_fmi2) expands, in a library's cdylib, into
+//! every function of the FMI 2.0 common and Co-Simulation interfaces, each a
+//! one-line shim into a function here. Each of those:
+//! 1. turns the `fmi2Component` pointer back into a [`Component`] (checking
+//!    it is one of ours),
+//! 2. runs inside `catch_unwind` (a panic becomes `fmi2Fatal`, logged),
+//! 3. goes through [`dispatch`] — the state table's one guard — into the
+//!    safe [`Model`] methods,
+//! 4. maps a typed error to an `fmi2Status` and one logger message, here
+//!    and nowhere else.
+
+use std::ffi::{CStr, CString, c_char};
+use std::fmt;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+use fmi_sys::fmi2::*;
+
+use crate::block::Log;
+use crate::component::{BlockEntry, dispatch, find_by_guid};
+use crate::error::FmiError;
+use crate::instance::{Model, StepOutcome};
+use crate::model_info::LOG_CATEGORIES;
+use crate::snapshot::Snapshot;
+use crate::state_machine::{FmiFunction, ModelState};
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const WARNING: fmi2Status = fmi2Status_fmi2Warning;
+const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+const ERROR: fmi2Status = fmi2Status_fmi2Error;
+const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
+
+/// Marks a live [`Component`]; cleared when it is freed, so a stale or
+/// foreign pointer is refused rather than used.
+const COMPONENT_MAGIC: u64 = 0x494d_5041_4354_434f; // "IMPACTCO"
+const STATE_MAGIC: u64 = 0x494d_5041_4354_5354; // "IMPACTST"
+
+/// Bit `i` enables `LOG_CATEGORIES[i]`.
+#[derive(Clone, Copy)]
+struct LogFilter(u32);
+
+impl LogFilter {
+    const EVENTS: u32 = 1 << 0;
+    const WARNING: u32 = 1 << 1;
+    const DISCARD: u32 = 1 << 2;
+    const ERROR: u32 = 1 << 3;
+    const FATAL: u32 = 1 << 4;
+    const ALL: u32 = (1 << LOG_CATEGORIES.len()) - 1;
+    /// Status messages are on unless switched off; event tracing only on request.
+    const DEFAULT: u32 = Self::WARNING | Self::DISCARD | Self::ERROR | Self::FATAL;
+}
+
+fn category_bit(status: fmi2Status) -> u32 {
+    match status {
+        WARNING => LogFilter::WARNING,
+        DISCARD => LogFilter::DISCARD,
+        ERROR => LogFilter::ERROR,
+        FATAL => LogFilter::FATAL,
+        _ => LogFilter::EVENTS,
+    }
+}
+
+fn category_name(bit: u32) -> &'static CStr {
+    match bit {
+        LogFilter::WARNING => c"logStatusWarning",
+        LogFilter::DISCARD => c"logStatusDiscard",
+        LogFilter::ERROR => c"logStatusError",
+        LogFilter::FATAL => c"logStatusFatal",
+        _ => c"logEvents",
+    }
+}
+
+/// The master's logger and what is needed to call it.
+struct Logger {
+    callback: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+    filter: LogFilter,
+    /// Warnings sent during the current call: the call then returns fmi2Warning.
+    warnings: u32,
+}
+
+impl Logger {
+    fn send(&mut self, status: fmi2Status, bit: u32, message: &str) {
+        if self.filter.0 & bit == 0 {
+            return;
+        }
+        let Some(callback) = self.callback else { return };
+        // Interior NULs cannot cross into C; replace them rather than lose the message.
+        let text = CString::new(message.replace('\0', "?")).expect("no NUL left");
+        // SAFETY: `callback` is the master's fmi2CallbackLogger, given to
+        // fmi2Instantiate with the promise that it stays valid for the
+        // instance's life. Every pointer passed points to a NUL-terminated
+        // string that lives until the call returns, and the message goes in
+        // as an argument to a "%s" format, never as the format itself.
+        unsafe {
+            callback(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status,
+                category_name(bit).as_ptr(),
+                c"%s".as_ptr(),
+                text.as_ptr(),
+            )
+        };
+    }
+}
+
+impl Log for Logger {
+    fn warning(&mut self, message: fmt::Arguments<'_>) {
+        self.warnings += 1;
+        if self.filter.0 & LogFilter::WARNING != 0 {
+            self.send(WARNING, LogFilter::WARNING, &message.to_string());
+        }
+    }
+
+    fn event(&mut self, message: fmt::Arguments<'_>) {
+        if self.filter.0 & LogFilter::EVENTS != 0 {
+            self.send(OK, LogFilter::EVENTS, &message.to_string());
+        }
+    }
+}
+
+/// What an `fmi2Component` points to.
+pub struct Component {
+    magic: u64,
+    model: Box<dyn Model>,
+    logger: Logger,
+    /// Backing store for the pointers fmi2GetString hands out; valid until
+    /// the next call, as FMI 2.0 section 2.1.7 requires.
+    strings: Vec<CString>,
+}
+
+/// What an `fmi2FMUstate` points to: plain data, no pointers into the instance.
+struct SavedState {
+    magic: u64,
+    snapshot: Snapshot,
+}
+
+/// Turns a typed error into its status: an unusable state is Error, a
+/// panic Fatal (handled in [`guarded`]); nothing here is Fatal.
+fn status_of(_error: &FmiError) -> fmi2Status {
+    ERROR
+}
+
+/// Steps 1-4 of the module comment, for every function with an instance.
+fn guarded(
+    c: fmi2Component,
+    function: FmiFunction,
+    body: impl FnOnce(&mut dyn Model, &mut Logger, &mut Vec<CString>) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    // SAFETY: a non-NULL `c` was returned by our fmi2Instantiate and not yet
+    // freed (the FMI 2.0 contract); the magic number refuses a stale or
+    // foreign pointer that still points to readable memory.
+    let Some(component) = (unsafe { (c as *mut Component).as_mut() }) else {
+        return ERROR;
+    };
+    if component.magic != COMPONENT_MAGIC {
+        return ERROR;
+    }
+    component.logger.warnings = 0;
+    let Component { model, logger, strings, .. } = component;
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        dispatch(model.as_mut(), function, |m| body(m, logger, strings))
+    }));
+    match outcome {
+        Ok(Ok(status)) if status == OK && logger.warnings > 0 => WARNING,
+        Ok(Ok(status)) => status,
+        Ok(Err(error)) => {
+            let status = status_of(&error);
+            logger.send(status, category_bit(status), &format!("{}: {error}", function.name()));
+            status
+        }
+        Err(panic) => {
+            model.set_state(ModelState::Fatal);
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            logger.send(FATAL, LogFilter::FATAL, &format!("{}: internal error (panic): {what}", function.name()));
+            FATAL
+        }
+    }
+}
+
+/// A slice from a C array; NULL is allowed only for an empty array.
+///
+/// # Safety
+/// `ptr` must point to `n` valid elements when it is not NULL.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize, argument: &'static str) -> Result<&'a [T], FmiError> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(FmiError::NullPointer { argument });
+    }
+    // SAFETY: the caller guarantees `n` valid elements at `ptr`.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+/// # Safety
+/// As [`slice`], for writing.
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, argument: &'static str) -> Result<&'a mut [T], FmiError> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(FmiError::NullPointer { argument });
+    }
+    // SAFETY: the caller guarantees `n` writable elements at `ptr`.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+/// # Safety
+/// `ptr`, if not NULL, must point to a NUL-terminated string.
+unsafe fn c_str<'a>(ptr: fmi2String, argument: &'static str) -> Result<&'a str, FmiError> {
+    if ptr.is_null() {
+        return Err(FmiError::NullPointer { argument });
+    }
+    // SAFETY: the caller guarantees a NUL-terminated string.
+    let s = unsafe { CStr::from_ptr(ptr) };
+    s.to_str().map_err(|_| FmiError::BadState { reason: format!("argument \"{argument}\" is not UTF-8") })
+}
+
+/// Turns `fmuResourceLocation` (a `file:` URI, FMI 2.0 section 2.1.6) into a
+/// directory path; a plain absolute path is accepted too.
+fn resource_dir(location: &str) -> Result<PathBuf, String> {
+    let path = if let Some(rest) = location.strip_prefix("file://") {
+        // file:///abs or file://localhost/abs
+        let rest = rest.strip_prefix("localhost").unwrap_or(rest);
+        percent_decode(rest)?
+    } else if let Some(rest) = location.strip_prefix("file:") {
+        percent_decode(rest)?
+    } else if location.starts_with('/') {
+        location.to_string()
+    } else {
+        return Err(format!("fmuResourceLocation \"{location}\" is not a file: URI"));
+    };
+    let dir = PathBuf::from(path);
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => Ok(dir),
+        Ok(_) => Err(format!("fmuResourceLocation \"{location}\" is not a directory")),
+        Err(e) => Err(format!("fmuResourceLocation \"{location}\" cannot be read: {e}")),
+    }
+}
+
+fn percent_decode(s: &str) -> Result<String, String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = s.get(i + 1..i + 3).ok_or_else(|| format!("bad escape in \"{s}\""))?;
+            out.push(u8::from_str_radix(hex, 16).map_err(|_| format!("bad escape in \"{s}\""))?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).map_err(|_| format!("\"{s}\" is not UTF-8"))
+}
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// # Safety
+/// The arguments are those of `fmi2Instantiate` (FMI 2.0 section 2.1.5).
+pub unsafe fn instantiate(
+    blocks: &[BlockEntry],
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `functions`, if not NULL, points to the master's callbacks.
+        let callbacks = unsafe { functions.as_ref() };
+        // SAFETY: strings from the master are NUL-terminated (FMI 2.0).
+        let name = unsafe { c_str(instance_name, "instanceName") };
+        let mut logger = Logger {
+            callback: callbacks.and_then(|f| f.logger),
+            environment: callbacks.map_or(std::ptr::null_mut(), |f| f.componentEnvironment),
+            instance_name: CString::new(name.as_ref().map_or("?", |n| *n)).unwrap_or_default(),
+            filter: LogFilter(if logging_on != 0 { LogFilter::ALL } else { LogFilter::DEFAULT }),
+            warnings: 0,
+        };
+        if let Err(e) = name {
+            logger.send(ERROR, LogFilter::ERROR, &format!("fmi2Instantiate: {e}"));
+            return std::ptr::null_mut();
+        }
+        let mut refuse = |message: String| -> fmi2Component {
+            logger.send(ERROR, LogFilter::ERROR, &format!("fmi2Instantiate: {message}"));
+            std::ptr::null_mut()
+        };
+        if fmu_type != fmi2Type_fmi2CoSimulation {
+            return refuse(format!(
+                "fmuType {fmu_type} requested; this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"
+            ));
+        }
+        // SAFETY: as above.
+        let guid = match unsafe { c_str(guid, "fmuGUID") } {
+            Ok(g) => g,
+            Err(e) => return refuse(e.to_string()),
+        };
+        let Some(entry) = find_by_guid(blocks, guid) else {
+            let known: Vec<String> = blocks
+                .iter()
+                .filter_map(|b| (b.describe)().ok().map(|i| format!("{} {}", b.identifier, i.guid)))
+                .collect();
+            return refuse(format!(
+                "GUID {guid} matches no block of this binary (it holds: {}); \
+                 the modelDescription.xml and the binary come from different builds",
+                known.join(", ")
+            ));
+        };
+        // SAFETY: as above.
+        let location = match unsafe { c_str(resource_location, "fmuResourceLocation") } {
+            Ok(l) => l,
+            Err(e) => return refuse(e.to_string()),
+        };
+        let dir = match resource_dir(location) {
+            Ok(d) => d,
+            Err(e) => return refuse(e),
+        };
+        let model = match (entry.instantiate)(dir) {
+            Ok(m) => m,
+            Err(e) => return refuse(e),
+        };
+        let component = Box::new(Component { magic: COMPONENT_MAGIC, model, logger, strings: Vec::new() });
+        Box::into_raw(component) as fmi2Component
+    }));
+    outcome.unwrap_or(std::ptr::null_mut())
+}
+
+/// # Safety
+/// `c` is NULL or was returned by [`instantiate`] and not yet freed.
+pub unsafe fn free_instance(c: fmi2Component) {
+    let status = guarded(c, FmiFunction::FreeInstance, |_, _, _| Ok(OK));
+    if status == OK && !c.is_null() {
+        // SAFETY: `guarded` accepted `c` as a live Component made by
+        // Box::into_raw in `instantiate`; it is taken back exactly once
+        // (the magic is cleared first, so a second free is refused).
+        let mut component = unsafe { Box::from_raw(c as *mut Component) };
+        component.magic = 0;
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(component)));
+    }
+}
+
+/// # Safety
+/// FMI 2.0 `fmi2SetDebugLogging` arguments.
+pub unsafe fn set_debug_logging(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n_categories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    guarded(c, FmiFunction::SetDebugLogging, |_, logger, _| {
+        // SAFETY: `categories` holds `n_categories` strings (FMI 2.0).
+        let names = unsafe { slice(categories, n_categories, "categories") }?;
+        if names.is_empty() {
+            logger.filter.0 = if logging_on != 0 { LogFilter::ALL } else { 0 };
+            return Ok(OK);
+        }
+        let mut status = OK;
+        for &name_ptr in names {
+            // SAFETY: each category is a NUL-terminated string.
+            let name = unsafe { c_str(name_ptr, "categories") }?;
+            match LOG_CATEGORIES.iter().position(|(n, _)| *n == name) {
+                Some(i) if logging_on != 0 => logger.filter.0 |= 1 << i,
+                Some(i) => logger.filter.0 &= !(1 << i),
+                None => {
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|c| c.0).collect();
+                    logger.send(
+                        WARNING,
+                        LogFilter::WARNING,
+                        &format!("fmi2SetDebugLogging: unknown log category \"{name}\" (known: {})", known.join(", ")),
+                    );
+                    status = WARNING;
+                }
+            }
+        }
+        Ok(status)
+    })
+}
+
+fn ok<T>(result: Result<T, FmiError>) -> Result<fmi2Status, FmiError> {
+    result.map(|_| OK)
+}
+
+pub fn setup_experiment(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    guarded(c, FmiFunction::SetupExperiment, |m, _, _| {
+        ok(m.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time)))
+    })
+}
+
+pub fn enter_initialization_mode(c: fmi2Component) -> fmi2Status {
+    guarded(c, FmiFunction::EnterInitializationMode, |m, _, _| ok(m.enter_initialization_mode()))
+}
+
+pub fn exit_initialization_mode(c: fmi2Component) -> fmi2Status {
+    guarded(c, FmiFunction::ExitInitializationMode, |m, _, _| ok(m.exit_initialization_mode()))
+}
+
+pub fn terminate(c: fmi2Component) -> fmi2Status {
+    guarded(c, FmiFunction::Terminate, |m, _, _| ok(m.terminate()))
+}
+
+pub fn reset(c: fmi2Component) -> fmi2Status {
+    guarded(c, FmiFunction::Reset, |m, _, strings| {
+        m.reset();
+        strings.clear();
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `vr` holds `nvr` value references and `value` room for `nvr` values.
+pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+    guarded(c, FmiFunction::GetReal, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+        ok(m.get_real(vrs, out))
+    })
+}
+
+/// # Safety
+/// As [`get_real`].
+pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+    guarded(c, FmiFunction::GetInteger, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+        ok(m.get_integer(vrs, out))
+    })
+}
+
+/// # Safety
+/// As [`get_real`].
+pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+    guarded(c, FmiFunction::GetBoolean, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+        ok(m.get_boolean(vrs, out))
+    })
+}
+
+/// # Safety
+/// As [`get_real`].
+pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+    guarded(c, FmiFunction::GetString, |m, _, strings| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+        strings.resize(nvr.max(strings.len()), CString::default());
+        m.get_string(vrs, &mut |i, s| {
+            if strings[i].as_bytes() != s.as_bytes() {
+                strings[i] = CString::new(s.replace('\0', "?")).expect("no NUL left");
+            }
+        })?;
+        for (slot, s) in out.iter_mut().zip(strings.iter()) {
+            *slot = s.as_ptr();
+        }
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `vr` and `value` hold `nvr` elements each.
+pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+    guarded(c, FmiFunction::SetReal, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+        ok(m.set_real(vrs, values))
+    })
+}
+
+/// # Safety
+/// As [`set_real`].
+pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+    guarded(c, FmiFunction::SetInteger, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+        ok(m.set_integer(vrs, values))
+    })
+}
+
+/// # Safety
+/// As [`set_real`].
+pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+    guarded(c, FmiFunction::SetBoolean, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+        ok(m.set_boolean(vrs, values))
+    })
+}
+
+/// # Safety
+/// As [`set_real`]; each string is NUL-terminated.
+pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+    guarded(c, FmiFunction::SetString, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, ptrs) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+        let mut values = Vec::with_capacity(nvr);
+        for &p in ptrs {
+            // SAFETY: each value is a NUL-terminated string.
+            values.push(unsafe { c_str(p, "value") }?);
+        }
+        ok(m.set_string(vrs, &values))
+    })
+}
+
+/// # Safety
+/// `state` points to an `fmi2FMUstate` that is NULL or one of ours.
+pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    guarded(c, FmiFunction::GetFMUstate, |m, _, _| {
+        if state.is_null() {
+            return Err(FmiError::NullPointer { argument: "FMUstate" });
+        }
+        let snapshot = m.snapshot();
+        // SAFETY: `state` is a valid pointer to an fmi2FMUstate slot.
+        let slot = unsafe { &mut *state };
+        // SAFETY: a non-NULL slot holds a SavedState from an earlier call
+        // (FMI 2.0: it is then overwritten); the magic refuses anything else.
+        match unsafe { (*slot as *mut SavedState).as_mut() } {
+            Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
+            Some(_) => return Err(FmiError::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }),
+            None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
+        }
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `state` is NULL or a state made by [`get_fmu_state`] or [`deserialize_fmu_state`].
+unsafe fn saved<'a>(state: fmi2FMUstate) -> Result<&'a SavedState, FmiError> {
+    // SAFETY: the caller guarantees NULL or one of ours; the magic checks it.
+    match unsafe { (state as *const SavedState).as_ref() } {
+        Some(s) if s.magic == STATE_MAGIC => Ok(s),
+        Some(_) => Err(FmiError::BadState { reason: "not an FMUstate of this FMU".into() }),
+        None => Err(FmiError::NullPointer { argument: "FMUstate" }),
+    }
+}
+
+/// # Safety
+/// As [`saved`].
+pub unsafe fn set_fmu_state(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    guarded(c, FmiFunction::SetFMUstate, |m, _, _| {
+        // SAFETY: forwarded contract.
+        let saved = unsafe { saved(state) }?;
+        ok(m.restore(&saved.snapshot))
+    })
+}
+
+/// # Safety
+/// `state` points to NULL or to one of our states.
+pub unsafe fn free_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    guarded(c, FmiFunction::FreeFMUstate, |_, _, _| {
+        if state.is_null() {
+            return Ok(OK);
+        }
+        // SAFETY: `state` is a valid pointer to an fmi2FMUstate slot.
+        let slot = unsafe { &mut *state };
+        if slot.is_null() {
+            return Ok(OK);
+        }
+        // SAFETY: forwarded contract; checked by the magic.
+        unsafe { saved(*slot) }?;
+        // SAFETY: the slot holds a Box<SavedState> made by Box::into_raw; the
+        // slot is set to NULL so it is not freed twice (FMI 2.0 section 2.1.8).
+        let mut boxed = unsafe { Box::from_raw(*slot as *mut SavedState) };
+        boxed.magic = 0;
+        drop(boxed);
+        *slot = std::ptr::null_mut();
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `state` as [`saved`]; `size` is a valid pointer.
+pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+    guarded(c, FmiFunction::SerializedFMUstateSize, |_, _, _| {
+        // SAFETY: forwarded contract.
+        let saved = unsafe { saved(state) }?;
+        // SAFETY: `size`, if not NULL, is writable.
+        let size = unsafe { size.as_mut() }.ok_or(FmiError::NullPointer { argument: "size" })?;
+        *size = saved.snapshot.to_bytes().len();
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `bytes` has room for `size` bytes.
+pub unsafe fn serialize_fmu_state(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+    guarded(c, FmiFunction::SerializeFMUstate, |_, _, _| {
+        // SAFETY: forwarded contract.
+        let saved = unsafe { saved(state) }?;
+        let data = saved.snapshot.to_bytes();
+        if data.len() != size {
+            return Err(FmiError::BadState {
+                reason: format!("buffer of {size} bytes given, the state needs {}", data.len()),
+            });
+        }
+        // SAFETY: `bytes` has room for `size` bytes.
+        let out = unsafe { slice_mut(bytes as *mut u8, size, "serializedState") }?;
+        out.copy_from_slice(&data);
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `bytes` holds `size` bytes; `state` is a valid slot.
+pub unsafe fn deserialize_fmu_state(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    guarded(c, FmiFunction::DeSerializeFMUstate, |m, _, _| {
+        // SAFETY: `bytes` holds `size` bytes.
+        let data = unsafe { slice(bytes as *const u8, size, "serializedState") }?;
+        let snapshot = Snapshot::from_bytes(data)?;
+        if snapshot.guid != m.guid() {
+            return Err(FmiError::BadState {
+                reason: format!("the state belongs to the FMU with GUID {}, not {}", snapshot.guid, m.guid()),
+            });
+        }
+        if state.is_null() {
+            return Err(FmiError::NullPointer { argument: "FMUstate" });
+        }
+        // SAFETY: `state` is a valid slot; a non-NULL one is ours (checked).
+        let slot = unsafe { &mut *state };
+        // SAFETY: as in get_fmu_state.
+        match unsafe { (*slot as *mut SavedState).as_mut() } {
+            Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
+            Some(_) => return Err(FmiError::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }),
+            None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
+        }
+        Ok(OK)
+    })
+}
+
+pub fn unsupported(c: fmi2Component, function: FmiFunction, why: &'static str) -> fmi2Status {
+    guarded(c, function, |_, _, _| Err(FmiError::Unsupported { why }))
+}
+
+pub fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+    guarded(c, FmiFunction::DoStep, |m, logger, _| match m.do_step(t, h, logger)? {
+        StepOutcome::Ok => Ok(OK),
+        StepOutcome::Discard => Ok(DISCARD),
+    })
+}
+
+/// Status information this FMU cannot give is answered with fmi2Discard
+/// (FMI 2.0 section 4.2.3).
+fn not_available(logger: &mut Logger, function: FmiFunction, kind: fmi2StatusKind) -> Result<fmi2Status, FmiError> {
+    logger.send(
+        DISCARD,
+        LogFilter::DISCARD,
+        &format!("{}: status kind {kind} is not available (no asynchronous steps)", function.name()),
+    );
+    Ok(DISCARD)
+}
+
+/// # Safety
+/// `value` is a valid pointer.
+pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+    guarded(c, FmiFunction::GetStatus, |_, logger, _| {
+        // SAFETY: `value`, if not NULL, is writable.
+        let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        not_available(logger, FmiFunction::GetStatus, kind)
+    })
+}
+
+/// # Safety
+/// `value` is a valid pointer.
+pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+    guarded(c, FmiFunction::GetRealStatus, |m, logger, _| {
+        // SAFETY: `value`, if not NULL, is writable.
+        let value = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        if kind == fmi2StatusKind_fmi2LastSuccessfulTime {
+            *value = m.last_successful_time();
+            return Ok(OK);
+        }
+        not_available(logger, FmiFunction::GetRealStatus, kind)
+    })
+}
+
+/// # Safety
+/// `value` is a valid pointer.
+pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+    guarded(c, FmiFunction::GetIntegerStatus, |_, logger, _| {
+        // SAFETY: `value`, if not NULL, is writable.
+        let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        not_available(logger, FmiFunction::GetIntegerStatus, kind)
+    })
+}
+
+/// # Safety
+/// `value` is a valid pointer.
+pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+    guarded(c, FmiFunction::GetBooleanStatus, |m, logger, _| {
+        // SAFETY: `value`, if not NULL, is writable.
+        let value = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        if kind == fmi2StatusKind_fmi2Terminated {
+            *value = m.terminated_by_model() as fmi2Boolean;
+            return Ok(OK);
+        }
+        not_available(logger, FmiFunction::GetBooleanStatus, kind)
+    })
+}
+
+/// # Safety
+/// `value` is a valid pointer.
+pub unsafe fn get_string_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+    guarded(c, FmiFunction::GetStringStatus, |_, logger, _| {
+        // SAFETY: `value`, if not NULL, is writable.
+        let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        not_available(logger, FmiFunction::GetStringStatus, kind)
+    })
+}
+
+/// Exports a library's blocks as the FMI 2.0 C API, in the library's cdylib:
+/// `fmu_runtime::export_fmi2!(engines::BLOCKS);`
+///
+/// Each function is a one-line shim into [`crate::ffi`]; its signature is
+/// checked against the typedef of the standard's header
+/// (`fmi2FunctionTypes.h`, through `fmi-sys`).
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($blocks:expr) => {
+        const _: () = {
+            use $crate::__fmi2::*;
+            use $crate::ffi;
+            use $crate::state_machine::FmiFunction as F;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char { ffi::get_types_platform() }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char { ffi::get_version() }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::set_debug_logging(c, on, n, cats) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String,
+                functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::instantiate($blocks, name, ty, guid, res, functions, visible, logging) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::free_instance(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: fmi2Real, t0: fmi2Real, sd: fmi2Boolean, t1: fmi2Real) -> fmi2Status {
+                ffi::setup_experiment(c, td, tol, t0, sd, t1)
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { ffi::enter_initialization_mode(c) }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { ffi::exit_initialization_mode(c) }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { ffi::terminate(c) }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { ffi::reset(c) }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_real(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_integer(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_boolean(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_string(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::set_real(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::set_integer(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::set_boolean(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::set_string(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_fmu_state(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::set_fmu_state(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::free_fmu_state(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::serialized_fmu_state_size(c, s, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::serialize_fmu_state(c, s, b, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::deserialize_fmu_state(c, b, size, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize,
+                _k: *const fmi2ValueReference, _nk: usize, _dk: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status {
+                ffi::unsupported(c, F::GetDirectionalDerivative, "providesDirectionalDerivative is false")
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize,
+                _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
+                ffi::unsupported(c, F::SetRealInputDerivatives, "canInterpolateInputs is false: inputs are held over a step")
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize,
+                _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
+                ffi::unsupported(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder is 0")
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, nsp: fmi2Boolean) -> fmi2Status {
+                ffi::do_step(c, t, h, nsp)
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                ffi::unsupported(c, F::CancelStep, "canRunAsynchronuously is false: no step is ever pending")
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_status(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_real_status(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_integer_status(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_boolean_status(c, k, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::get_string_status(c, k, v) }
+            }
+
+            // Every export has the signature of the standard's typedef.
+            const _: fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
+            const _: fmi2GetVersionTYPE = Some(fmi2GetVersion);
+            const _: fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+            const _: fmi2InstantiateTYPE = Some(fmi2Instantiate);
+            const _: fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
+            const _: fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
+            const _: fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
+            const _: fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
+            const _: fmi2TerminateTYPE = Some(fmi2Terminate);
+            const _: fmi2ResetTYPE = Some(fmi2Reset);
+            const _: fmi2GetRealTYPE = Some(fmi2GetReal);
+            const _: fmi2GetIntegerTYPE = Some(fmi2GetInteger);
+            const _: fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+            const _: fmi2GetStringTYPE = Some(fmi2GetString);
+            const _: fmi2SetRealTYPE = Some(fmi2SetReal);
+            const _: fmi2SetIntegerTYPE = Some(fmi2SetInteger);
+            const _: fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
+            const _: fmi2SetStringTYPE = Some(fmi2SetString);
+            const _: fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
+            const _: fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
+            const _: fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
+            const _: fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
+            const _: fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
+            const _: fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
+            const _: fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+            const _: fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
+            const _: fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
+            const _: fmi2DoStepTYPE = Some(fmi2DoStep);
+            const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
+            const _: fmi2GetStatusTYPE = Some(fmi2GetStatus);
+            const _: fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
+            const _: fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
+            const _: fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
+            const _: fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+        };
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resource_locations_in_the_forms_masters_send() {
+        let dir = std::env::temp_dir();
+        let d = dir.to_str().unwrap();
+        assert_eq!(resource_dir(&format!("file://{d}")).unwrap(), dir);
+        assert_eq!(resource_dir(&format!("file:{d}")).unwrap(), dir);
+        assert_eq!(resource_dir(&format!("file://localhost{d}")).unwrap(), dir);
+        assert!(resource_dir("file:///no/such/dir").unwrap_err().contains("cannot be read"));
+        assert!(resource_dir("http://example.org/x").unwrap_err().contains("not a file: URI"));
+        assert_eq!(percent_decode("/a%20b").unwrap(), "/a b");
+        assert!(percent_decode("/a%2").is_err());
+    }
+}

@@ -1,0 +1,500 @@
+//! One FMU instance of a block, in safe Rust: values, time, the step, and
+//! FMU states. The FFI module holds it as a `Box<dyn Model>`; Rust code
+//! (tests, benchmarks) can drive it directly with the same calls.
+//!
+//! The state machine's guard is not here: [`crate::component::dispatch`]
+//! checks the table before any of these methods runs, and moves the instance
+//! to `Error` when one of them fails.
+
+use std::path::PathBuf;
+
+use crate::block::{Block, Log, Resources};
+use crate::error::FmiError;
+use crate::integrator::Rk4;
+use crate::model_info::describe;
+use crate::snapshot::Snapshot;
+use crate::state_machine::ModelState;
+use crate::variables::{Causality, Field, VarType, Variability, Variable};
+
+/// What a step ended with, when it did not fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepOutcome {
+    Ok,
+    /// The block asks to end the simulation (FMI `fmi2Discard`).
+    Discard,
+}
+
+/// The object-safe face of an instance, used by the C boundary.
+pub trait Model: Send {
+    fn state(&self) -> ModelState;
+    fn set_state(&mut self, state: ModelState);
+    fn identifier(&self) -> &'static str;
+    fn guid(&self) -> &str;
+    fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError>;
+    fn enter_initialization_mode(&mut self) -> Result<(), FmiError>;
+    fn exit_initialization_mode(&mut self) -> Result<(), FmiError>;
+    fn terminate(&mut self) -> Result<(), FmiError>;
+    fn reset(&mut self);
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError>;
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError>;
+    fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError>;
+    /// Calls `each(i, value)` for the i-th requested String variable.
+    fn get_string(&mut self, vrs: &[u32], each: &mut dyn FnMut(usize, &str)) -> Result<(), FmiError>;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError>;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError>;
+    fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError>;
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmiError>;
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<StepOutcome, FmiError>;
+    fn snapshot(&self) -> Snapshot;
+    fn restore(&mut self, snapshot: &Snapshot) -> Result<(), FmiError>;
+    fn last_successful_time(&self) -> f64;
+    /// True after the block asked to end the simulation (a Discard).
+    fn terminated_by_model(&self) -> bool;
+}
+
+/// A block's instance.
+pub struct Instance<B: Block> {
+    pub block: B,
+    tables: Option<B::Tables>,
+    state: ModelState,
+    guid: String,
+    resources_dir: PathBuf,
+    start_time: f64,
+    stop_time: Option<f64>,
+    time: f64,
+    terminated_by_model: bool,
+    /// Inputs or parameters changed since the outputs were last computed.
+    outputs_stale: bool,
+    integrator: Rk4,
+}
+
+/// Relative tolerance on the communication point: the master's `t` may
+/// differ from the instance's time by rounding of `t + h` sums.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+impl<B: Block> Instance<B> {
+    /// A fresh instance, in state `Instantiated`, every variable at its start.
+    pub fn new(resources_dir: PathBuf) -> Result<Self, String> {
+        let info = describe::<B>()?;
+        let states: Vec<(usize, usize)> =
+            info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect();
+        Ok(Instance {
+            block: B::from_start_values(),
+            tables: None,
+            state: ModelState::Instantiated,
+            guid: info.guid,
+            resources_dir,
+            start_time: 0.0,
+            stop_time: None,
+            time: 0.0,
+            terminated_by_model: false,
+            outputs_stale: true,
+            integrator: Rk4::new(states),
+        })
+    }
+
+    /// The current time of the instance (the last communication point).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The loaded tables (after initialization).
+    pub fn tables(&self) -> Option<&B::Tables> {
+        self.tables.as_ref()
+    }
+
+    fn variable(vr: u32) -> Result<&'static Variable<B>, FmiError> {
+        B::VARIABLES.get(vr as usize).ok_or(FmiError::UnknownValueReference { vr })
+    }
+
+    fn ensure_tables(&mut self) -> Result<(), FmiError> {
+        if self.tables.is_none() {
+            let resources = Resources { dir: &self.resources_dir };
+            self.tables = Some(self.block.load_tables(&resources)?);
+        }
+        Ok(())
+    }
+
+    /// Brings the outputs up to date with inputs and states. In
+    /// initialization mode the states are first set from the parameters.
+    fn refresh_outputs(&mut self) -> Result<(), FmiError> {
+        if !self.outputs_stale {
+            return Ok(());
+        }
+        self.ensure_tables()?;
+        let tables = self.tables.as_ref().expect("tables loaded above");
+        if self.state == ModelState::InitializationMode {
+            self.block.initialize(tables);
+        }
+        self.block.derivatives(self.time, tables);
+        self.block.outputs(self.time, tables);
+        self.outputs_stale = false;
+        Ok(())
+    }
+
+    /// Whether `var` may be set in the present state (FMI 2.0 section 4.2.4,
+    /// the table of which variables may be set in which state).
+    fn check_settable(&self, var: &Variable<B>) -> Result<(), FmiError> {
+        let spec = &var.spec;
+        let variability = spec.variability(var.field.var_type());
+        let ok = match (spec.causality, variability, self.state) {
+            (Causality::Input, _, _) => true,
+            (Causality::Parameter, Variability::Tunable, _) => true,
+            (Causality::Parameter, Variability::Fixed, s) => {
+                matches!(s, ModelState::Instantiated | ModelState::InitializationMode)
+            }
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(FmiError::NotSettable {
+                variable: spec.name,
+                causality: spec.causality.xml_name(),
+                state: self.state,
+            })
+        }
+    }
+
+    /// Validates every value first and writes only if all are good, so a
+    /// refused call changes nothing.
+    fn set_values<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        requested: &'static str,
+        check: impl Fn(&Variable<B>, T) -> Result<(), FmiError>,
+        write: impl Fn(&mut B, &Variable<B>, T),
+    ) -> Result<(), FmiError> {
+        if vrs.len() != values.len() {
+            return Err(FmiError::BadState { reason: "value array length differs".into() });
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let var = Self::variable(vr)?;
+            let declared = var.field.var_type().xml_name();
+            if declared != requested {
+                return Err(FmiError::WrongType { variable: var.spec.name, declared, requested });
+            }
+            self.check_settable(var)?;
+            check(var, value)?;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            write(&mut self.block, &B::VARIABLES[vr as usize], value);
+        }
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    fn get_values<T>(
+        &mut self,
+        vrs: &[u32],
+        out: &mut [T],
+        requested: &'static str,
+        read: impl Fn(&B, &Variable<B>) -> Option<T>,
+    ) -> Result<(), FmiError> {
+        if vrs.len() != out.len() {
+            return Err(FmiError::BadState { reason: "value array length differs".into() });
+        }
+        if self.state != ModelState::Error {
+            self.refresh_outputs()?;
+        }
+        for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            let var = Self::variable(vr)?;
+            *slot = read(&self.block, var).ok_or(FmiError::WrongType {
+                variable: var.spec.name,
+                declared: var.field.var_type().xml_name(),
+                requested,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Checks the declared range of every parameter (FMI `min`/`max`) and
+    /// then the block's own parameter checks.
+    fn validate_parameters(&self) -> Result<(), FmiError> {
+        for var in B::VARIABLES {
+            if var.spec.causality != Causality::Parameter {
+                continue;
+            }
+            if let Field::Real(get, _) = var.field {
+                let value = *get(&self.block);
+                check_range(var, value)?;
+            }
+            if let Field::Integer(get, _) = var.field {
+                check_range(var, *get(&self.block) as f64)?;
+            }
+        }
+        let tables = self.tables.as_ref().expect("tables are loaded before validation");
+        self.block.validate(tables)?;
+        Ok(())
+    }
+}
+
+fn check_range<B>(var: &Variable<B>, value: f64) -> Result<(), FmiError> {
+    let spec = &var.spec;
+    if value < spec.min || value > spec.max {
+        return Err(FmiError::OutOfRange { variable: spec.name, value, min: spec.min, max: spec.max });
+    }
+    Ok(())
+}
+
+fn check_real<B>(var: &Variable<B>, value: f64) -> Result<(), FmiError> {
+    if !value.is_finite() {
+        return Err(FmiError::NotFinite { variable: var.spec.name, value });
+    }
+    if var.spec.causality == Causality::Parameter {
+        check_range(var, value)?;
+    }
+    Ok(())
+}
+
+impl<B: Block> Model for Instance<B> {
+    fn state(&self) -> ModelState {
+        self.state
+    }
+
+    fn set_state(&mut self, state: ModelState) {
+        self.state = state;
+    }
+
+    fn identifier(&self) -> &'static str {
+        B::IDENTIFIER
+    }
+
+    fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError> {
+        if !start.is_finite() {
+            return Err(FmiError::NotFinite { variable: "startTime", value: start });
+        }
+        if let Some(stop) = stop {
+            if !(stop >= start) {
+                return Err(FmiError::BadStep {
+                    reason: format!("stopTime {stop} is before startTime {start}"),
+                });
+            }
+        }
+        self.start_time = start;
+        self.time = start;
+        self.stop_time = stop;
+        Ok(())
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
+        self.state = ModelState::InitializationMode;
+        self.time = self.start_time;
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
+        self.ensure_tables()?;
+        self.validate_parameters()?;
+        let tables = self.tables.as_ref().expect("tables loaded above");
+        self.block.initialize(tables);
+        self.block.derivatives(self.time, tables);
+        self.block.outputs(self.time, tables);
+        self.outputs_stale = false;
+        self.state = ModelState::StepComplete;
+        Ok(())
+    }
+
+    fn terminate(&mut self) -> Result<(), FmiError> {
+        self.state = ModelState::Terminated;
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        let dir = std::mem::take(&mut self.resources_dir);
+        *self = Instance::new(dir).expect("the declaration was valid at instantiation");
+    }
+
+    fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
+        self.get_values(vrs, out, "Real", |b, v| match v.field {
+            Field::Real(get, _) => Some(*get(b)),
+            _ => None,
+        })
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
+        self.get_values(vrs, out, "Integer", |b, v| match v.field {
+            Field::Integer(get, _) => Some(*get(b)),
+            _ => None,
+        })
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
+        self.get_values(vrs, out, "Boolean", |b, v| match v.field {
+            Field::Boolean(get, _) => Some(*get(b) as i32),
+            _ => None,
+        })
+    }
+
+    fn get_string(&mut self, vrs: &[u32], each: &mut dyn FnMut(usize, &str)) -> Result<(), FmiError> {
+        if self.state != ModelState::Error {
+            self.refresh_outputs()?;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            let var = Self::variable(vr)?;
+            match var.field {
+                Field::String(get, _) => each(i, get(&self.block)),
+                _ => {
+                    return Err(FmiError::WrongType {
+                        variable: var.spec.name,
+                        declared: var.field.var_type().xml_name(),
+                        requested: "String",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
+        self.set_values(vrs, values, "Real", check_real, |b, v, x| {
+            if let Field::Real(_, get_mut) = v.field {
+                *get_mut(b) = x;
+            }
+        })
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
+        self.set_values(
+            vrs,
+            values,
+            "Integer",
+            |v, x| {
+                if v.spec.causality == Causality::Parameter {
+                    check_range(v, x as f64)?;
+                }
+                Ok(())
+            },
+            |b, v, x| {
+                if let Field::Integer(_, get_mut) = v.field {
+                    *get_mut(b) = x;
+                }
+            },
+        )
+    }
+
+    /// FMI 2.0 Booleans are C ints: any non-zero value is true.
+    fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
+        self.set_values(vrs, values, "Boolean", |_, _| Ok(()), |b, v, x| {
+            if let Field::Boolean(_, get_mut) = v.field {
+                *get_mut(b) = x != 0;
+            }
+        })
+    }
+
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmiError> {
+        self.set_values(vrs, values, "String", |_, _| Ok(()), |b, v, x| {
+            if let Field::String(_, get_mut) = v.field {
+                *get_mut(b) = x.to_string();
+            }
+        })?;
+        // A String parameter names a table file: load it again when next needed.
+        self.tables = None;
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<StepOutcome, FmiError> {
+        if !(h > 0.0) || !h.is_finite() {
+            return Err(FmiError::BadStep { reason: format!("communicationStepSize {h} is not > 0") });
+        }
+        if !t.is_finite() || (t - self.time).abs() > TIME_TOLERANCE * self.time.abs().max(1.0) {
+            return Err(FmiError::BadStep {
+                reason: format!(
+                    "currentCommunicationPoint {t} is not the end of the previous step {}",
+                    self.time
+                ),
+            });
+        }
+        let end = t + h;
+        if let Some(stop) = self.stop_time {
+            if end > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return Err(FmiError::BadStep {
+                    reason: format!("step to {end} passes the stop time {stop}"),
+                });
+            }
+        }
+        self.ensure_tables()?;
+        let tables = self.tables.as_ref().expect("tables loaded above");
+        self.block.discrete_update(t, tables, log)?;
+        let max_step = self.block.max_internal_step().unwrap_or(h);
+        self.integrator.integrate(&mut self.block, tables, t, h, max_step);
+        self.time = end;
+        self.block.derivatives(end, tables);
+        self.block.outputs(end, tables);
+        self.outputs_stale = false;
+        Ok(StepOutcome::Ok)
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        let mut s = Snapshot::new(&self.guid, self.state, self.time);
+        s.start_time = self.start_time;
+        s.stop_time = self.stop_time;
+        s.terminated_by_model = self.terminated_by_model;
+        s.outputs_stale = self.outputs_stale;
+        for var in B::VARIABLES {
+            match var.field {
+                Field::Real(get, _) => s.reals.push(*get(&self.block)),
+                Field::Integer(get, _) => s.integers.push(*get(&self.block)),
+                Field::Boolean(get, _) => s.booleans.push(*get(&self.block)),
+                Field::String(get, _) => s.strings.push(get(&self.block).clone()),
+            }
+        }
+        s
+    }
+
+    fn restore(&mut self, s: &Snapshot) -> Result<(), FmiError> {
+        if s.guid != self.guid {
+            return Err(FmiError::BadState {
+                reason: format!("the state belongs to the FMU with GUID {}, not {}", s.guid, self.guid),
+            });
+        }
+        let count = |ty: VarType| B::VARIABLES.iter().filter(|v| v.field.var_type() == ty).count();
+        if s.reals.len() != count(VarType::Real)
+            || s.integers.len() != count(VarType::Integer)
+            || s.booleans.len() != count(VarType::Boolean)
+            || s.strings.len() != count(VarType::String)
+        {
+            return Err(FmiError::BadState { reason: "the state does not match the variables".into() });
+        }
+        if s.reals.iter().any(|x| !x.is_finite()) {
+            return Err(FmiError::BadState { reason: "the state holds a non-finite Real".into() });
+        }
+        let old_strings: Vec<String> = self.snapshot().strings;
+        let (mut r, mut i, mut b, mut st) = (0, 0, 0, 0);
+        for var in B::VARIABLES {
+            match var.field {
+                Field::Real(_, m) => { *m(&mut self.block) = s.reals[r]; r += 1; }
+                Field::Integer(_, m) => { *m(&mut self.block) = s.integers[i]; i += 1; }
+                Field::Boolean(_, m) => { *m(&mut self.block) = s.booleans[b]; b += 1; }
+                Field::String(_, m) => { *m(&mut self.block) = s.strings[st].clone(); st += 1; }
+            }
+        }
+        if old_strings != s.strings {
+            self.tables = None;
+        }
+        self.state = s.state;
+        self.time = s.time;
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.terminated_by_model = s.terminated_by_model;
+        self.outputs_stale = s.outputs_stale;
+        if matches!(self.state, ModelState::StepComplete | ModelState::StepFailed | ModelState::Terminated) {
+            self.ensure_tables()?;
+        }
+        Ok(())
+    }
+
+    fn last_successful_time(&self) -> f64 {
+        self.time
+    }
+
+    fn terminated_by_model(&self) -> bool {
+        self.terminated_by_model
+    }
+}

@@ -1,0 +1,36 @@
+//! The FMI 2.0 Co-Simulation runtime of IMPACT-FMU.
+//!
+//! A block is written against [`block::Block`] and [`block_variables!`];
+//! a library lists its blocks in a `BLOCKS` table of [`component::BlockEntry`];
+//! a library's cdylib exports them with one [`export_fmi2!`] call. See
+//! ARCHITECTURE.md at the top of the repository for one `fmi2DoStep` followed
+//! through these modules.
+//!
+//! Only `ffi.rs` holds `unsafe` code.
+
+#![deny(unsafe_op_in_unsafe_fn)]
+
+pub mod block;
+pub mod component;
+pub mod error;
+pub mod ffi;
+pub mod instance;
+pub mod integrator;
+pub mod model_info;
+pub mod snapshot;
+pub mod state_machine;
+pub mod table;
+pub mod units;
+pub mod variables;
+
+pub use block::{Block, DefaultExperiment, Documentation, Equation, Log, NoLog, Resource, Resources};
+pub use component::{BlockEntry, entry};
+pub use error::{BlockError, FmiError};
+pub use instance::{Instance, Model, StepOutcome};
+pub use model_info::{ModelInfo, describe};
+pub use table::{Table1D, Table2D};
+pub use variables::Variables;
+
+/// Re-exported for the [`export_fmi2!`] macro's expansion.
+#[doc(hidden)]
+pub use fmi_sys::fmi2 as __fmi2;
