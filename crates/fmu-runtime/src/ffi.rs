@@ -145,21 +145,28 @@ fn status_of(_error: &FmiError) -> fmi2Status {
     ERROR
 }
 
-/// Steps 1-4 of the module comment, for every function with an instance.
+/// Step 1 of the module comment: the component behind an `fmi2Component`.
+///
+/// # Safety
+/// `c` is NULL or a component returned by [`instantiate`] and not yet freed
+/// (the FMI 2.0 contract of every function that takes an instance).
+unsafe fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
+    // SAFETY: by the contract above, a non-NULL `c` points to a live
+    // Component; the magic number then refuses a stale or foreign pointer
+    // that still points to readable memory.
+    let component = unsafe { (c as *mut Component).as_mut() }?;
+    (component.magic == COMPONENT_MAGIC).then_some(component)
+}
+
+/// Steps 2-4 of the module comment, for every function with an instance.
 fn guarded(
-    c: fmi2Component,
+    component: Option<&mut Component>,
     function: FmiFunction,
     body: impl FnOnce(&mut dyn Model, &mut Logger, &mut Vec<CString>) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
-    // SAFETY: a non-NULL `c` was returned by our fmi2Instantiate and not yet
-    // freed (the FMI 2.0 contract); the magic number refuses a stale or
-    // foreign pointer that still points to readable memory.
-    let Some(component) = (unsafe { (c as *mut Component).as_mut() }) else {
+    let Some(component) = component else {
         return ERROR;
     };
-    if component.magic != COMPONENT_MAGIC {
-        return ERROR;
-    }
     component.logger.warnings = 0;
     let Component { model, logger, strings, .. } = component;
     let outcome = catch_unwind(AssertUnwindSafe(|| {
@@ -347,7 +354,8 @@ pub unsafe fn instantiate(
 /// # Safety
 /// `c` is NULL or was returned by [`instantiate`] and not yet freed.
 pub unsafe fn free_instance(c: fmi2Component) {
-    let status = guarded(c, FmiFunction::FreeInstance, |_, _, _| Ok(OK));
+    // SAFETY: `c` is passed on under this function's own contract.
+    let status = guarded(unsafe { component(c) }, FmiFunction::FreeInstance, |_, _, _| Ok(OK));
     if status == OK && !c.is_null() {
         // SAFETY: `guarded` accepted `c` as a live Component made by
         // Box::into_raw in `instantiate`; it is taken back exactly once
@@ -366,7 +374,8 @@ pub unsafe fn set_debug_logging(
     n_categories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    guarded(c, FmiFunction::SetDebugLogging, |_, logger, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetDebugLogging, |_, logger, _| {
         // SAFETY: `categories` holds `n_categories` strings (FMI 2.0).
         let names = unsafe { slice(categories, n_categories, "categories") }?;
         if names.is_empty() {
@@ -407,25 +416,38 @@ pub fn setup_experiment(
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
 ) -> fmi2Status {
-    guarded(c, FmiFunction::SetupExperiment, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetupExperiment, |m, _, _| {
         ok(m.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time)))
     })
 }
 
-pub fn enter_initialization_mode(c: fmi2Component) -> fmi2Status {
-    guarded(c, FmiFunction::EnterInitializationMode, |m, _, _| ok(m.enter_initialization_mode()))
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn enter_initialization_mode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::EnterInitializationMode, |m, _, _| ok(m.enter_initialization_mode()))
 }
 
-pub fn exit_initialization_mode(c: fmi2Component) -> fmi2Status {
-    guarded(c, FmiFunction::ExitInitializationMode, |m, _, _| ok(m.exit_initialization_mode()))
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn exit_initialization_mode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::ExitInitializationMode, |m, _, _| ok(m.exit_initialization_mode()))
 }
 
-pub fn terminate(c: fmi2Component) -> fmi2Status {
-    guarded(c, FmiFunction::Terminate, |m, _, _| ok(m.terminate()))
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn terminate(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::Terminate, |m, _, _| ok(m.terminate()))
 }
 
-pub fn reset(c: fmi2Component) -> fmi2Status {
-    guarded(c, FmiFunction::Reset, |m, _, strings| {
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn reset(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::Reset, |m, _, strings| {
         m.reset();
         strings.clear();
         Ok(OK)
@@ -435,7 +457,8 @@ pub fn reset(c: fmi2Component) -> fmi2Status {
 /// # Safety
 /// `vr` holds `nvr` value references and `value` room for `nvr` values.
 pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
-    guarded(c, FmiFunction::GetReal, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetReal, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
         ok(m.get_real(vrs, out))
@@ -445,7 +468,8 @@ pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usi
 /// # Safety
 /// As [`get_real`].
 pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
-    guarded(c, FmiFunction::GetInteger, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetInteger, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
         ok(m.get_integer(vrs, out))
@@ -455,7 +479,8 @@ pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: 
 /// # Safety
 /// As [`get_real`].
 pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    guarded(c, FmiFunction::GetBoolean, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetBoolean, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
         ok(m.get_boolean(vrs, out))
@@ -465,7 +490,8 @@ pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: 
 /// # Safety
 /// As [`get_real`].
 pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
-    guarded(c, FmiFunction::GetString, |m, _, strings| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetString, |m, _, strings| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
         strings.resize(nvr.max(strings.len()), CString::default());
@@ -484,7 +510,8 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
 /// # Safety
 /// `vr` and `value` hold `nvr` elements each.
 pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
-    guarded(c, FmiFunction::SetReal, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetReal, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
         ok(m.set_real(vrs, values))
@@ -494,7 +521,8 @@ pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usi
 /// # Safety
 /// As [`set_real`].
 pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
-    guarded(c, FmiFunction::SetInteger, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetInteger, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
         ok(m.set_integer(vrs, values))
@@ -504,7 +532,8 @@ pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: 
 /// # Safety
 /// As [`set_real`].
 pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
-    guarded(c, FmiFunction::SetBoolean, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetBoolean, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
         ok(m.set_boolean(vrs, values))
@@ -514,7 +543,8 @@ pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: 
 /// # Safety
 /// As [`set_real`]; each string is NUL-terminated.
 pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
-    guarded(c, FmiFunction::SetString, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetString, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, ptrs) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
         let mut values = Vec::with_capacity(nvr);
@@ -529,7 +559,8 @@ pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
 /// # Safety
 /// `state` points to an `fmi2FMUstate` that is NULL or one of ours.
 pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    guarded(c, FmiFunction::GetFMUstate, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetFMUstate, |m, _, _| {
         if state.is_null() {
             return Err(FmiError::NullPointer { argument: "FMUstate" });
         }
@@ -561,7 +592,8 @@ unsafe fn saved<'a>(state: fmi2FMUstate) -> Result<&'a SavedState, FmiError> {
 /// # Safety
 /// As [`saved`].
 pub unsafe fn set_fmu_state(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    guarded(c, FmiFunction::SetFMUstate, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetFMUstate, |m, _, _| {
         // SAFETY: forwarded contract.
         let saved = unsafe { saved(state) }?;
         ok(m.restore(&saved.snapshot))
@@ -571,7 +603,8 @@ pub unsafe fn set_fmu_state(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status
 /// # Safety
 /// `state` points to NULL or to one of our states.
 pub unsafe fn free_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    guarded(c, FmiFunction::FreeFMUstate, |_, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::FreeFMUstate, |_, _, _| {
         if state.is_null() {
             return Ok(OK);
         }
@@ -595,7 +628,8 @@ pub unsafe fn free_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2
 /// # Safety
 /// `state` as [`saved`]; `size` is a valid pointer.
 pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
-    guarded(c, FmiFunction::SerializedFMUstateSize, |_, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SerializedFMUstateSize, |_, _, _| {
         // SAFETY: forwarded contract.
         let saved = unsafe { saved(state) }?;
         // SAFETY: `size`, if not NULL, is writable.
@@ -608,7 +642,8 @@ pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, s
 /// # Safety
 /// `bytes` has room for `size` bytes.
 pub unsafe fn serialize_fmu_state(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
-    guarded(c, FmiFunction::SerializeFMUstate, |_, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SerializeFMUstate, |_, _, _| {
         // SAFETY: forwarded contract.
         let saved = unsafe { saved(state) }?;
         let data = saved.snapshot.to_bytes();
@@ -632,7 +667,8 @@ pub unsafe fn deserialize_fmu_state(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    guarded(c, FmiFunction::DeSerializeFMUstate, |m, _, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::DeSerializeFMUstate, |m, _, _| {
         // SAFETY: `bytes` holds `size` bytes.
         let data = unsafe { slice(bytes as *const u8, size, "serializedState") }?;
         let snapshot = Snapshot::from_bytes(data)?;
@@ -656,12 +692,18 @@ pub unsafe fn deserialize_fmu_state(
     })
 }
 
-pub fn unsupported(c: fmi2Component, function: FmiFunction, why: &'static str) -> fmi2Status {
-    guarded(c, function, |_, _, _| Err(FmiError::Unsupported { why }))
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn unsupported(c: fmi2Component, function: FmiFunction, why: &'static str) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, function, |_, _, _| Err(FmiError::Unsupported { why }))
 }
 
-pub fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
-    guarded(c, FmiFunction::DoStep, |m, logger, _| match m.do_step(t, h, logger)? {
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::DoStep, |m, logger, _| match m.do_step(t, h, logger)? {
         StepOutcome::Ok => Ok(OK),
         StepOutcome::Discard => Ok(DISCARD),
     })
@@ -681,7 +723,8 @@ fn not_available(logger: &mut Logger, function: FmiFunction, kind: fmi2StatusKin
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    guarded(c, FmiFunction::GetStatus, |_, logger, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetStatus, |_, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
         let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
         not_available(logger, FmiFunction::GetStatus, kind)
@@ -691,7 +734,8 @@ pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
-    guarded(c, FmiFunction::GetRealStatus, |m, logger, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetRealStatus, |m, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
         let value = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
         if kind == fmi2StatusKind_fmi2LastSuccessfulTime {
@@ -705,7 +749,8 @@ pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mu
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
-    guarded(c, FmiFunction::GetIntegerStatus, |_, logger, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetIntegerStatus, |_, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
         let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
         not_available(logger, FmiFunction::GetIntegerStatus, kind)
@@ -715,7 +760,8 @@ pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
-    guarded(c, FmiFunction::GetBooleanStatus, |m, logger, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetBooleanStatus, |m, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
         let value = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
         if kind == fmi2StatusKind_fmi2Terminated {
@@ -729,7 +775,8 @@ pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_string_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
-    guarded(c, FmiFunction::GetStringStatus, |_, logger, _| {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::GetStringStatus, |_, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
         let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
         not_available(logger, FmiFunction::GetStringStatus, kind)
@@ -772,16 +819,29 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: fmi2Real, t0: fmi2Real, sd: fmi2Boolean, t1: fmi2Real) -> fmi2Status {
-                ffi::setup_experiment(c, td, tol, t0, sd, t1)
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::setup_experiment(c, td, tol, t0, sd, t1) }
             }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { ffi::enter_initialization_mode(c) }
+            pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::enter_initialization_mode(c) }
+            }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { ffi::exit_initialization_mode(c) }
+            pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::exit_initialization_mode(c) }
+            }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { ffi::terminate(c) }
+            pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::terminate(c) }
+            }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { ffi::reset(c) }
+            pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::reset(c) }
+            }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
                 // SAFETY: the master passes FMI 2.0 arguments.
@@ -855,25 +915,30 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize,
                 _k: *const fmi2ValueReference, _nk: usize, _dk: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status {
-                ffi::unsupported(c, F::GetDirectionalDerivative, "providesDirectionalDerivative is false")
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::unsupported(c, F::GetDirectionalDerivative, "providesDirectionalDerivative is false") }
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize,
                 _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
-                ffi::unsupported(c, F::SetRealInputDerivatives, "canInterpolateInputs is false: inputs are held over a step")
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::unsupported(c, F::SetRealInputDerivatives, "canInterpolateInputs is false: inputs are held over a step") }
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize,
                 _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
-                ffi::unsupported(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder is 0")
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::unsupported(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder is 0") }
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, nsp: fmi2Boolean) -> fmi2Status {
-                ffi::do_step(c, t, h, nsp)
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::do_step(c, t, h, nsp) }
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                ffi::unsupported(c, F::CancelStep, "canRunAsynchronuously is false: no step is ever pending")
+                // SAFETY: the master passes FMI 2.0 arguments.
+                unsafe { ffi::unsupported(c, F::CancelStep, "canRunAsynchronuously is false: no step is ever pending") }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {

@@ -1,0 +1,35 @@
+# The two commands that do everything on a fresh machine:
+#   make demo   installs what it needs, builds every FMU into dist/, runs the engine scenario into out/
+#   make test   installs what it needs and runs every test (Rust and Python)
+# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make clean.
+
+PY := .venv/bin/python
+PACK := cargo run --quiet --release -p fmu-pack --
+
+.PHONY: all deps fmus xml demo test test-rust test-python clean
+
+all: fmus
+
+deps:
+	@bash tools/scripts/install-deps.sh
+
+fmus: deps
+	$(PACK) build --out dist
+
+xml: deps
+	$(PACK) xml
+
+demo: fmus
+	$(PY) tools/demo/engine_scenario.py --out out
+
+test-rust: deps
+	cargo test --workspace --release
+	$(PACK) xml --check
+
+test-python: fmus
+	$(PY) -m pytest -q tests
+
+test: test-rust test-python
+
+clean:
+	rm -rf dist out target/fmu-pack

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs everything `make test` and `make demo` need on a fresh Debian
+# machine: libclang-dev for fmi-sys's bindgen, and a Python venv with the
+# masters and checkers from tests/requirements.txt. Safe to run again: it
+# skips what is already there.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+if ! dpkg -s libclang-dev >/dev/null 2>&1; then
+    echo "install-deps: installing libclang-dev (needed by bindgen in fmi-sys)"
+    if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libclang-dev >/dev/null
+fi
+
+if ! command -v cargo >/dev/null 2>&1; then
+    echo "install-deps: cargo not found; install the Rust toolchain first" >&2
+    exit 1
+fi
+
+stamp=.venv/.requirements-installed
+if [ ! -x .venv/bin/python ] || ! cmp -s tests/requirements.txt "$stamp"; then
+    echo "install-deps: creating .venv with tests/requirements.txt"
+    python3 -m venv .venv
+    .venv/bin/pip install -q --disable-pip-version-check -r tests/requirements.txt
+    cp tests/requirements.txt "$stamp"
+fi
