@@ -259,3 +259,12 @@ fn a_missing_table_file_is_an_error_naming_the_file() {
     let e = i.exit_initialization_mode().unwrap_err().to_string();
     assert_eq!(e, "table file \"missing.json\": cannot be read");
 }
+
+#[test]
+fn instances_on_many_threads_share_nothing() {
+    let alone = run(0.01, 0.1, 1.0);
+    let handles: Vec<_> = (0..8).map(|_| std::thread::spawn(|| run(0.01, 0.1, 1.0))).collect();
+    for h in handles {
+        assert_eq!(h.join().unwrap().to_bits(), alone.to_bits());
+    }
+}
