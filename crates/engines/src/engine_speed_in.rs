@@ -1,0 +1,388 @@
+//! Scalable Engine with Speed Input (IMPACT Toolbox v3.00, seed section 2):
+//! throttle, on/off and shaft speed in; net shaft torque, SFC and fuel mass
+//! out. No inertia state: the driven side (a coupling or generator model)
+//! integrates the shaft speed and sends it back. The physics is in
+//! [`crate::map`], shared with [`crate::engine_speed_out`].
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log, Resource, Resources};
+
+use crate::map::{self, EngineMap, Rating};
+
+block_variables! {
+    /// The scalable engine driven at a given shaft speed.
+    pub struct EngineSpeedIn {
+        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
+        /// Throttle command, 0..1 (values outside are clamped)
+        throttle: f64 = 0.0,
+        #[input(name = "on")]
+        /// Ignition: false stops combustion torque and fuel consumption
+        on: bool = true,
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
+        /// Shaft speed from the driven side (below 2.2204e-16 rad/s counts as zero)
+        shaft_speed_rad_s: f64 = 0.0,
+
+        #[parameter(name = "ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
+        /// Rated power: developed power at full throttle and rated speed
+        rated_power_w: f64 = map::RATED_POWER_W,
+        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Rated speed (the map's normalized speed 1)
+        rated_speed_rad_s: f64 = map::RATED_SPEED_RAD_S,
+        #[parameter(name = "throttleTimeConstant", unit = "s", min = 0.0)]
+        /// Time constant of the first-order throttle lag (air/fuel mixture equilibrium)
+        throttle_time_constant_s: f64 = 0.3,
+        #[parameter(name = "throttleInitial", unit = "1", min = 0.0, max = 1.0)]
+        /// Initial value of the lagged throttle
+        throttle_initial: f64 = 0.0,
+        #[parameter(name = "fuelMassInitial", unit = "kg", min = 0.0)]
+        /// Fuel in the tank at the start
+        fuel_mass_initial_kg: f64 = 600.0,
+        #[parameter(name = "dragCoulomb", unit = "N.m", min = 0.0)]
+        /// Constant (Coulomb) drag torque while the shaft turns
+        drag_coulomb_n_m: f64 = 40.0,
+        #[parameter(name = "dragViscous", unit = "N.m.s/rad", min = 0.0)]
+        /// Speed-proportional drag coefficient while the shaft turns
+        drag_viscous_n_m_s_rad: f64 = 0.25,
+        #[parameter(name = "mapFile")]
+        /// Normalized torque and SFC map (JSON; relative names are in the FMU's resources/)
+        map_file: String = map::DEFAULT_MAP_FILE,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        /// Largest internal RK4 step (must be <= 2 throttleTimeConstant)
+        max_step_s: f64 = 5e-3,
+
+        #[output(name = "shaft.torque", unit = "N.m")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Net torque delivered to the shaft: developed torque minus drag
+        shaft_torque_n_m: f64 = 0.0,
+        #[output(name = "torque", unit = "N.m")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Torque developed by combustion, before drag
+        torque_developed_n_m: f64 = 0.0,
+        #[output(name = "sfc", unit = "kg/J", display_unit = "g/(kW.h)")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Specific fuel consumption at the operating point (0 while the engine is off)
+        sfc_kg_j: f64 = 0.0,
+        #[output(name = "fuel.mass", unit = "kg", min = 0.0)]
+        #[depends(fuel_mass_kg)]
+        /// Fuel remaining in the tank (a continuous state)
+        fuel_mass_kg: f64 = 600.0,
+        #[output(name = "fuel.massFlow", unit = "kg/s", display_unit = "kg/h")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Fuel drawn from the tank (>= 0)
+        fuel_mass_flow_kg_s: f64 = 0.0,
+        #[output(name = "throttleLagged", unit = "1", min = 0.0, max = 1.0)]
+        #[depends(throttle_lagged)]
+        /// Lagged throttle: combustion rate as a fraction of the full steady-state rating (a state)
+        throttle_lagged: f64 = 0.0,
+        #[output(name = "running")]
+        #[depends(on, fuel_mass_kg)]
+        /// True while the engine is on and has fuel
+        running: bool = true,
+
+        #[local(name = "der(fuel.mass)", unit = "kg/s", derivative_of = "fuel.mass")]
+        /// Rate of change of the fuel mass
+        der_fuel_mass_kg_s: f64 = 0.0,
+        #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
+        /// Rate of change of the lagged throttle
+        der_throttle_lagged: f64 = 0.0,
+        #[local(name = "fuel.emptyWarned")]
+        /// True once the empty-tank warning has been sent
+        fuel_empty_warned: bool = false,
+    }
+}
+
+impl EngineSpeedIn {
+    fn rating(&self) -> Rating {
+        Rating { power_w: self.rated_power_w, speed_rad_s: self.rated_speed_rad_s }
+    }
+
+    /// Every algebraic variable and derivative from the states and inputs;
+    /// allocation-free. Equations in [`crate::map`], with their sources.
+    fn evaluate(&mut self, engine_map: &EngineMap) {
+        let speed_rad_s = map::effective_speed(self.shaft_speed_rad_s);
+        self.running = map::is_running(self.on, self.fuel_mass_kg);
+        let op = engine_map.operating_point(self.rating(), speed_rad_s, self.throttle_lagged, self.running);
+        let drag_n_m = map::drag_torque(speed_rad_s, self.drag_coulomb_n_m, self.drag_viscous_n_m_s_rad);
+        self.torque_developed_n_m = op.torque_n_m;
+        // Net shaft torque = developed - drag (seed section 2: drag is part of
+        // the engine model; the shaft sees what is left).
+        self.shaft_torque_n_m = op.torque_n_m - drag_n_m;
+        self.sfc_kg_j = op.sfc_kg_j;
+        self.fuel_mass_flow_kg_s = op.fuel_mass_flow_kg_s;
+        self.der_fuel_mass_kg_s = map::fuel_mass_derivative(self.fuel_mass_kg, op.fuel_mass_flow_kg_s);
+        self.der_throttle_lagged = map::throttle_lag_derivative(
+            self.throttle,
+            self.throttle_lagged,
+            self.throttle_time_constant_s,
+            self.running,
+        );
+    }
+}
+
+impl Block for EngineSpeedIn {
+    const IDENTIFIER: &'static str = "EngineSpeedIn";
+    const DESCRIPTION: &'static str =
+        "Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Scalable Engine with Speed Input",
+        purpose: "A quasi-steady engine driven at the shaft speed it receives from the driven side (a \
+            coupling, transmission or generator model that holds the inertia), sending back the net shaft \
+            torque: developed torque from a normalized speed x throttle map scaled by rated power and speed, \
+            minus Coulomb and viscous drag. The throttle passes through a first-order lag limited to 0..1. \
+            Fuel is drawn from the tank at sfc x developed power; the remaining fuel mass is an output for \
+            vehicle models. The engine is off (no developed torque, no fuel use) when `on` is false or the \
+            tank is empty; an empty tank is reported once as a warning.",
+        equations: &[map::EQ_LAG, map::EQ_SPEED, map::EQ_TORQUE, map::EQ_DRAG, NET_TORQUE, map::EQ_POWER,
+            map::EQ_FUEL, map::EQ_OFF],
+        default_data: map::DEFAULT_DATA,
+        limitations: map::LIMITATIONS,
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 };
+    const RESOURCES: &'static [Resource] = &[map::MAP_RESOURCE];
+
+    type Tables = EngineMap;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<EngineMap, BlockError> {
+        EngineMap::load(resources, &self.map_file)
+    }
+
+    fn validate(&self, engine_map: &EngineMap) -> Result<(), BlockError> {
+        map::validate_common(engine_map, self.rating(), self.throttle_time_constant_s, self.max_step_s)
+    }
+
+    fn initialize(&mut self, engine_map: &EngineMap) {
+        self.fuel_mass_kg = self.fuel_mass_initial_kg;
+        self.throttle_lagged = self.throttle_initial;
+        self.fuel_empty_warned = false;
+        self.evaluate(engine_map);
+    }
+
+    fn max_internal_step(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &EngineMap, log: &mut dyn Log) -> Result<(), BlockError> {
+        // Seed section 2: below epsilon of fuel the engine is shut off; say so once.
+        if !self.fuel_empty_warned && self.fuel_mass_kg <= map::EPSILON {
+            self.fuel_empty_warned = true;
+            log.warning(format_args!(
+                "EngineSpeedIn: fuel tank empty at t = {time} s (fuelMassInitial = {} kg used up); engine shut off",
+                self.fuel_mass_initial_kg
+            ));
+        }
+        Ok(())
+    }
+
+    fn derivatives(&mut self, _time: f64, engine_map: &EngineMap) {
+        self.evaluate(engine_map);
+    }
+
+    fn outputs(&mut self, _time: f64, engine_map: &EngineMap) {
+        self.evaluate(engine_map);
+    }
+}
+
+const NET_TORQUE: fmu_runtime::Equation = fmu_runtime::Equation {
+    text: "shaft.torque = T_dev - T_drag",
+    source: "seed section 2 (developed torque less the engine's own drag)",
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Engine, WarningCount};
+    use fmu_runtime::Model;
+
+    type E = Engine<EngineSpeedIn>;
+
+    fn rated_torque() -> f64 {
+        map::RATED_POWER_W / map::RATED_SPEED_RAD_S
+    }
+
+    #[test]
+    fn the_declaration_is_valid() {
+        let info = fmu_runtime::describe::<EngineSpeedIn>().unwrap();
+        let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        assert_eq!(names, ["fuel.mass", "throttleLagged"]);
+        let torque = info.variable("shaft.torque").unwrap();
+        // No direct feedthrough from the throttle command: it acts through the lag.
+        assert!(!torque.depends_on.contains(&info.variable("throttle").unwrap().value_reference));
+        assert!(torque.depends_on.contains(&info.variable("shaft.speed").unwrap().value_reference));
+        assert_eq!(EngineSpeedIn::RESOURCES[0].file_name, "diesel_300kW.json");
+    }
+
+    #[test]
+    fn rated_point_delivers_rated_power_less_drag() {
+        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", map::RATED_SPEED_RAD_S)]);
+        e.run(1.0, 0.01);
+        let w = map::RATED_SPEED_RAD_S;
+        let t_dev = e.get("torque");
+        assert!((t_dev * w - map::RATED_POWER_W).abs() < 1e-9 * map::RATED_POWER_W, "{}", t_dev * w);
+        assert_eq!(e.get("throttleLagged"), 1.0);
+        let drag = 40.0 + 0.25 * w;
+        assert!((e.get("shaft.torque") - (t_dev - drag)).abs() < 1e-9);
+        assert!((e.get("fuel.massFlow") - e.get("sfc") * map::RATED_POWER_W).abs() < 1e-15);
+    }
+
+    #[test]
+    fn throttle_lag_follows_the_first_order_step_response() {
+        let tau = 0.3;
+        let mut e = E::init(&[("shaft.speed", 0.8 * map::RATED_SPEED_RAD_S)]);
+        e.set("throttle", 1.0);
+        for &t in &[0.1, 0.3, 0.6, 1.5] {
+            e.run_to(t, 0.01);
+            let exact = 1.0 - (-t / tau).exp();
+            let got = e.get("throttleLagged");
+            assert!((got - exact).abs() < 1e-9, "t = {t}: {got} vs {exact}");
+        }
+        // A command above 1 is clamped: the lag still tends to 1, never above.
+        e.set("throttle", 5.0);
+        e.run(3.0, 0.01);
+        assert!(e.get("throttleLagged") <= 1.0 && e.get("throttleLagged") > 0.999_99);
+    }
+
+    #[test]
+    fn fuel_used_is_the_integral_of_sfc_times_power() {
+        // Throttle step from 0 at a constant 0.75 rated speed: theta(t) = 1 - exp(-t / tau),
+        // fuel used = int sfc(x, theta) T_rated tau_n(x, theta) w dt, by the trapezoidal rule.
+        let w = 0.75 * map::RATED_SPEED_RAD_S;
+        let mut e = E::init(&[("shaft.speed", w)]);
+        e.set("throttle", 1.0);
+        let t_end = 2.0;
+        e.run(t_end, 0.01);
+        let used = 600.0 - e.get("fuel.mass");
+        let m = e.map();
+        let x = w / map::RATED_SPEED_RAD_S;
+        let flow = |t: f64| {
+            let theta = 1.0 - (-t / 0.3f64).exp();
+            m.sfc.eval(x, theta) * rated_torque() * m.torque.eval(x, theta) * w
+        };
+        let n = 200_000;
+        let dt = t_end / n as f64;
+        let exact: f64 = (0..n).map(|k| 0.5 * dt * (flow(k as f64 * dt) + flow((k + 1) as f64 * dt))).sum();
+        assert!((used - exact).abs() < 1e-6 * exact, "{used} vs {exact}");
+        assert!((e.get("der(fuel.mass)") + e.get("fuel.massFlow")).abs() < 1e-18);
+    }
+
+    #[test]
+    fn an_empty_tank_shuts_the_engine_off_and_warns_once() {
+        let w = map::RATED_SPEED_RAD_S;
+        // 0.05 kg at about 0.0183 kg/s lasts about 2.7 s.
+        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", w), ("fuelMassInitial", 0.05)]);
+        let mut log = WarningCount::default();
+        let mut t = 0.0;
+        for _ in 0..600 {
+            e.instance.do_step(t, 0.01, &mut log).unwrap();
+            t += 0.01;
+            assert!(e.get("fuel.mass") >= 0.0);
+        }
+        assert_eq!(e.get("fuel.mass"), 0.0);
+        assert_eq!(e.get("torque"), 0.0);
+        assert_eq!(e.get("fuel.massFlow"), 0.0);
+        assert_eq!(e.get("sfc"), 0.0);
+        assert!((e.get("shaft.torque") + 40.0 + 0.25 * w).abs() < 1e-12, "{}", e.get("shaft.torque"));
+        assert!(!e.get_bool("running"));
+        assert_eq!(log.warnings, 1, "{:?}", log.messages);
+        assert!(log.messages[0].contains("fuel tank empty"));
+    }
+
+    #[test]
+    fn off_develops_no_torque_and_burns_no_fuel() {
+        let w = map::RATED_SPEED_RAD_S;
+        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", w)]);
+        e.set_bool("on", false);
+        e.run(1.0, 0.01);
+        assert_eq!(e.get("torque"), 0.0);
+        assert_eq!(e.get("fuel.mass"), 600.0);
+        assert_eq!(e.get("fuel.massFlow"), 0.0);
+        assert!((e.get("shaft.torque") + 40.0 + 0.25 * w).abs() < 1e-12);
+        // While off the lag relaxes to 0: theta = exp(-1 / 0.3).
+        assert!((e.get("throttleLagged") - (-1.0f64 / 0.3).exp()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_standing_shaft_has_no_drag_and_uses_no_fuel() {
+        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", 1e-17)]);
+        e.run(0.1, 0.01);
+        // At standstill the map's torque at x = 0 acts, without drag; P = 0 so no fuel.
+        assert!((e.get("shaft.torque") - 0.5 * rated_torque()).abs() < 1e-9);
+        assert_eq!(e.get("fuel.mass"), 600.0);
+    }
+
+    #[test]
+    fn doubling_rated_power_doubles_torque_at_the_same_normalized_point() {
+        let at = |p: f64| {
+            let mut e = E::init(&[
+                ("ratedPower", p),
+                ("throttle", 0.6),
+                ("throttleInitial", 0.6),
+                ("shaft.speed", 0.85 * map::RATED_SPEED_RAD_S),
+            ]);
+            e.run(0.5, 0.01);
+            (e.get("torque"), e.get("sfc"))
+        };
+        let (t1, sfc1) = at(300e3);
+        let (t2, sfc2) = at(600e3);
+        assert!((t2 - 2.0 * t1).abs() < 1e-9 * t1, "{t1} {t2}");
+        assert_eq!(sfc1, sfc2, "SFC is independent of the rating");
+        // And at the same normalized point of a faster engine: torque = P / w * tau_n.
+        let mut e = E::init(&[
+            ("ratedSpeed", 2.0 * map::RATED_SPEED_RAD_S),
+            ("throttle", 0.6),
+            ("throttleInitial", 0.6),
+            ("shaft.speed", 1.7 * map::RATED_SPEED_RAD_S),
+        ]);
+        e.run(0.5, 0.01);
+        assert!((e.get("torque") - 0.5 * t1).abs() < 1e-9 * t1);
+    }
+
+    #[test]
+    fn bad_parameters_and_inputs_are_refused_with_their_names() {
+        let mut i = E::fresh();
+        let vr = E::vr("ratedPower");
+        assert!(i.set_real(&[vr], &[-1.0]).unwrap_err().to_string().contains("ratedPower"));
+        assert!(i.set_real(&[E::vr("dragViscous")], &[-0.1]).unwrap_err().to_string().contains("dragViscous"));
+        let e = E::init_err(&[("throttleTimeConstant", 0.0)]);
+        assert!(e.contains("\"throttleTimeConstant\" = 0 is invalid"), "{e}");
+        let e = E::init_err(&[("ratedSpeed", 0.0)]);
+        assert!(e.contains("ratedSpeed"), "{e}");
+        let mut e = E::init(&[]);
+        let err = e.instance.set_real(&[E::vr("throttle")], &[f64::NAN]).unwrap_err().to_string();
+        assert!(err.contains("\"throttle\"") && err.contains("finite"), "{err}");
+        let err = e.instance.set_real(&[E::vr("shaft.speed")], &[f64::INFINITY]).unwrap_err().to_string();
+        assert!(err.contains("shaft.speed"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_or_malformed_map_names_the_file() {
+        let e = E::init_map_err("no_such_map.json");
+        assert!(e.contains("no_such_map.json") && e.contains("cannot be read"), "{e}");
+        let bad = crate::testing::temp_file("in_malformed.json", "{ \"torque\": { \"x\": [0, 1] ");
+        let e = E::init_map_err(bad.to_str().unwrap());
+        assert!(e.contains("in_malformed.json") && e.contains("malformed"), "{e}");
+        let shipped = map::MAP_RESOURCE.contents;
+        let denormal = crate::testing::temp_file(
+            "in_denormal.json",
+            &shipped.replacen("      [0.0, 0.25, 0.5, 0.75, 1.0],", "      [0.0, 0.25, 0.5, 0.75, 0.9],", 1),
+        );
+        let e = E::init_map_err(denormal.to_str().unwrap());
+        assert!(e.contains("in_denormal.json") && e.contains("(speed 1, throttle 1) is 0.9"), "{e}");
+        let unsorted = crate::testing::temp_file(
+            "in_unsorted.json",
+            &shipped.replacen("\"y\": [0.0, 0.25, 0.5, 0.75, 1.0]", "\"y\": [0.0, 0.5, 0.25, 0.75, 1.0]", 1),
+        );
+        let e = E::init_map_err(unsorted.to_str().unwrap());
+        assert!(e.contains("in_unsorted.json") && e.contains("torque.y") && e.contains("not strictly increasing"), "{e}");
+    }
+
+    #[test]
+    fn runs_out_of_the_box_with_its_default_experiment() {
+        let mut e = E::init(&[]);
+        let d = EngineSpeedIn::DEFAULT_EXPERIMENT;
+        e.run(d.stop_time - d.start_time, d.step_size);
+        assert_eq!(e.get("fuel.mass"), 600.0);
+        assert_eq!(e.get("shaft.torque"), 0.0);
+        assert!((e.instance.time() - d.stop_time).abs() < 1e-9);
+    }
+}
