@@ -1,0 +1,257 @@
+//! The `fmu-pack` command line. See `fmu-pack help`.
+
+#![forbid(unsafe_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use fmu_pack::cargo_build::{self, Profile};
+use fmu_pack::libraries::{LIBRARIES, Library, PackagedBlock, all_blocks, select};
+use fmu_pack::{MODEL_DESCRIPTIONS_DIR, doc, fmu, show, xml};
+use fmu_runtime::variables::Causality;
+
+const USAGE: &str = "\
+fmu-pack: packages the IMPACT blocks as FMI 2.0 Co-Simulation FMUs
+
+usage:
+  fmu-pack build [--release|--debug] [--out DIR] [NAMES...]
+      build the libraries' cdylibs (release by default), write
+      modelDescriptions/<Identifier>.xml and DIR/<Identifier>.fmu
+      (DIR defaults to dist) for the named blocks, or for all of them
+  fmu-pack xml [--check]
+      write every modelDescriptions/<Identifier>.xml, or with --check
+      only compare them with the declarations (exit 1 on a difference)
+  fmu-pack list
+      every block: identifier, library, GUID, variable counts
+  fmu-pack show FILE.fmu
+      the interface of any FMI 2.0 FMU
+  fmu-pack help
+
+exit status: 0 success, 1 failure or difference, 2 bad usage or unknown block";
+
+/// Why a command stopped; each maps to an exit status.
+enum Failure {
+    /// Bad arguments: exit status 2, with the usage.
+    Usage(String),
+    /// A block name that is not a block: exit status 2, with the known ones.
+    UnknownBlock(String),
+    /// Anything else: exit status 1.
+    Failed(String),
+}
+
+impl From<String> for Failure {
+    fn from(message: String) -> Self {
+        Failure::Failed(message)
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("build") => build(&args[1..]),
+        Some("xml") => model_descriptions(&args[1..]),
+        Some("list") => no_arguments(&args[1..]).and_then(|()| list()),
+        Some("show") => show_fmu(&args[1..]),
+        Some("help" | "-h" | "--help") => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => Err(Failure::Usage(format!("unknown command \"{other}\""))),
+        None => Err(Failure::Usage("no command given".into())),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(message)) => {
+            eprintln!("fmu-pack: {message}\n\n{USAGE}");
+            ExitCode::from(2)
+        }
+        Err(Failure::UnknownBlock(message)) => {
+            eprintln!("fmu-pack: {message}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Failed(message)) => {
+            eprintln!("fmu-pack: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn no_arguments(args: &[String]) -> Result<(), Failure> {
+    match args.first() {
+        Some(extra) => Err(Failure::Usage(format!("unexpected argument \"{extra}\""))),
+        None => Ok(()),
+    }
+}
+
+fn model_descriptions_dir() -> PathBuf {
+    fmu_pack::workspace_root().join(MODEL_DESCRIPTIONS_DIR)
+}
+
+/// `fmu-pack build`.
+fn build(args: &[String]) -> Result<(), Failure> {
+    let mut profile = Profile::Release;
+    let mut out_dir = PathBuf::from("dist");
+    let mut names = Vec::new();
+    let mut rest = args.iter();
+    while let Some(arg) = rest.next() {
+        match arg.as_str() {
+            "--release" => profile = Profile::Release,
+            "--debug" => profile = Profile::Debug,
+            "--out" => {
+                out_dir = rest.next().ok_or_else(|| Failure::Usage("--out needs a directory".into()))?.into();
+            }
+            _ if arg.starts_with("--out=") => out_dir = arg["--out=".len()..].into(),
+            _ if arg.starts_with('-') => return Err(Failure::Usage(format!("unknown option \"{arg}\""))),
+            _ => names.push(arg.clone()),
+        }
+    }
+    let blocks = select(&all_blocks(LIBRARIES), &names).map_err(Failure::UnknownBlock)?;
+
+    // Everything that can fail on a declaration is done before the
+    // (slower) cargo build.
+    struct Prepared {
+        block: PackagedBlock,
+        info: fmu_runtime::ModelInfo,
+        model_description: String,
+        documentation: String,
+    }
+    let mut prepared = Vec::with_capacity(blocks.len());
+    for block in &blocks {
+        let info = fmu_pack::describe(block)?;
+        let model_description = xml::model_description(&info)?;
+        let documentation = doc::render(&info, block.library.name)?;
+        prepared.push(Prepared { block: *block, info, model_description, documentation });
+    }
+
+    let mut libraries: Vec<&'static Library> = Vec::new();
+    for block in &blocks {
+        if !libraries.iter().any(|l| l.name == block.library.name) {
+            libraries.push(block.library);
+        }
+    }
+    let workspace = fmu_pack::workspace_root();
+    let cdylib_paths = cargo_build::build_cdylibs(&workspace, &libraries, profile)?;
+    let mut binaries = Vec::with_capacity(libraries.len());
+    for path in &cdylib_paths {
+        binaries.push(std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?);
+    }
+    let binary_of = |library: &Library| {
+        let position = libraries.iter().position(|l| l.name == library.name).expect("library was built");
+        &binaries[position][..]
+    };
+
+    let generated: Vec<(String, String)> = prepared
+        .iter()
+        .map(|p| (fmu_pack::model_description_file(p.block.identifier()), p.model_description.clone()))
+        .collect();
+    let updated = fmu_pack::write_model_descriptions(&model_descriptions_dir(), &generated, false)?;
+    for difference in &updated {
+        println!("{}", difference.action());
+    }
+
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let total = prepared.len();
+    for (i, p) in prepared.iter().enumerate() {
+        let identifier = p.block.identifier();
+        let file_name = format!("{identifier}.fmu");
+        let resources = p.info.resources.iter().map(|r| (r.file_name, r.contents.as_bytes())).collect();
+        let size = fmu::write(
+            &out_dir.join(&file_name),
+            &fmu::FmuContents {
+                model_identifier: identifier,
+                model_description: &p.model_description,
+                binary: binary_of(p.block.library),
+                resources,
+                documentation: &p.documentation,
+            },
+        )
+        .map_err(|e| format!("{file_name}: {e}"))?;
+        println!("[{}/{total}] {file_name} ({} KiB)", i + 1, size.div_ceil(1024));
+    }
+    println!("{total} FMU{} in {}", if total == 1 { "" } else { "s" }, out_dir.display());
+    Ok(())
+}
+
+/// `fmu-pack xml [--check]`.
+fn model_descriptions(args: &[String]) -> Result<(), Failure> {
+    let check = match args {
+        [] => false,
+        [flag] if flag == "--check" => true,
+        [other, ..] => return Err(Failure::Usage(format!("unexpected argument \"{other}\""))),
+    };
+    let generated = fmu_pack::generate_model_descriptions(&all_blocks(LIBRARIES))?;
+    let dir = model_descriptions_dir();
+    if check {
+        let differences = fmu_pack::compare_model_descriptions(&dir, &generated, true);
+        if differences.is_empty() {
+            println!("{} model descriptions match the declarations", generated.len());
+            return Ok(());
+        }
+        for difference in &differences {
+            println!("{difference}");
+        }
+        return Err(Failure::Failed(format!(
+            "{} of the model descriptions differ; run `cargo run -p fmu-pack -- xml` and commit the result",
+            differences.len()
+        )));
+    }
+    let changes = fmu_pack::write_model_descriptions(&dir, &generated, true)?;
+    for change in &changes {
+        println!("{}", change.action());
+    }
+    println!("{} model descriptions in {}, {} updated", generated.len(), dir.display(), changes.len());
+    Ok(())
+}
+
+/// `fmu-pack list`.
+fn list() -> Result<(), Failure> {
+    let header = ["identifier", "library", "GUID", "parameters", "inputs", "outputs", "locals", "states"];
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for block in all_blocks(LIBRARIES) {
+        let info = fmu_pack::describe(&block)?;
+        let count = |causalities: &[Causality]| {
+            info.variables.iter().filter(|v| causalities.contains(&v.spec.causality)).count().to_string()
+        };
+        rows.push(vec![
+            block.identifier().to_string(),
+            block.library.name.to_string(),
+            info.guid.clone(),
+            count(&[Causality::Parameter, Causality::CalculatedParameter]),
+            count(&[Causality::Input]),
+            count(&[Causality::Output]),
+            count(&[Causality::Local]),
+            info.states.len().to_string(),
+        ]);
+    }
+    let mut widths: Vec<usize> = header.iter().map(|h| h.len()).collect();
+    for row in &rows {
+        for (w, cell) in widths.iter_mut().zip(row) {
+            *w = (*w).max(cell.len());
+        }
+    }
+    let print_row = |cells: &[&str]| {
+        let line: Vec<String> = cells.iter().zip(&widths).map(|(c, w)| format!("{c:<w$}")).collect();
+        println!("{}", line.join("  ").trim_end());
+    };
+    print_row(&header);
+    for row in &rows {
+        print_row(&row.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    println!("{} blocks in {} libraries", rows.len(), LIBRARIES.len());
+    Ok(())
+}
+
+/// `fmu-pack show FILE.fmu`.
+fn show_fmu(args: &[String]) -> Result<(), Failure> {
+    let [file] = args else {
+        return Err(Failure::Usage("show needs exactly one .fmu file".into()));
+    };
+    let path = Path::new(file);
+    let model_description = fmu::read_entry(path, "modelDescription.xml")?;
+    print!("{}", show::describe(&model_description));
+    println!("\nfiles");
+    for name in fmu::entry_names(path)? {
+        println!("  {name}");
+    }
+    Ok(())
+}
