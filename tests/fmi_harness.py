@@ -179,7 +179,7 @@ class Slave:
 
 def default_step(u: Unpacked) -> float:
     de = u.md.defaultExperiment
-    return de.stepSize if de and de.stepSize else 1e-2
+    return float(de.stepSize) if de and de.stepSize else 1e-2
 
 
 def finite(values) -> bool:
