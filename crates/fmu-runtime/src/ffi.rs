@@ -281,6 +281,7 @@ pub fn get_version() -> *const c_char {
 
 /// # Safety
 /// The arguments are those of `fmi2Instantiate` (FMI 2.0 section 2.1.5).
+#[allow(clippy::too_many_arguments)] // the standard's own signature, plus the registry
 pub unsafe fn instantiate(
     blocks: &[BlockEntry],
     instance_name: fmi2String,
@@ -408,7 +409,9 @@ fn ok<T>(result: Result<T, FmiError>) -> Result<fmi2Status, FmiError> {
     result.map(|_| OK)
 }
 
-pub fn setup_experiment(
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn setup_experiment(
     c: fmi2Component,
     _tolerance_defined: fmi2Boolean,
     _tolerance: fmi2Real,

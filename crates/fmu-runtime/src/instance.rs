@@ -269,12 +269,10 @@ impl<B: Block> Model for Instance<B> {
         if !start.is_finite() {
             return Err(FmiError::NotFinite { variable: "startTime", value: start });
         }
-        if let Some(stop) = stop {
-            if !(stop >= start) {
-                return Err(FmiError::BadStep {
-                    reason: format!("stopTime {stop} is before startTime {start}"),
-                });
-            }
+        if let Some(stop) = stop
+            && (stop.is_nan() || stop < start)
+        {
+            return Err(FmiError::BadStep { reason: format!("stopTime {stop} is before startTime {start}") });
         }
         self.start_time = start;
         self.time = start;
@@ -400,7 +398,8 @@ impl<B: Block> Model for Instance<B> {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<StepOutcome, FmiError> {
-        if !(h > 0.0) || !h.is_finite() {
+        // Written so that NaN fails too.
+        if h.is_nan() || h <= 0.0 || h.is_infinite() {
             return Err(FmiError::BadStep { reason: format!("communicationStepSize {h} is not > 0") });
         }
         if !t.is_finite() || (t - self.time).abs() > TIME_TOLERANCE * self.time.abs().max(1.0) {
@@ -412,12 +411,10 @@ impl<B: Block> Model for Instance<B> {
             });
         }
         let end = t + h;
-        if let Some(stop) = self.stop_time {
-            if end > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
-                return Err(FmiError::BadStep {
-                    reason: format!("step to {end} passes the stop time {stop}"),
-                });
-            }
+        if let Some(stop) = self.stop_time
+            && end > stop + TIME_TOLERANCE * stop.abs().max(1.0)
+        {
+            return Err(FmiError::BadStep { reason: format!("step to {end} passes the stop time {stop}") });
         }
         self.ensure_tables()?;
         let tables = self.tables.as_ref().expect("tables loaded above");

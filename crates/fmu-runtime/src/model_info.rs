@@ -56,10 +56,10 @@ impl ModelInfo {
     pub fn units(&self) -> Vec<&'static units::Unit> {
         let mut out: Vec<&'static units::Unit> = Vec::new();
         for v in &self.variables {
-            if let Some(u) = units::find(v.spec.unit) {
-                if !out.iter().any(|o| o.name == u.name) {
-                    out.push(u);
-                }
+            if let Some(u) = units::find(v.spec.unit)
+                && !out.iter().any(|o| o.name == u.name)
+            {
+                out.push(u);
             }
         }
         out
@@ -103,13 +103,10 @@ pub fn describe<B: Block>() -> Result<ModelInfo, String> {
         } else if !spec.unit.is_empty() {
             return Err(format!("{id}: non-Real variable \"{}\" has a unit", spec.name));
         }
-        if let Start::Real(x) = v.start {
-            if !(spec.min..=spec.max).contains(&x) {
-                return Err(format!(
-                    "{id}: start {x} of \"{}\" is outside [{}, {}]",
-                    spec.name, spec.min, spec.max
-                ));
-            }
+        if let Start::Real(x) = v.start
+            && !(spec.min..=spec.max).contains(&x)
+        {
+            return Err(format!("{id}: start {x} of \"{}\" is outside [{}, {}]", spec.name, spec.min, spec.max));
         }
         let derivative_of = if spec.derivative_of.is_empty() {
             None
