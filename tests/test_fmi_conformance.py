@@ -263,3 +263,29 @@ def test_the_documentation_names_every_variable(unpacked):
     doc = zipfile.ZipFile(html).read("documentation/index.html").decode()
     for v in unpacked.md.modelVariables:
         assert v.name in doc, v.name
+
+
+def test_debug_logging_categories_are_honoured(unpacked):
+    s = Slave(unpacked).initialize()
+    # An unknown category is a warning that names it and the known ones.
+    names = (ctypes.c_char_p * 1)(b"noSuchCategory")
+    assert s.fmu.fmi2SetDebugLogging(s.fmu.component, 1, 1, names) == 1  # fmi2Warning
+    assert 'unknown log category "noSuchCategory"' in s.log.text()
+    assert "logStatusError" in s.log.text()
+    # Switched off, an error is still returned but no longer logged ...
+    s.fmu.setDebugLogging(False, ["logStatusError"])
+    s.log.clear()
+    with pytest.raises(FMICallException):
+        s.fmu.getReal([999999])
+    assert s.log.messages == []
+    s.free()
+
+
+def test_error_messages_carry_instance_name_and_category(unpacked):
+    s = Slave(unpacked, name="engine #7").initialize()
+    with pytest.raises(FMICallException):
+        s.fmu.doStep(0.0, -1.0)
+    instance, status, category, text = s.log.messages[-1]
+    assert (instance, status, category) == ("engine #7", 3, "logStatusError")
+    assert text.startswith("fmi2DoStep: ")
+    s.free()
