@@ -457,41 +457,75 @@ pub unsafe fn reset(c: fmi2Component) -> fmi2Status {
     })
 }
 
+/// A typed getter of [`Model`] (`Model::get_real`, ...).
+type GetFn<T> = fn(&mut dyn Model, &[u32], &mut [T]) -> Result<(), FmiError>;
+/// A typed setter of [`Model`] (`Model::set_real`, ...).
+type SetFn<T> = fn(&mut dyn Model, &[u32], &[T]) -> Result<(), FmiError>;
+
+/// The body of fmi2GetReal, fmi2GetInteger and fmi2GetBoolean.
+///
 /// # Safety
-/// `vr` holds `nvr` value references and `value` room for `nvr` values.
+/// `c` as [`component`]; `vr` holds `nvr` value references and `value`
+/// has room for `nvr` values.
+unsafe fn get_array<T>(
+    c: fmi2Component,
+    function: FmiFunction,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+    read: GetFn<T>,
+) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, function, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
+        ok(read(m, vrs, out))
+    })
+}
+
+/// The body of fmi2SetReal, fmi2SetInteger and fmi2SetBoolean.
+///
+/// # Safety
+/// `c` as [`component`]; `vr` and `value` hold `nvr` elements each.
+unsafe fn set_array<T>(
+    c: fmi2Component,
+    function: FmiFunction,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+    write: SetFn<T>,
+) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, function, |m, _, _| {
+        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
+        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
+        ok(write(m, vrs, values))
+    })
+}
+
+/// # Safety
+/// As [`get_array`].
 pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetReal, |m, _, _| {
-        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        ok(m.get_real(vrs, out))
-    })
+    // SAFETY: forwarded contract.
+    unsafe { get_array(c, FmiFunction::GetReal, vr, nvr, value, |m, v, o| m.get_real(v, o)) }
 }
 
 /// # Safety
-/// As [`get_real`].
+/// As [`get_array`].
 pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetInteger, |m, _, _| {
-        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        ok(m.get_integer(vrs, out))
-    })
+    // SAFETY: forwarded contract.
+    unsafe { get_array(c, FmiFunction::GetInteger, vr, nvr, value, |m, v, o| m.get_integer(v, o)) }
 }
 
 /// # Safety
-/// As [`get_real`].
+/// As [`get_array`].
 pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetBoolean, |m, _, _| {
-        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        ok(m.get_boolean(vrs, out))
-    })
+    // SAFETY: forwarded contract.
+    unsafe { get_array(c, FmiFunction::GetBoolean, vr, nvr, value, |m, v, o| m.get_boolean(v, o)) }
 }
 
 /// # Safety
-/// As [`get_real`].
+/// As [`get_array`].
 pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetString, |m, _, strings| {
@@ -511,40 +545,28 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
 }
 
 /// # Safety
-/// `vr` and `value` hold `nvr` elements each.
+/// As [`set_array`].
 pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::SetReal, |m, _, _| {
-        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
-        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        ok(m.set_real(vrs, values))
-    })
+    // SAFETY: forwarded contract.
+    unsafe { set_array(c, FmiFunction::SetReal, vr, nvr, value, |m, v, x| m.set_real(v, x)) }
 }
 
 /// # Safety
-/// As [`set_real`].
+/// As [`set_array`].
 pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::SetInteger, |m, _, _| {
-        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
-        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        ok(m.set_integer(vrs, values))
-    })
+    // SAFETY: forwarded contract.
+    unsafe { set_array(c, FmiFunction::SetInteger, vr, nvr, value, |m, v, x| m.set_integer(v, x)) }
 }
 
 /// # Safety
-/// As [`set_real`].
+/// As [`set_array`].
 pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::SetBoolean, |m, _, _| {
-        // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
-        let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        ok(m.set_boolean(vrs, values))
-    })
+    // SAFETY: forwarded contract.
+    unsafe { set_array(c, FmiFunction::SetBoolean, vr, nvr, value, |m, v, x| m.set_boolean(v, x)) }
 }
 
 /// # Safety
-/// As [`set_real`]; each string is NUL-terminated.
+/// As [`set_array`]; each string is NUL-terminated.
 pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::SetString, |m, _, _| {
