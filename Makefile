@@ -1,12 +1,12 @@
 # The two commands that do everything on a fresh machine:
 #   make demo   installs what it needs, builds every FMU into dist/, runs the engine scenario into out/
 #   make test   installs what it needs and runs every test (Rust and Python)
-# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make clean.
+# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make bench, make fuzz, make clean.
 
 PY := .venv/bin/python
 PACK := cargo run --quiet --release -p fmu-pack --
 
-.PHONY: all deps fmus xml demo test test-rust test-python clean
+.PHONY: all deps fmus xml demo test test-rust test-python bench fuzz clean
 
 all: fmus
 
@@ -30,6 +30,15 @@ test-python: fmus
 	$(PY) -m pytest -q tests
 
 test: test-rust test-python
+
+# Step cost of every FMU through the C ABI, direct Rust, and fmpy (prints a
+# table and writes docs/benchmarks.md). Not part of `make test`.
+bench: fmus
+	bash tools/fmu-bench/run.sh
+
+# The long fuzz of FMI call sequences (a short run is part of `make test`).
+fuzz: fmus
+	bash tools/fmu-fuzz/run.sh --long
 
 clean:
 	rm -rf dist out target/fmu-pack

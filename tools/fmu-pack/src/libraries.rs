@@ -25,8 +25,11 @@ impl Library {
 }
 
 /// Every library, in catalogue order (shared/blocks.md).
-pub const LIBRARIES: &[Library] =
-    &[Library { name: "engines", blocks: engines::BLOCKS, cdylib_package: "engines-fmu" }];
+pub const LIBRARIES: &[Library] = &[
+    Library { name: "engines", blocks: engines::BLOCKS, cdylib_package: "engines-fmu" },
+    Library { name: "batteries", blocks: batteries::BLOCKS, cdylib_package: "batteries-fmu" },
+    Library { name: "loads", blocks: loads::BLOCKS, cdylib_package: "loads-fmu" },
+];
 
 /// One block and the library it belongs to.
 #[derive(Clone, Copy)]

@@ -1,0 +1,3 @@
+//! The batteries library as FMI 2.0 Co-Simulation binaries. A block is added
+//! to `batteries::BLOCKS`, never here.
+fmu_runtime::export_fmi2!(batteries::BLOCKS);

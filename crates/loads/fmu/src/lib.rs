@@ -1,0 +1,3 @@
+//! The loads library as FMI 2.0 Co-Simulation binaries. A block is added
+//! to `loads::BLOCKS`, never here.
+fmu_runtime::export_fmi2!(loads::BLOCKS);
