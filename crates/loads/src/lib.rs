@@ -1,6 +1,23 @@
-//! IMPACT Loads and Couplings library: mechanical loads and couplings, later the electrical ones (physics only).
+//! IMPACT Loads and Couplings library (seed section 7). Physics only; the
+//! FMI binary is `loads-fmu`.
+//!
+//! - [`mechanical`]: couplings (speed reducer, torque converter, automatic
+//!   transmission) and mechanical loads (bearings, windage, active
+//!   suspension, flywheels);
+//! - the electrical couplings and loads (converters, rectifier, inverters,
+//!   dump resistors, filter capacitor) come later as a sibling module
+//!   `electrical`, with their lines added to the same `BLOCKS` table.
 
-use fmu_runtime::BlockEntry;
+pub mod mechanical;
+
+#[cfg(test)]
+mod testing;
+
+use fmu_runtime::{BlockEntry, entry};
+
+use mechanical::*;
 
 /// Every block of the library, one line each.
-pub const BLOCKS: &[BlockEntry] = &[];
+pub const BLOCKS: &[BlockEntry] = &[
+    entry::<flywheel::Flywheel>(),
+];

@@ -1,0 +1,191 @@
+//! Flywheel (IMPACT Toolbox v3.00, seed section 7): a rotor with internal
+//! viscous drag, driven by the net torque applied to its shaft, answering
+//! with its speed and reporting its stored energy. The rotor physics is in
+//! [`super::rotor`], shared with the reset and magnetic-bearing variants.
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+
+use super::rotor;
+
+/// Default rotor inertia: a notional 10 kg.m2 steel rotor (about 0.9 m
+/// diameter, 200 kg), the flywheel of a pulsed alternator.
+pub const INERTIA_KG_M2: f64 = 10.0;
+/// Default initial speed 1000 rad/s (9549 rpm): 5 MJ stored.
+pub const SPEED_INITIAL_RAD_S: f64 = 1000.0;
+/// Default viscous drag: 10 kW at 1000 rad/s, spin-down time constant J / b = 1000 s.
+pub const VISCOUS_DRAG_N_M_S_RAD: f64 = 0.01;
+
+pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~20 t hybrid-electric tracked \
+    vehicle: inertia 10 kg.m2 (a steel rotor of about 200 kg and 0.9 m diameter), starting at 1000 rad/s \
+    (9549 rpm) with 5 MJ stored; viscous drag 0.01 N.m.s/rad (10 kW at 1000 rad/s, spin-down time constant \
+    inertia / viscousDrag = 1000 s). Made up for this project, not measured data.";
+
+pub const LIMITATIONS: &str = "A rigid rotor turning one way: shaft.speed >= 0, and a torque that would turn it \
+    backwards at rest holds it at rest. No static friction, no bearing losses other than the viscous drag \
+    (see FlywheelMagBearing), no windage (see Windage), no stress limit on the speed.";
+
+block_variables! {
+    /// A rotor with viscous drag, loaded by the net torque on its shaft.
+    pub struct Flywheel {
+        #[input(name = "shaft.torque", unit = "N.m")]
+        /// Net torque applied to the shaft by the connected machines (positive accelerates)
+        shaft_torque_n_m: f64 = 0.0,
+
+        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
+        /// Rotating inertia of the flywheel
+        inertia_kg_m2: f64 = INERTIA_KG_M2,
+        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
+        /// Internal viscous drag coefficient (drag torque per unit speed)
+        viscous_drag_n_m_s_rad: f64 = VISCOUS_DRAG_N_M_S_RAD,
+        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Shaft speed at the start
+        speed_initial_rad_s: f64 = SPEED_INITIAL_RAD_S,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        /// Largest internal RK4 step
+        max_step_s: f64 = 0.01,
+
+        #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        #[depends(shaft_speed_rad_s)]
+        /// Shaft speed (a continuous state, never negative)
+        shaft_speed_rad_s: f64 = SPEED_INITIAL_RAD_S,
+        #[output(name = "energy", unit = "J", display_unit = "MJ")]
+        #[depends(shaft_speed_rad_s)]
+        /// Stored kinetic energy, inertia * speed^2 / 2
+        energy_j: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s)]
+        /// Power lost to the viscous drag, viscousDrag * speed^2
+        power_loss_w: f64 = 0.0,
+
+        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
+        /// Shaft angular acceleration
+        der_shaft_speed_rad_s2: f64 = 0.0,
+        #[local(name = "drag.torque", unit = "N.m")]
+        /// Viscous drag torque, opposing the rotation
+        drag_torque_n_m: f64 = 0.0,
+    }
+}
+
+impl Flywheel {
+    /// Every algebraic variable and the derivative from the state and input.
+    fn evaluate(&mut self) {
+        let w = rotor::effective_speed(self.shaft_speed_rad_s);
+        // Viscous drag T = b w (seed section 7, definition).
+        self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
+        // Newton's second law for rotation, held at rest against a backward torque.
+        self.der_shaft_speed_rad_s2 =
+            rotor::acceleration(self.inertia_kg_m2, w, self.shaft_torque_n_m, self.drag_torque_n_m);
+        // E = J w^2 / 2; P_loss = T_drag w.
+        self.energy_j = rotor::kinetic_energy(self.inertia_kg_m2, w);
+        self.power_loss_w = self.drag_torque_n_m * w;
+    }
+}
+
+impl Block for Flywheel {
+    const IDENTIFIER: &'static str = "Flywheel";
+    const DESCRIPTION: &'static str = "Flywheel: a rotor with internal viscous drag, torque in, speed and stored energy out";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Flywheel",
+        purpose: "A mechanical flywheel with internal viscous drag torque. The connected machines (a charging \
+            motor, a pulsed alternator, a coupling) send the net torque they apply to its shaft; the flywheel \
+            integrates its speed over its inertia and answers with the speed (normal causality) and the kinetic \
+            energy it stores.",
+        equations: &[rotor::EQ_NEWTON, rotor::EQ_VISCOUS, rotor::EQ_ENERGY],
+        default_data: DEFAULT_DATA,
+        limitations: LIMITATIONS,
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+
+    type Tables = ();
+
+    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
+        Ok(())
+    }
+
+    fn validate(&self, _: &()) -> Result<(), BlockError> {
+        rotor::check_rotor(self.inertia_kg_m2, self.viscous_drag_n_m_s_rad, self.max_step_s)
+    }
+
+    fn initialize(&mut self, _: &()) {
+        self.shaft_speed_rad_s = self.speed_initial_rad_s;
+        self.evaluate();
+    }
+
+    fn max_internal_step(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
+
+    fn derivatives(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+
+    fn outputs(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Harness, assert_close};
+    use fmu_runtime::Model;
+
+    type F = Harness<Flywheel>;
+
+    #[test]
+    fn the_declaration_is_valid_and_speed_is_the_only_state() {
+        let info = fmu_runtime::describe::<Flywheel>().unwrap();
+        assert_eq!(info.states.len(), 1);
+        let speed = info.variable("shaft.speed").unwrap();
+        assert_eq!(speed.depends_on, vec![speed.value_reference], "no feedthrough from the torque");
+    }
+
+    #[test]
+    fn spin_down_is_exponential_with_time_constant_inertia_over_drag() {
+        // J dw/dt = -b w  =>  w(t) = w0 exp(-b t / J).
+        let (j, b, w0) = (2.0, 0.5, 800.0);
+        let mut f = F::init(&[("inertia", j), ("viscousDrag", b), ("speedInitial", w0)]);
+        for &t in &[1.0, 2.0, 4.0, 8.0] {
+            f.run_to(t, 0.01);
+            let exact = w0 * (-b * t / j).exp();
+            assert_close(f.get("shaft.speed"), exact, 1e-11);
+            assert_close(f.get("energy"), 0.5 * j * exact * exact, 1e-10);
+            assert_close(f.get("power.loss"), b * exact * exact, 1e-10);
+        }
+    }
+
+    #[test]
+    fn a_constant_torque_settles_where_it_balances_the_drag() {
+        // J dw/dt = T - b w  =>  w(t) = T/b + (w0 - T/b) exp(-b t / J).
+        let (t_in, b, j) = (50.0, 0.01, 10.0);
+        let mut f = F::init(&[("shaft.torque", t_in), ("speedInitial", 0.0)]);
+        f.run_to(100.0, 0.05);
+        let exact = t_in / b * (1.0 - (-b * 100.0 / j).exp());
+        assert_close(f.get("shaft.speed"), exact, 1e-10);
+        // Work-energy: dE/dt = (T - b w) w.
+        let w = f.get("shaft.speed");
+        assert_close(f.get("der(shaft.speed)") * j * w, (t_in - b * w) * w, 1e-10);
+    }
+
+    #[test]
+    fn a_backward_torque_at_rest_holds_the_flywheel_at_rest() {
+        let mut f = F::init(&[("shaft.torque", -100.0), ("speedInitial", 1.0)]);
+        f.run(1.0, 0.01);
+        assert_eq!(f.get("shaft.speed"), 0.0);
+        assert_eq!(f.get("energy"), 0.0);
+        assert_eq!(f.get("der(shaft.speed)"), 0.0);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_names() {
+        let mut i = F::fresh();
+        assert!(i.set_real(&[F::vr("inertia")], &[-1.0]).unwrap_err().to_string().contains("inertia"));
+        assert!(F::init_err(&[("inertia", 0.0)]).contains("\"inertia\" = 0 is invalid"));
+        let e = F::init_err(&[("inertia", 1e-3), ("viscousDrag", 1.0)]);
+        assert!(e.contains("integrator.maxStep"), "{e}");
+        let mut f = F::init(&[]);
+        let e = f.instance.set_real(&[F::vr("shaft.torque")], &[f64::NAN]).unwrap_err().to_string();
+        assert!(e.contains("shaft.torque") && e.contains("finite"), "{e}");
+    }
+}
