@@ -1,6 +1,20 @@
-//! IMPACT Batteries library: Battery, BatteryThermalR, PulseBattery, PulseBatteryChargeR, PulseBatteryLimits (physics only).
+//! IMPACT Batteries library (seed section 4): Battery, BatteryThermalR,
+//! PulseBattery, PulseBatteryChargeR, PulseBatteryLimits (physics only; the
+//! FMI binary is `batteries-fmu`). The physics they share is written once,
+//! in [`cell`] (unit data, string scaling, SOC, stored energy, empty/full)
+//! and [`circuit`] (the circuits of the seed's figures 10 to 12, the
+//! current limits).
 
-use fmu_runtime::BlockEntry;
+pub mod battery;
+pub mod cell;
+pub mod circuit;
+
+#[cfg(test)]
+mod testing;
+
+use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
-pub const BLOCKS: &[BlockEntry] = &[];
+pub const BLOCKS: &[BlockEntry] = &[
+    entry::<battery::Battery>(),
+];

@@ -1,0 +1,324 @@
+//! Generic Battery (IMPACT Toolbox v3.00, seed section 4, figure 10): the
+//! open-circuit voltage V0(SOC) behind a resistance R(SOC), unit data scaled
+//! to a string, SOC by coulomb counting; the current drawn from the battery
+//! in, the terminal voltage out. Shared physics in [`crate::cell`] and
+//! [`crate::circuit`].
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
+
+use crate::cell::{self, RintData, StringSize};
+use crate::circuit;
+
+block_variables! {
+    /// V0(SOC) behind R(SOC), scaled to a string.
+    pub struct Battery {
+        #[input(name = "bus.current", unit = "A")]
+        /// Current drawn from the battery: positive discharging, negative charging
+        current_a: f64 = 0.0,
+
+        #[parameter(name = "cellsSeries", min = 1.0, max = cell::MAX_CELLS)]
+        /// Units (cells or modules) in series in each parallel path
+        cells_series: i32 = cell::CELLS_SERIES,
+        #[parameter(name = "cellsParallel", min = 1.0, max = cell::MAX_CELLS)]
+        /// Parallel paths of cellsSeries units each
+        cells_parallel: i32 = cell::CELLS_PARALLEL,
+        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
+        /// Charge capacity of one unit (the string holds cellsParallel times this)
+        capacity_c: f64 = cell::CAPACITY_C,
+        #[parameter(name = "socInitial", unit = "1", min = 0.0, max = 1.0)]
+        /// State of charge at the start
+        soc_initial: f64 = cell::SOC_INITIAL,
+        #[parameter(name = "cellFile")]
+        /// Unit data: tables ocv (V over SOC) and resistance (Ohm over SOC); JSON, relative names are in the FMU's resources/
+        cell_file: String = cell::DEFAULT_CELL_FILE,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        /// Largest internal RK4 step (coulomb counting at a held current is exact for any step)
+        max_step_s: f64 = 1.0,
+
+        #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
+        #[depends(current_a, soc)]
+        /// Terminal voltage of the string
+        voltage_v: f64 = 0.0,
+        #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        #[depends(soc)]
+        /// State of charge (a continuous state, held in [0, 1])
+        soc: f64 = cell::SOC_INITIAL,
+        #[output(name = "ocv", unit = "V", display_unit = "kV")]
+        #[depends(soc)]
+        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
+        ocv_v: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(current_a, soc)]
+        /// Power dissipated in the string resistance
+        power_loss_w: f64 = 0.0,
+        #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
+        #[depends(soc)]
+        /// Energy stored above empty: the integral of the string OCV over the charge held
+        energy_j: f64 = 0.0,
+        #[output(name = "empty")]
+        #[depends(soc)]
+        /// True at soc = 0: no more discharge
+        empty: bool = false,
+        #[output(name = "full")]
+        #[depends(soc)]
+        /// True at soc = 1: no more charge
+        full: bool = false,
+
+        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
+        /// Rate of change of the state of charge
+        der_soc: f64 = 0.0,
+        #[local(name = "resistance", unit = "Ohm", display_unit = "mOhm")]
+        /// String resistance R(soc) * cellsSeries / cellsParallel
+        resistance_ohm: f64 = 0.0,
+        #[local(name = "soc.emptyWarned")]
+        /// True once the empty warning has been sent (re-armed above soc 0.01)
+        empty_warned: bool = false,
+        #[local(name = "soc.fullWarned")]
+        /// True once the full warning has been sent (re-armed below soc 0.99)
+        full_warned: bool = false,
+    }
+}
+
+impl Battery {
+    fn string(&self) -> StringSize {
+        StringSize::new(self.cells_series, self.cells_parallel, self.capacity_c)
+    }
+
+    /// Every algebraic variable and the derivative from the state and the
+    /// input; allocation-free. Equations in [`crate::cell`] and
+    /// [`crate::circuit`], with their sources.
+    fn evaluate(&mut self, data: &RintData) {
+        let s = self.string();
+        self.ocv_v = s.voltage(data.ocv.eval(self.soc));
+        self.resistance_ohm = s.resistance(data.resistance.eval(self.soc));
+        let p = circuit::rint(self.ocv_v, self.resistance_ohm, self.current_a);
+        self.voltage_v = p.voltage_v;
+        self.power_loss_w = p.loss_w;
+        self.energy_j = s.stored_energy(&data.ocv, self.soc);
+        self.empty = cell::is_empty(self.soc);
+        self.full = cell::is_full(self.soc);
+        self.der_soc = s.soc_derivative(self.soc, self.current_a);
+    }
+}
+
+pub(crate) const EQ_RINT: Equation = Equation {
+    text: "bus.voltage = ocv - R_string * bus.current; power.loss = R_string * bus.current^2",
+    source: "seed figure 10 (V0(SOC) behind R(SOC)); Kirchhoff's voltage law; Joule's law",
+};
+const EQ_R: Equation = Equation {
+    text: "R_string = R(soc) * cellsSeries / cellsParallel, R(soc) from the table \"resistance\" of cellFile",
+    source: "seed figure 10 (R a function of SOC); Kirchhoff's laws for the string",
+};
+
+impl Block for Battery {
+    const IDENTIFIER: &'static str = "Battery";
+    const DESCRIPTION: &'static str =
+        "Generic battery: V0(SOC) behind R(SOC), unit data scaled to a string, SOC by coulomb counting";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Generic Battery",
+        purpose: "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
+            behind a resistance R(SOC) (the seed's figure 10), both from the data of one unit (a cell or \
+            a module) scaled to a string of cellsSeries units in series and cellsParallel such paths in \
+            parallel, every unit at the same SOC and voltage. The block holds the bus voltage: it takes \
+            the current the bus draws from it (bus.current, positive discharging) and answers with the \
+            terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
+            empty or full is said once as a warning and shown on the outputs empty and full.",
+        equations: &[cell::EQ_STRING, cell::EQ_OCV, EQ_R, EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS],
+        default_data: crate::__default_data!(),
+        limitations: crate::__limitations!(),
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
+    const RESOURCES: &'static [Resource] = &[cell::CELL_RESOURCE];
+
+    type Tables = RintData;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<RintData, BlockError> {
+        RintData::load(resources, &self.cell_file)
+    }
+
+    fn validate(&self, _: &RintData) -> Result<(), BlockError> {
+        cell::validate_common(self.capacity_c)
+    }
+
+    fn initialize(&mut self, data: &RintData) {
+        self.soc = self.soc_initial;
+        self.empty_warned = false;
+        self.full_warned = false;
+        self.evaluate(data);
+    }
+
+    fn max_internal_step(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &RintData, log: &mut dyn Log) -> Result<(), BlockError> {
+        cell::warn_at_limits(Self::IDENTIFIER, time, self.soc, &mut self.empty_warned, &mut self.full_warned, log);
+        Ok(())
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &RintData) {
+        self.evaluate(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &RintData) {
+        self.evaluate(data);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Bat, V, Warnings, shipped_with};
+    use fmu_runtime::Model;
+
+    type B = Bat<Battery>;
+
+    fn data() -> RintData {
+        RintData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
+            .unwrap()
+    }
+
+    const NS: f64 = cell::CELLS_SERIES as f64;
+    const NP: f64 = cell::CELLS_PARALLEL as f64;
+
+    #[test]
+    fn the_declaration_is_valid() {
+        let info = fmu_runtime::describe::<Battery>().unwrap();
+        let states: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        assert_eq!(states, ["soc"]);
+        // The first Real input is the current (the generic tests' NaN target).
+        let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
+        assert_eq!(first.unwrap().spec.name, "bus.current");
+        assert_eq!(Battery::RESOURCES[0].file_name, cell::DEFAULT_CELL_FILE);
+    }
+
+    #[test]
+    fn at_rest_the_terminal_voltage_is_the_string_ocv_from_the_table() {
+        let d = data();
+        for soc in [0.0, 0.12, 0.5, 0.93, 1.0] {
+            let mut b = B::init_reals(&[("socInitial", soc)]);
+            b.run(10.0, 1.0);
+            assert_eq!(b.get("soc"), soc);
+            assert_eq!(b.get("bus.voltage"), b.get("ocv"));
+            assert!((b.get("ocv") - NS * d.ocv.eval(soc)).abs() < 1e-12);
+            assert_eq!(b.get("power.loss"), 0.0);
+        }
+    }
+
+    #[test]
+    fn coulomb_counting_is_exact_under_a_constant_current() {
+        let i = 75.0;
+        let mut b = B::init_reals(&[("bus.current", i), ("socInitial", 0.9)]);
+        let q = NP * cell::CAPACITY_C;
+        for k in 1..=10 {
+            b.run(60.0, 0.5);
+            let exact = 0.9 - i * 60.0 * k as f64 / q;
+            // Exact up to the rounding of 120 additions.
+            assert!((b.get("soc") - exact).abs() < 1e-13, "{} vs {exact}", b.get("soc"));
+            assert_eq!(b.get("der(soc)"), -i / q);
+        }
+    }
+
+    #[test]
+    fn the_voltage_drop_is_i_times_the_scaled_resistance() {
+        let d = data();
+        let mut b = B::init_reals(&[("socInitial", 0.4)]);
+        let rest = b.get("bus.voltage");
+        b.set("bus.current", 120.0);
+        let r = d.resistance.eval(0.4) * NS / NP;
+        assert!((rest - b.get("bus.voltage") - 120.0 * r).abs() < 1e-9);
+        assert!((b.get("power.loss") - 120.0 * 120.0 * r).abs() < 1e-9);
+        assert_eq!(b.get("resistance"), r);
+        // Doubling the parallel paths halves the resistance and the drop.
+        let mut b2 = B::init(&[("socInitial", V::R(0.4)), ("cellsParallel", V::I(4)), ("bus.current", V::R(120.0))]);
+        assert!((b2.get("ocv") - b2.get("bus.voltage") - 60.0 * r).abs() < 1e-9);
+    }
+
+    #[test]
+    fn terminal_energy_plus_losses_equals_the_drop_of_stored_energy() {
+        // A discharge-charge profile; the SOC is linear in time on each leg,
+        // so the sums below are integrals of piecewise-smooth functions.
+        let mut b = B::init_reals(&[("socInitial", 0.95)]);
+        let e0 = b.get("energy.stored");
+        let (mut terminal, mut losses) = (0.0, 0.0);
+        let h = 0.5;
+        let profile = [(150.0, 600.0), (-60.0, 600.0), (40.0, 900.0)];
+        for (i, duration) in profile {
+            b.set("bus.current", i);
+            let n = (duration / h) as usize;
+            for _ in 0..n {
+                // Trapezoid rule over each step.
+                let (v0, l0) = (b.get("bus.voltage"), b.get("power.loss"));
+                b.run(h, h);
+                terminal += 0.5 * h * (v0 + b.get("bus.voltage")) * i;
+                losses += 0.5 * h * (l0 + b.get("power.loss"));
+            }
+        }
+        let drop = e0 - b.get("energy.stored");
+        assert!(drop > 1e7, "{drop}");
+        assert!((terminal + losses - drop).abs() < 1e-6 * drop, "{terminal} + {losses} vs {drop}");
+    }
+
+    #[test]
+    fn empty_holds_the_soc_at_zero_and_warns_once() {
+        let mut b = B::init_reals(&[("socInitial", 0.0105), ("bus.current", 100.0)]);
+        let mut log = Warnings::default();
+        // 0.0105 * 180000 C / 100 A = 18.9 s to empty: said at the next communication point.
+        for _ in 0..40 {
+            b.step_logged(1.0, &mut log);
+            assert!(b.get("soc") >= 0.0);
+        }
+        assert_eq!(b.get("soc"), 0.0);
+        assert!(b.get_bool("empty") && !b.get_bool("full"));
+        assert_eq!(b.get("der(soc)"), 0.0);
+        assert_eq!(b.get("ocv"), NS * 3.0);
+        assert_eq!(log.messages.len(), 1, "{:?}", log.messages);
+        assert!(log.messages[0].starts_with("Battery: empty (soc = 0) at t = 19 s"), "{}", log.messages[0]);
+        // Charging brings it back.
+        b.set("bus.current", -100.0);
+        b.step_logged(1.0, &mut log);
+        assert!(b.get("soc") > 0.0 && !b.get_bool("empty"));
+    }
+
+    #[test]
+    fn full_holds_the_soc_at_one_and_warns_once() {
+        let mut b = B::init_reals(&[("socInitial", 0.999), ("bus.current", -50.0)]);
+        let mut log = Warnings::default();
+        for _ in 0..10 {
+            b.step_logged(1.0, &mut log);
+        }
+        assert_eq!(b.get("soc"), 1.0);
+        assert!(b.get_bool("full"));
+        assert_eq!(log.messages.len(), 1, "{:?}", log.messages);
+        assert!(log.messages[0].starts_with("Battery: full"));
+    }
+
+    #[test]
+    fn bad_parameters_and_files_are_refused_with_their_names() {
+        let e = B::init_err(&[("cellsSeries", V::I(-3))]);
+        assert!(e.contains("cellsSeries") && e.contains("-3"), "{e}");
+        let e = B::init_err(&[("cellsParallel", V::I(0))]);
+        assert!(e.contains("cellsParallel"), "{e}");
+        let e = B::init_err(&[("capacity", V::R(0.0))]);
+        assert!(e.contains("\"capacity\" = 0 is invalid"), "{e}");
+        let e = B::init_err(&[("cellFile", V::S("no_such_cell.json"))]);
+        assert!(e.contains("no_such_cell.json") && e.contains("cannot be read"), "{e}");
+        let bad = shipped_with("battery_soc_axis.json", "\"x\": [0.0, 0.05, 0.1, 0.2", "\"x\": [0.0, 0.05, 0.04, 0.2");
+        let e = B::init_err(&[("cellFile", V::S(bad.to_str().unwrap()))]);
+        assert!(e.contains("\"resistance.x\" is not strictly increasing"), "{e}");
+        let mut b = B::init(&[]);
+        let e = b.instance.set_real(&[B::vr("bus.current")], &[f64::NAN]).unwrap_err().to_string();
+        assert!(e.contains("bus.current") && e.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn runs_out_of_the_box_with_its_default_experiment() {
+        let mut b = B::init(&[]);
+        let d = Battery::DEFAULT_EXPERIMENT;
+        b.run(d.stop_time - d.start_time, d.step_size);
+        assert_eq!(b.get("soc"), cell::SOC_INITIAL);
+        assert!((b.get("bus.voltage") - NS * data().ocv.eval(0.8)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,594 @@
+//! The unit (cell or module) data and the string built from it, written once
+//! for all five batteries: the cell data file and its checks, the
+//! open-circuit voltage V0(SOC) and the energy stored under it, the scaling
+//! of unit data to a string of `cellsSeries` x `cellsParallel` units, the
+//! coulomb counting of SOC, and what happens at empty and full.
+//! The circuit algebra (figures 10 to 12 of the seed) is in [`crate::circuit`].
+//!
+//! Sources:
+//! - IMPACT Toolbox v3.00 description (the seed), section 4 "Batteries":
+//!   every unit has the same SOC and open-circuit voltage; the string is
+//!   scaled from unit (cell or module) performance data and shares charge
+//!   and discharge equally; V0(SOC) behind R(SOC) (figure 10).
+//! - G. L. Plett, "Battery Management Systems, Volume I: Battery Modeling",
+//!   Artech House, 2015, chapter 2 (equivalent-circuit models): the
+//!   open-circuit voltage as a function of state of charge, and the state of
+//!   charge by coulomb counting, dz/dt = -eta i / Q (eta = 1 here).
+//! - Kirchhoff's voltage and current laws: Ns equal units in series add
+//!   their voltages and carry the same current; Np equal strings in parallel
+//!   share the current equally at the same voltage.
+
+use std::path::{Path, PathBuf};
+
+use fmu_runtime::table::{self, Table1D, Table2D};
+use fmu_runtime::{BlockError, Equation, Log, Resource, Resources};
+use serde::Deserialize;
+
+/// The file name of the shipped notional cell (the `cellFile` default).
+pub const DEFAULT_CELL_FILE: &str = "nmc_25Ah_cell.json";
+
+/// The shipped cell data, copied into every battery FMU's `resources/`.
+pub const CELL_RESOURCE: Resource = Resource {
+    file_name: DEFAULT_CELL_FILE,
+    contents: include_str!("../resources/nmc_25Ah_cell.json"),
+};
+
+/// Default string: 168 cells in series (168 x 3.0..4.2 V = 504..705.6 V,
+/// about 630 V at mid charge) ...
+pub const CELLS_SERIES: i32 = 168;
+/// ... times 2 in parallel: 50 A.h, about 31.5 kWh with the shipped cell.
+pub const CELLS_PARALLEL: i32 = 2;
+/// Unit capacity of the shipped cell: 25 A.h = 25 * 3600 C.
+pub const CAPACITY_C: f64 = 25.0 * 3600.0;
+/// Default initial state of charge.
+pub const SOC_INITIAL: f64 = 0.8;
+/// Reference cell temperature, 25 degC, the default `temperature` input.
+pub const TEMPERATURE_K: f64 = 298.15;
+/// The temperature range of the shipped tables, declared on the input.
+pub const TEMPERATURE_MIN_K: f64 = 233.15;
+pub const TEMPERATURE_MAX_K: f64 = 333.15;
+/// Largest number of units in either direction accepted by the declaration.
+pub const MAX_CELLS: f64 = 100_000.0;
+
+/// Once the empty (or full) warning has been sent, it is sent again only
+/// after the SOC has moved this far away from 0 (or 1) and come back, so a
+/// current that alternates around an empty battery does not flood the log.
+pub const REARM_SOC: f64 = 0.01;
+
+/// The cell data file's JSON schema. Each block reads the tables it needs
+/// (`ocv` always); the others may be absent. Keys not listed are ignored
+/// (a `description`).
+#[derive(Deserialize)]
+struct CellFile {
+    /// V0 (V) over SOC (1).
+    ocv: Option<Table1D>,
+    /// R (Ohm) over SOC (1): the generic battery.
+    resistance: Option<Table1D>,
+    /// R (Ohm) over x = temperature (K), y = SOC (1).
+    #[serde(rename = "resistanceThermal")]
+    resistance_thermal: Option<Table2D>,
+    /// Re (Ohm) over x = temperature (K), y = V0 (V): the pulse models.
+    re: Option<Table2D>,
+    /// Rt (Ohm) over x = temperature (K), y = V0 (V): the pulse models.
+    rt: Option<Table2D>,
+}
+
+/// The open-circuit voltage of one unit over SOC, with the running integral
+/// of V0 over SOC that gives the stored energy.
+#[derive(Clone, Debug)]
+pub struct Ocv {
+    pub table: Table1D,
+    /// `cumulative[i]` = integral of V0 from `x[0]` to `x[i]` (V), exact for
+    /// the piecewise-linear table (trapezoids).
+    cumulative: Vec<f64>,
+    /// The same integral from `x[0]` to SOC 0.
+    at_zero: f64,
+}
+
+impl Ocv {
+    fn new(table: Table1D) -> Self {
+        let mut cumulative = Vec::with_capacity(table.x.len());
+        cumulative.push(0.0);
+        for i in 1..table.x.len() {
+            // Integral of a linear segment = width * mean of its end values.
+            let segment = (table.x[i] - table.x[i - 1]) * 0.5 * (table.y[i] + table.y[i - 1]);
+            cumulative.push(cumulative[i - 1] + segment);
+        }
+        let mut ocv = Ocv { table, cumulative, at_zero: 0.0 };
+        ocv.at_zero = ocv.integral_from_axis_start(0.0);
+        ocv
+    }
+
+    /// V0(soc) of one unit (V), clamped linear interpolation.
+    #[inline]
+    pub fn eval(&self, soc: f64) -> f64 {
+        self.table.eval(soc)
+    }
+
+    /// Integral of V0 from the first table point to `soc` (inside the axis).
+    #[inline]
+    fn integral_from_axis_start(&self, soc: f64) -> f64 {
+        let x = &self.table.x;
+        let n = x.len();
+        let soc = soc.clamp(x[0], x[n - 1]);
+        // The segment holding soc: the last knot at or below it.
+        let i = (x.partition_point(|&a| a <= soc) - 1).min(n - 2);
+        // Trapezoid from x[i] to soc under the linear segment (exact).
+        self.cumulative[i] + (soc - x[i]) * 0.5 * (self.table.y[i] + self.table.eval(soc))
+    }
+
+    /// The integral of V0(s) ds from 0 to `soc` (V), for soc in [0, 1].
+    #[inline]
+    pub fn integral(&self, soc: f64) -> f64 {
+        self.integral_from_axis_start(soc) - self.at_zero
+    }
+}
+
+/// A unit's data as one block needs it: OCV and the resistances `R`.
+#[derive(Clone, Debug)]
+pub struct CellData<R> {
+    /// The file the data came from (for error messages).
+    pub file: PathBuf,
+    pub ocv: Ocv,
+    pub resistance: R,
+}
+
+/// The pulse models' two resistance tables over (temperature, V0).
+#[derive(Clone, Debug)]
+pub struct PulseResistances {
+    /// Series resistance Re (Ohm).
+    pub re: Table2D,
+    /// Resistance Rt parallel to the capacitor (Ohm).
+    pub rt: Table2D,
+}
+
+/// Battery: R(SOC).
+pub type RintData = CellData<Table1D>;
+/// BatteryThermalR: R(T, SOC).
+pub type ThermalData = CellData<Table2D>;
+/// The pulse batteries: Re(T, V0), Rt(T, V0).
+pub type PulseData = CellData<PulseResistances>;
+
+fn table_error(file: &Path, reason: String) -> BlockError {
+    BlockError::Table { file: file.display().to_string(), reason }
+}
+
+fn required<T>(file: &Path, table: Option<T>, key: &str, needed_by: &str) -> Result<T, BlockError> {
+    table.ok_or_else(|| table_error(file, format!("has no \"{key}\" table, which {needed_by} needs")))
+}
+
+fn check_positive(file: &Path, name: &str, values: &[f64]) -> Result<(), BlockError> {
+    match values.iter().position(|&v| v <= 0.0) {
+        Some(i) => Err(table_error(file, format!("\"{name}[{i}]\" = {} must be > 0", values[i]))),
+        None => Ok(()),
+    }
+}
+
+fn check_2d(file: &Path, name: &str, t: &Table2D, x_is_temperature: bool) -> Result<(), BlockError> {
+    table::in_file(file, t.check(name))?;
+    if x_is_temperature {
+        // Kelvin: the temperature axis must be absolute.
+        check_positive(file, &format!("{name}.x"), &t.x)?;
+    }
+    for (i, row) in t.z.iter().enumerate() {
+        check_positive(file, &format!("{name}.z[{i}]"), row)?;
+    }
+    Ok(())
+}
+
+/// Reads the file and checks the OCV table: shape, an SOC axis covering
+/// 0..1 (the stored energy is integrated from SOC 0) and positive voltages.
+fn read(path: &Path) -> Result<(CellFile, Ocv), BlockError> {
+    let mut file: CellFile = table::load(path)?;
+    let ocv = required(path, file.ocv.take(), "ocv", "every battery")?;
+    table::in_file(path, ocv.check("ocv"))?;
+    let (x0, x1) = (ocv.x[0], ocv.x[ocv.x.len() - 1]);
+    if x0 > 0.0 || x1 < 1.0 {
+        return Err(table_error(path, format!("SOC axis \"ocv.x\" spans [{x0}, {x1}]; it must cover 0..1")));
+    }
+    check_positive(path, "ocv.y", &ocv.y)?;
+    Ok((file, Ocv::new(ocv)))
+}
+
+impl RintData {
+    /// Reads the `ocv` and `resistance` tables of the file named by `cellFile`.
+    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
+        Self::load_path(&resources.resolve(cell_file))
+    }
+
+    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
+        let (file, ocv) = read(path)?;
+        let r = required(path, file.resistance, "resistance", "Battery")?;
+        table::in_file(path, r.check("resistance"))?;
+        check_positive(path, "resistance.y", &r.y)?;
+        Ok(CellData { file: path.to_path_buf(), ocv, resistance: r })
+    }
+}
+
+impl ThermalData {
+    /// Reads the `ocv` and `resistanceThermal` tables.
+    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
+        Self::load_path(&resources.resolve(cell_file))
+    }
+
+    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
+        let (file, ocv) = read(path)?;
+        let r = required(path, file.resistance_thermal, "resistanceThermal", "BatteryThermalR")?;
+        check_2d(path, "resistanceThermal", &r, true)?;
+        Ok(CellData { file: path.to_path_buf(), ocv, resistance: r })
+    }
+}
+
+impl PulseData {
+    /// Reads the `ocv`, `re` and `rt` tables.
+    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
+        Self::load_path(&resources.resolve(cell_file))
+    }
+
+    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
+        let (file, ocv) = read(path)?;
+        let re = required(path, file.re, "re", "the pulse batteries")?;
+        let rt = required(path, file.rt, "rt", "the pulse batteries")?;
+        check_2d(path, "re", &re, true)?;
+        check_2d(path, "rt", &rt, true)?;
+        Ok(CellData { file: path.to_path_buf(), ocv, resistance: PulseResistances { re, rt } })
+    }
+
+    /// The smallest Rt anywhere in the table (Ohm): it sets the fastest time
+    /// constant C (Rt + Rc) of the RC branch, for the step-size check.
+    pub fn min_rt(&self) -> f64 {
+        self.resistance.rt.z.iter().flatten().fold(f64::INFINITY, |m, &v| m.min(v))
+    }
+}
+
+/// The string: `series` units in series, `parallel` such strings in
+/// parallel, each unit of charge capacity `capacity_c`.
+#[derive(Clone, Copy, Debug)]
+pub struct StringSize {
+    pub series: f64,
+    pub parallel: f64,
+    /// Unit capacity (C).
+    pub capacity_c: f64,
+}
+
+impl StringSize {
+    pub fn new(series: i32, parallel: i32, capacity_c: f64) -> Self {
+        StringSize { series: series as f64, parallel: parallel as f64, capacity_c }
+    }
+
+    /// String voltage from a unit voltage: V = Ns v (Kirchhoff's voltage law,
+    /// equal units in series; the seed: every unit has the same V0).
+    #[inline]
+    pub fn voltage(&self, unit_v: f64) -> f64 {
+        self.series * unit_v
+    }
+
+    /// String resistance from a unit resistance: R = r Ns / Np (Kirchhoff:
+    /// series resistances add, Np equal parallel paths divide).
+    #[inline]
+    pub fn resistance(&self, unit_ohm: f64) -> f64 {
+        unit_ohm * self.series / self.parallel
+    }
+
+    /// String capacitance from a unit capacitance: C = c Np / Ns (Kirchhoff:
+    /// series capacitors add their elastances 1/c, parallel ones add).
+    #[inline]
+    pub fn capacitance(&self, unit_f: f64) -> f64 {
+        unit_f * self.parallel / self.series
+    }
+
+    /// String charge capacity Q = Np q (C): the current divides equally
+    /// over the Np parallel paths (the seed: charge and discharge shared equally).
+    #[inline]
+    pub fn charge_c(&self) -> f64 {
+        self.parallel * self.capacity_c
+    }
+
+    /// d(SOC)/dt = -I / (Np q): coulomb counting with a coulombic efficiency
+    /// of 1 (Plett 2015, vol. I, ch. 2: dz/dt = -eta i / Q). Held at 0 while
+    /// the SOC sits exactly on a limit (where the runtime's clamp put it) and
+    /// the current pushes it further: the limited integrator, SOC never leaves
+    /// [0, 1]. An RK4 trial stage beyond a limit keeps the unlimited slope, so
+    /// a sub-step ends at exactly clamp(soc - I h / (Np q), 0, 1): coulomb
+    /// counting stays exact up to the limit.
+    #[inline]
+    pub fn soc_derivative(&self, soc: f64, current_a: f64) -> f64 {
+        let on_empty = soc == 0.0 && current_a > 0.0;
+        let on_full = soc == 1.0 && current_a < 0.0;
+        if on_empty || on_full { 0.0 } else { -current_a / self.charge_c() }
+    }
+
+    /// Energy stored above empty, E = Ns Np q integral_0^SOC V0(s) ds (J):
+    /// the integral of the string OCV over the charge it holds
+    /// (definition: dE = V0 dQ with Q = Np q SOC and V0_string = Ns V0).
+    #[inline]
+    pub fn stored_energy(&self, ocv: &Ocv, soc: f64) -> f64 {
+        self.series * self.charge_c() * ocv.integral(soc)
+    }
+
+    /// The SOC after drawing `current_a` for `duration_s` (coulomb counting,
+    /// exact for a constant current), clamped to [0, 1] as the state is.
+    #[inline]
+    pub fn soc_after(&self, soc: f64, current_a: f64, duration_s: f64) -> f64 {
+        (soc - current_a * duration_s / self.charge_c()).clamp(0.0, 1.0)
+    }
+}
+
+/// The seed's empty and full: the SOC on its limit.
+#[inline]
+pub fn is_empty(soc: f64) -> bool {
+    soc <= 0.0
+}
+
+#[inline]
+pub fn is_full(soc: f64) -> bool {
+    soc >= 1.0
+}
+
+/// Sends the empty (full) warning once when the SOC reaches 0 (1), and
+/// re-arms it once the SOC is [`REARM_SOC`] away again. The two flags are
+/// block variables, so that they travel with the FMU state.
+pub fn warn_at_limits(
+    block: &str,
+    time: f64,
+    soc: f64,
+    empty_warned: &mut bool,
+    full_warned: &mut bool,
+    log: &mut dyn Log,
+) {
+    if is_empty(soc) {
+        if !*empty_warned {
+            *empty_warned = true;
+            log.warning(format_args!(
+                "{block}: empty (soc = 0) at t = {time} s; the SOC is held at 0 and the open-circuit voltage \
+                 at V0(0) while current is still drawn, and no discharge current is available"
+            ));
+        }
+    } else if soc > REARM_SOC {
+        *empty_warned = false;
+    }
+    if is_full(soc) {
+        if !*full_warned {
+            *full_warned = true;
+            log.warning(format_args!(
+                "{block}: full (soc = 1) at t = {time} s; the SOC is held at 1 and the open-circuit voltage \
+                 at V0(1) while charge current is still fed, and no charge current is available"
+            ));
+        }
+    } else if soc < 1.0 - REARM_SOC {
+        *full_warned = false;
+    }
+}
+
+/// The parameter checks every battery shares (those a min/max cannot say).
+pub fn validate_common(capacity_c: f64) -> Result<(), BlockError> {
+    if capacity_c <= 0.0 {
+        return Err(BlockError::InvalidParameter {
+            name: "capacity",
+            value: capacity_c,
+            reason: "must be > 0 (the SOC is the charge held over it)",
+        });
+    }
+    Ok(())
+}
+
+/// Largest `h / tau` accepted for the internal RK4 step. The classical RK4's
+/// stability function R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24 has |R(z)| <= 1
+/// on the negative real axis down to z = -2.785 (Hairer & Wanner, "Solving
+/// Ordinary Differential Equations II", section IV.2); 2 leaves a margin.
+pub const RK4_STABILITY_LIMIT: f64 = 2.0;
+
+// Documentation equations shared by the blocks.
+
+pub const EQ_STRING: Equation = Equation {
+    text: "ocv = cellsSeries * V0(soc); R_string = R_unit * cellsSeries / cellsParallel; \
+           C_string = C_unit * cellsParallel / cellsSeries; unit current = bus.current / cellsParallel",
+    source: "seed section 4 (every unit at the same SOC and V0, string scaled from unit data, current shared \
+             equally); Kirchhoff's voltage and current laws",
+};
+pub const EQ_SOC: Equation = Equation {
+    text: "d(soc)/dt = -bus.current / (cellsParallel * capacity); soc held in [0, 1] \
+           (clamped after every sub-step; d(soc)/dt = 0 on 0 while discharging and on 1 while charging)",
+    source: "Plett 2015, vol. I, ch. 2 (coulomb counting, dz/dt = -eta i / Q, eta = 1); seed section 4",
+};
+pub const EQ_OCV: Equation = Equation {
+    text: "V0(soc) from the table \"ocv\" of cellFile (linear interpolation, clamped at the ends)",
+    source: "Plett 2015, vol. I, ch. 2 (open-circuit voltage as a function of SOC); seed figure 10",
+};
+pub const EQ_ENERGY: Equation = Equation {
+    text: "energy.stored = cellsSeries * cellsParallel * capacity * integral_0^soc V0(s) ds \
+           (+ C_string * rc.voltage^2 / 2 in the pulse models)",
+    source: "definition (dE = V0 dQ; energy of a capacitor C v^2 / 2)",
+};
+pub const EQ_LIMITS: Equation = Equation {
+    text: "empty = (soc <= 0), full = (soc >= 1); a warning is sent once on reaching either, \
+           re-armed when soc is back above 0.01 (below 0.99)",
+    source: "seed section 4 (finite capacity); definition",
+};
+
+/// The notional data and its basis, shared by every block's documentation.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __default_data {
+    () => {
+        "NOTIONAL data, made up for this project, not measured: one generic 25 A.h NMC/graphite lithium-ion \
+         pouch cell, 3.0..4.2 V (about 3.75 V mean over SOC, 94 Wh), file nmc_25Ah_cell.json. OCV: 3.00 V \
+         at empty, a steep rise to 3.51 V at 10 %, a sloped plateau 3.56..3.87 V over 15..70 %, 4.20 V at \
+         full. Resistance (10-s DC) at 25 degC: 2.6 mOhm at empty, 1.40 mOhm at 50..70 %, 1.55 mOhm at \
+         full; over temperature scaled by the Arrhenius-type factor exp(2250 K (1/T - 1/298.15 K)), about \
+         2x at 0 degC, 8x at -40 degC and 0.45x at 60 degC. Pulse models: at 25 degC the series part Re is \
+         55 % and Rt 45 % of that resistance, Rt more sensitive to temperature (factor with 3000 K, Re with \
+         1500 K); the tables are over the cell OCV V0 at the same SOC points. Unit capacitance 20 kF (time \
+         constant C Rt about 12.6 s at mid charge and 25 degC); charge resistor 0.25 mOhm. String: 168 in \
+         series x 2 in parallel = 504..705.6 V (about 630 V), 50 A.h, about 31.5 kWh: the DC bus of \
+         several hundred volts of a notional 20 t hybrid-electric tracked vehicle."
+    };
+}
+
+/// The limitations every battery shares.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! __limitations {
+    () => {
+        "Every unit is at the same SOC and voltage (the seed's simplification): no cell-to-cell variation, \
+         balancing or string control. Coulombic efficiency 1, no self-discharge, no hysteresis, no \
+         separate charge and discharge resistances, no thermal model (the temperature is an input where \
+         it is used). Tables are clamped at their ends, never extrapolated (also in temperature). The \
+         current is an input and cannot be refused: at empty (full) the SOC is held at 0 (1) and the OCV \
+         at V0(0) (V0(1)) while current is still drawn (fed), so the charge beyond the limit is not \
+         accounted for; the block says so once as a warning, sent at the communication point after the \
+         limit was reached."
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::temp_file;
+
+    fn shipped_path() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join(DEFAULT_CELL_FILE)
+    }
+
+    #[test]
+    fn the_shipped_file_is_the_resource_and_serves_every_block() {
+        let text = std::fs::read_to_string(shipped_path()).unwrap();
+        assert_eq!(text, CELL_RESOURCE.contents);
+        RintData::load_path(&shipped_path()).unwrap();
+        ThermalData::load_path(&shipped_path()).unwrap();
+        let p = PulseData::load_path(&shipped_path()).unwrap();
+        assert_eq!(p.min_rt(), 0.0002189);
+    }
+
+    #[test]
+    fn the_shipped_data_is_consistent_at_25_degc() {
+        let r = RintData::load_path(&shipped_path()).unwrap();
+        let t = ThermalData::load_path(&shipped_path()).unwrap();
+        let p = PulseData::load_path(&shipped_path()).unwrap();
+        for soc in [0.0, 0.03, 0.25, 0.5, 0.77, 1.0] {
+            // R(298.15 K, soc) of the thermal table is the generic R(soc).
+            assert!((t.resistance.eval(TEMPERATURE_K, soc) - r.resistance.eval(soc)).abs() < 1e-15);
+        }
+        // Re + Rt = R at the table's own points (the V0 axis is the OCV there).
+        for (k, &soc) in r.resistance.x.iter().enumerate() {
+            let v0 = p.ocv.eval(soc);
+            assert!((v0 - p.resistance.re.y[k]).abs() < 1e-12);
+            let sum = p.resistance.re.eval(TEMPERATURE_K, v0) + p.resistance.rt.eval(TEMPERATURE_K, v0);
+            assert!((sum - r.resistance.y[k]).abs() < 1e-12, "{soc}: {sum}");
+        }
+    }
+
+    #[test]
+    fn the_ocv_integral_is_exact_for_the_piecewise_linear_table() {
+        let ocv = Ocv::new(Table1D { x: vec![-0.5, 0.5, 1.0, 2.0], y: vec![1.0, 3.0, 4.0, 6.0] });
+        // V0(s) = 2 + 2 s on [-0.5, 0.5], 2 + 2s on [0.5, 1] too (slope 2), then 2 + 2 s.
+        let exact = |s: f64| 2.0 * s + s * s;
+        for s in [0.0, 0.1, 0.5, 0.75, 1.0] {
+            assert!((ocv.integral(s) - exact(s)).abs() < 1e-15, "{s}");
+        }
+        // A kinked table: V0 = 3 below 0.5, rising to 5 at 1.
+        let ocv = Ocv::new(Table1D { x: vec![0.0, 0.5, 1.0], y: vec![3.0, 3.0, 5.0] });
+        assert!((ocv.integral(0.25) - 0.75).abs() < 1e-15);
+        assert!((ocv.integral(1.0) - (1.5 + 0.5 * 4.0)).abs() < 1e-15);
+        // 0.75: 1.5 + 0.25 * (3 + 4) / 2
+        assert!((ocv.integral(0.75) - (1.5 + 0.875)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_shipped_string_holds_about_31_kwh_between_504_and_706_v() {
+        let d = RintData::load_path(&shipped_path()).unwrap();
+        let s = StringSize::new(CELLS_SERIES, CELLS_PARALLEL, CAPACITY_C);
+        assert_eq!(s.voltage(d.ocv.eval(0.0)), 504.0);
+        assert!((s.voltage(d.ocv.eval(1.0)) - 705.6).abs() < 1e-9);
+        let kwh = s.stored_energy(&d.ocv, 1.0) / 3.6e6;
+        assert!((kwh - 168.0 * 2.0 * 25.0 * 3.748125 / 1000.0).abs() < 1e-9, "{kwh}");
+        assert_eq!(s.stored_energy(&d.ocv, 0.0), 0.0);
+    }
+
+    #[test]
+    fn string_scaling_follows_kirchhoff() {
+        let s = StringSize::new(100, 4, 3600.0);
+        assert_eq!(s.voltage(3.5), 350.0);
+        assert_eq!(s.resistance(2e-3), 0.05);
+        assert_eq!(s.capacitance(1000.0), 40.0);
+        assert_eq!(s.charge_c(), 14400.0);
+        // The RC time constant does not depend on the string size.
+        assert!((s.capacitance(1000.0) * s.resistance(2e-3) - 1000.0 * 2e-3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn coulomb_counting_holds_the_soc_on_its_limits() {
+        let s = StringSize::new(10, 2, 100.0);
+        assert_eq!(s.soc_derivative(0.5, 20.0), -0.1);
+        assert_eq!(s.soc_derivative(0.5, -20.0), 0.1);
+        assert_eq!(s.soc_derivative(0.0, 20.0), 0.0);
+        assert_eq!(s.soc_derivative(0.0, -20.0), 0.1);
+        assert_eq!(s.soc_derivative(1.0, -20.0), 0.0);
+        assert_eq!(s.soc_derivative(1.0, 20.0), -0.1);
+        // A trial stage beyond a limit keeps the slope (the clamp ends the sub-step there).
+        assert_eq!(s.soc_derivative(-0.01, 20.0), -0.1);
+        assert_eq!(s.soc_derivative(1.01, -20.0), 0.1);
+        assert_eq!(s.soc_after(0.5, 20.0, 2.0), 0.3);
+        assert_eq!(s.soc_after(0.1, 20.0, 2.0), 0.0);
+    }
+
+    #[derive(Default)]
+    struct Count(Vec<String>);
+    impl Log for Count {
+        fn warning(&mut self, m: std::fmt::Arguments<'_>) {
+            self.0.push(m.to_string());
+        }
+        fn event(&mut self, _: std::fmt::Arguments<'_>) {}
+    }
+
+    #[test]
+    fn empty_and_full_are_said_once_and_re_armed_away_from_the_limit() {
+        let (mut e, mut f, mut log) = (false, false, Count::default());
+        for soc in [0.5, 0.0, 0.0, 0.005, 0.0, 0.02, 0.0] {
+            warn_at_limits("B", 1.0, soc, &mut e, &mut f, &mut log);
+        }
+        assert_eq!(log.0.len(), 2, "{:?}", log.0);
+        assert!(log.0[0].starts_with("B: empty (soc = 0) at t = 1 s"));
+        for soc in [1.0, 0.995, 1.0, 0.5, 1.0] {
+            warn_at_limits("B", 2.0, soc, &mut e, &mut f, &mut log);
+        }
+        assert_eq!(log.0.len(), 4, "{:?}", log.0);
+        assert!(log.0[2].starts_with("B: full (soc = 1) at t = 2 s"));
+    }
+
+    #[test]
+    fn bad_files_are_refused_naming_the_file_and_the_fault() {
+        let e = RintData::load_path(Path::new("/no/such/cell.json")).unwrap_err().to_string();
+        assert!(e.contains("/no/such/cell.json") && e.contains("cannot be read"), "{e}");
+        let bad = temp_file("decreasing.json", r#"{"ocv": {"x": [0, 0.6, 0.5, 1], "y": [3, 3.5, 3.6, 4]},
+            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#);
+        let e = RintData::load_path(&bad).unwrap_err().to_string();
+        assert!(e.contains("decreasing.json") && e.contains("\"ocv.x\" is not strictly increasing"), "{e}");
+        let short = temp_file("short.json", r#"{"ocv": {"x": [0.1, 1], "y": [3, 4]},
+            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#);
+        let e = RintData::load_path(&short).unwrap_err().to_string();
+        assert!(e.contains("spans [0.1, 1]; it must cover 0..1"), "{e}");
+        let no_r = temp_file("no_r.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]}}"#);
+        let e = RintData::load_path(&no_r).unwrap_err().to_string();
+        assert!(e.contains("has no \"resistance\" table, which Battery needs"), "{e}");
+        let e = PulseData::load_path(&no_r).unwrap_err().to_string();
+        assert!(e.contains("has no \"re\" table"), "{e}");
+        let zero = temp_file("zero_r.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
+            "resistanceThermal": {"x": [250, 300], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.0]]}}"#);
+        let e = ThermalData::load_path(&zero).unwrap_err().to_string();
+        assert!(e.contains("\"resistanceThermal.z[1][1]\" = 0 must be > 0"), "{e}");
+        let celsius = temp_file("celsius.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
+            "resistanceThermal": {"x": [-20, 25], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.001]]}}"#);
+        let e = ThermalData::load_path(&celsius).unwrap_err().to_string();
+        assert!(e.contains("\"resistanceThermal.x[0]\" = -20 must be > 0"), "{e}");
+        let malformed = temp_file("malformed.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]"#);
+        let e = RintData::load_path(&malformed).unwrap_err().to_string();
+        assert!(e.contains("malformed.json") && e.contains("malformed JSON"), "{e}");
+    }
+
+    #[test]
+    fn capacity_must_be_positive() {
+        assert!(validate_common(0.0).unwrap_err().to_string().contains("\"capacity\" = 0"));
+        validate_common(1.0).unwrap();
+    }
+}
