@@ -20,4 +20,7 @@ use mechanical::*;
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<flywheel::Flywheel>(),
+    entry::<flywheel_reset::FlywheelReset>(),
+    entry::<flywheel_mag_bearing::FlywheelMagBearing>(),
+    entry::<flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
 ];

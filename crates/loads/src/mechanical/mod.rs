@@ -6,6 +6,9 @@
 
 pub mod coupling;
 pub mod flywheel;
+pub mod flywheel_mag_bearing;
+pub mod flywheel_mag_bearing_reset;
+pub mod flywheel_reset;
 pub mod magnetic_losses;
 pub mod rotor;
 
