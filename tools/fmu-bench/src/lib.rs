@@ -1,0 +1,284 @@
+//! The step-cost benchmark of issue 6, Rust side.
+//!
+//! `make bench` runs `tools/fmu-bench/run.sh`, which measures the cost of one
+//! communication step of every FMU in `dist/` in several columns:
+//!
+//! - **C ABI** (`c/harness.c`): a native harness dlopen()s the FMU's
+//!   `binaries/linux64/<Identifier>.so` and per step calls `fmi2SetReal`
+//!   (every Real input), `fmi2DoStep`, `fmi2GetReal` (every Real output);
+//! - **runtime, no C ABI** ([`model_run`]): the same three calls on the
+//!   safe side of the boundary, exactly as `ffi.rs` makes them — through
+//!   `component::dispatch` (the state guard) into the instance behind a
+//!   `Box<dyn Model>` from `BlockEntry::instantiate`;
+//! - **physics only** ([`physics::physics_run`]): the concrete block struct
+//!   with its inputs written into its fields, `discrete_update`, the
+//!   runtime's RK4 over the step, `derivatives` and `outputs`, the outputs
+//!   read back — what `Instance::do_step` does, without any FMI layer
+//!   (no value references, no checks, no state machine);
+//! - **fmpy** (`fmpy_bench.py`): the same loop from Python through
+//!   `FMU2Slave`, and a whole `simulate_fmu` of the DefaultExperiment;
+//! - the **floor** (`bench-floor`, a pass-through block) against a minimal
+//!   hand-written C FMU with the same checks (`c/passthrough_fmu.c`).
+//!
+//! Every column runs the same [`Plan`]: one line per FMU, with the inputs
+//! set to the value the generic tests use ([`input_value`]), and repetitions
+//! of runs of the FMU's DefaultExperiment (see [`measure`]).
+
+#![forbid(unsafe_code)]
+
+pub mod physics;
+pub mod plan;
+
+use std::time::Instant;
+
+use fmu_runtime::component::dispatch;
+use fmu_runtime::state_machine::FmiFunction;
+use fmu_runtime::{BlockEntry, FmiError, Model, ModelInfo, NoLog, StepOutcome};
+
+pub use plan::{Plan, input_value};
+
+/// Must equal `GUID` in `c/passthrough_fmu.c`.
+pub const C_FIXTURE_GUID: &str = "{impact-fmu-bench-passthrough-c}";
+/// The plan identifier of the C fixture.
+pub const C_FIXTURE_IDENTIFIER: &str = "PassThroughC";
+
+/// Every block the benchmark can run in Rust: every library of the packaging
+/// tool's table, then the floor.
+pub fn all_blocks() -> Vec<BlockEntry> {
+    fmu_pack::libraries::LIBRARIES
+        .iter()
+        .flat_map(|library| library.blocks.iter().copied())
+        .chain(bench_floor::BLOCKS.iter().copied())
+        .collect()
+}
+
+/// The block named `identifier`.
+pub fn find_block(identifier: &str) -> Option<BlockEntry> {
+    all_blocks().into_iter().find(|b| b.identifier == identifier)
+}
+
+/// Internal RK4 sub-steps per communication step of `h`, as
+/// `Rk4::integrate` takes them: 0 for a block without states, else
+/// `Rk4::sub_steps(h, min(maxStep, h))` with the block's `integrator.maxStep`
+/// start value (ARCHITECTURE.md: every block with states declares it).
+pub fn sub_steps(info: &ModelInfo, h: f64) -> u64 {
+    if info.states.is_empty() {
+        return 0;
+    }
+    let max_step = info
+        .variable("integrator.maxStep")
+        .and_then(|v| match v.start {
+            Some(fmu_runtime::variables::Start::Real(x)) => Some(x),
+            _ => None,
+        })
+        .unwrap_or(h);
+    let max_step = if max_step > 0.0 && max_step.is_finite() { max_step.min(h) } else { h };
+    fmu_runtime::integrator::Rk4::sub_steps(h, max_step)
+}
+
+/// The figures of one column for one FMU.
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    /// ns per communication step, one per repetition.
+    pub ns_per_step: Vec<f64>,
+    pub steps_per_rep: u64,
+    /// Fresh instances per repetition (runs of at most the DefaultExperiment).
+    pub runs_per_rep: u64,
+}
+
+/// How many steps are timed first, to calibrate (and warm up).
+const PROBE_STEPS: u64 = 2000;
+
+/// One run on a fresh instance: `run(steps)` returns the ns its step loop took.
+pub type RunFn<'a> = Box<dyn FnMut(u64) -> Result<f64, String> + 'a>;
+
+/// One column of one FMU, being measured.
+///
+/// A repetition is `steps` steps, in runs of at most the plan's
+/// DefaultExperiment, each on a fresh instance; only the step loops are
+/// timed (instantiation and initialization are not). `steps` comes from a
+/// first probe of up to 2000 steps so that a repetition takes about the
+/// target time. The C harness measures the same way (`c/harness.c`).
+pub struct Job<'a> {
+    pub identifier: String,
+    pub column: &'static str,
+    pub sub_steps: Option<u64>,
+    steps_per_run: u64,
+    run: RunFn<'a>,
+    steps: u64,
+    runs_per_rep: u64,
+    samples: Vec<f64>,
+    error: Option<String>,
+}
+
+impl<'a> Job<'a> {
+    pub fn new(plan: &Plan, column: &'static str, sub_steps: Option<u64>, run: RunFn<'a>) -> Self {
+        Job {
+            identifier: plan.identifier.clone(),
+            column,
+            sub_steps,
+            steps_per_run: plan.steps_per_run(),
+            run,
+            steps: 0,
+            runs_per_rep: 0,
+            samples: Vec::new(),
+            error: None,
+        }
+    }
+
+    /// A job that could not even start: it reports `error`.
+    pub fn failed(plan: &Plan, column: &'static str, sub_steps: Option<u64>, error: String) -> Self {
+        let mut job = Job::new(plan, column, sub_steps, Box::new(|_| Ok(0.0)));
+        job.error = Some(error);
+        job
+    }
+
+    /// ns per step over `steps` steps.
+    fn repetition(&mut self, steps: u64) -> Result<f64, String> {
+        let (mut done, mut runs, mut ns) = (0, 0, 0.0);
+        while done < steps {
+            let n = (steps - done).min(self.steps_per_run);
+            ns += (self.run)(n)?;
+            done += n;
+            runs += 1;
+        }
+        self.runs_per_rep = runs;
+        Ok(ns / steps as f64)
+    }
+
+    /// The probe: warms up and sets the steps per repetition.
+    pub fn prepare(&mut self, target_ms: f64) {
+        if self.error.is_some() {
+            return;
+        }
+        match self.repetition(PROBE_STEPS.min(self.steps_per_run)) {
+            Ok(ns) => self.steps = ((target_ms * 1e6 / ns.max(1.0)).ceil() as u64).max(1),
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// One timed repetition.
+    pub fn repeat(&mut self) {
+        if self.error.is_some() {
+            return;
+        }
+        match self.repetition(self.steps) {
+            Ok(ns) => self.samples.push(ns),
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    pub fn result(&self) -> Result<Measurement, String> {
+        match &self.error {
+            Some(e) => Err(e.clone()),
+            None => Ok(Measurement {
+                ns_per_step: self.samples.clone(),
+                steps_per_rep: self.steps,
+                runs_per_rep: self.runs_per_rep,
+            }),
+        }
+    }
+}
+
+/// Prepares every job, then runs `reps` repetitions interleaved (one of
+/// every job, then the next), so that a burst of load on the machine hits
+/// every row alike.
+pub fn run_interleaved(jobs: &mut [Job<'_>], target_ms: f64, reps: usize) {
+    for job in jobs.iter_mut() {
+        job.prepare(target_ms);
+    }
+    for _ in 0..reps {
+        for job in jobs.iter_mut() {
+            job.repeat();
+        }
+    }
+}
+
+fn named(function: FmiFunction) -> impl Fn(FmiError) -> String {
+    move |e| format!("{}: {e}", function.name())
+}
+
+/// One call as `ffi.rs` makes it: the state guard, then the method.
+fn call<R>(
+    model: &mut dyn Model,
+    function: FmiFunction,
+    body: impl FnOnce(&mut dyn Model) -> Result<R, FmiError>,
+) -> Result<R, String> {
+    dispatch(model, function, body).map_err(named(function))
+}
+
+/// An instance of `entry`, initialized with the plan's inputs, in StepComplete.
+pub fn initialized(entry: &BlockEntry, plan: &Plan) -> Result<Box<dyn Model>, String> {
+    let mut model = (entry.instantiate)(plan.resources_dir())?;
+    let m = model.as_mut();
+    call(m, FmiFunction::SetupExperiment, |m| m.setup_experiment(plan.start, None))?;
+    call(m, FmiFunction::EnterInitializationMode, |m| m.enter_initialization_mode())?;
+    call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
+    call(m, FmiFunction::ExitInitializationMode, |m| m.exit_initialization_mode())?;
+    Ok(model)
+}
+
+/// The three calls of one communication step from `t`, as the C harness
+/// makes them, on the safe side of the boundary.
+#[inline]
+pub fn model_step(m: &mut dyn Model, plan: &Plan, t: f64, out: &mut [f64]) -> Result<(), String> {
+    call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
+    match call(m, FmiFunction::DoStep, |m| m.do_step(t, plan.step, &mut NoLog))? {
+        StepOutcome::Ok => {}
+        StepOutcome::Discard => return Err(format!("fmi2DoStep: discard at t = {t}")),
+    }
+    call(m, FmiFunction::GetReal, |m| m.get_real(&plan.output_vrs, out))
+}
+
+/// The "runtime, no C ABI" column: one run of `steps` steps on a fresh
+/// instance; returns the ns of the step loop.
+pub fn model_run(entry: &BlockEntry, plan: &Plan, steps: u64) -> Result<f64, String> {
+    let mut model = initialized(entry, plan)?;
+    let m = model.as_mut();
+    let mut out = vec![0.0; plan.output_vrs.len()];
+    let started = Instant::now();
+    for k in 0..steps {
+        model_step(m, plan, plan.start + k as f64 * plan.step, &mut out)?;
+    }
+    let ns = started.elapsed().as_nanos() as f64;
+    check_finite(plan, &out)?;
+    call(m, FmiFunction::Terminate, |m| m.terminate())?;
+    Ok(ns)
+}
+
+/// Every output of the last step is finite (the figure is of a sane run).
+pub fn check_finite(plan: &Plan, out: &[f64]) -> Result<(), String> {
+    match plan.output_vrs.iter().zip(out).find(|(_, y)| !y.is_finite()) {
+        Some((vr, y)) => Err(format!("output vr {vr} is {y} after the run")),
+        None => Ok(()),
+    }
+}
+
+/// One JSON line of figures (or of an error), as the report reads them.
+pub fn json_line(
+    identifier: &str,
+    column: &str,
+    result: &Result<Measurement, String>,
+    sub_steps: Option<u64>,
+) -> String {
+    let escape = |s: &str| s.replace('\\', "\\\\").replace('"', "\\\"").replace('\n', " ");
+    let sub = sub_steps.map_or("null".to_string(), |n| n.to_string());
+    match result {
+        Ok(m) => {
+            let ns: Vec<String> = m.ns_per_step.iter().map(|x| format!("{x:.3}")).collect();
+            format!(
+                "{{\"identifier\": \"{}\", \"column\": \"{column}\", \"ns_per_step\": [{}], \"steps_per_rep\": {}, \
+                 \"runs_per_rep\": {}, \"sub_steps\": {sub}, \"error\": null}}",
+                escape(identifier),
+                ns.join(", "),
+                m.steps_per_rep,
+                m.runs_per_rep
+            )
+        }
+        Err(e) => format!(
+            "{{\"identifier\": \"{}\", \"column\": \"{column}\", \"sub_steps\": {sub}, \"error\": \"{}\"}}",
+            escape(identifier),
+            escape(e)
+        ),
+    }
+}

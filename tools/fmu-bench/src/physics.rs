@@ -1,0 +1,118 @@
+//! The "physics only" column: a block's own work per communication step,
+//! called on the concrete block struct with no FMI layer at all.
+//!
+//! Per step, [`physics_run`] does what `Instance::do_step` does after its
+//! checks — `discrete_update`, the runtime's RK4 (`integrator::Rk4`, the
+//! same sub-steps and clamps), `derivatives` and `outputs` at the end time —
+//! with the inputs written straight into the struct's fields and the
+//! outputs read straight out of them (through the declaration's field
+//! accessors). There are no value-reference lookups, no type, range or
+//! finiteness checks, no state guard, no time-continuity check and no
+//! dynamic dispatch.
+//!
+//! This needs the concrete type, which a `BlockEntry` does not carry: each
+//! block is one line of [`PHYSICS`]. A block without a line still gets
+//! every other column; the report says "no physics entry".
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use fmu_runtime::integrator::Rk4;
+use fmu_runtime::variables::Field;
+use fmu_runtime::{Block, NoLog, Resources, describe};
+
+use crate::plan::Plan;
+
+/// One block of the physics column.
+#[derive(Clone, Copy)]
+pub struct PhysicsEntry {
+    pub identifier: &'static str,
+    /// One run of `steps` steps on a fresh block; the ns of its step loop.
+    pub run: fn(&Plan, u64) -> Result<f64, String>,
+    /// The block's own `max_internal_step()` with its default parameters.
+    pub max_internal_step: fn() -> Option<f64>,
+}
+
+pub const fn physics<B: Block>() -> PhysicsEntry {
+    PhysicsEntry { identifier: B::IDENTIFIER, run: physics_run::<B>, max_internal_step: default_max_step::<B> }
+}
+
+fn default_max_step<B: Block>() -> Option<f64> {
+    B::from_start_values().max_internal_step()
+}
+
+/// Every block with a physics line. One line per block; a block of a
+/// library that is not here is benchmarked in the other columns only.
+pub const PHYSICS: &[PhysicsEntry] = &[
+    physics::<engines::engine_speed_out::EngineSpeedOut>(),
+    physics::<engines::engine_speed_in::EngineSpeedIn>(),
+    physics::<bench_floor::BenchPassThrough>(),
+];
+
+pub fn find(identifier: &str) -> Option<PhysicsEntry> {
+    PHYSICS.iter().copied().find(|p| p.identifier == identifier)
+}
+
+type Getter<B> = fn(&B) -> &f64;
+type Setter<B> = fn(&mut B) -> &mut f64;
+
+fn real_field<B: Block>(vr: u32) -> Result<(Getter<B>, Setter<B>), String> {
+    match B::VARIABLES.get(vr as usize).map(|v| &v.field) {
+        Some(Field::Real(get, set)) => Ok((*get, *set)),
+        _ => Err(format!("{}: value reference {vr} is not a Real", B::IDENTIFIER)),
+    }
+}
+
+/// A block initialized as `Instance::exit_initialization_mode` does it, with
+/// the plan's inputs written in; and its tables.
+pub fn initialized<B: Block>(plan: &Plan, dir: &Path) -> Result<(B, B::Tables), String> {
+    let mut block = B::from_start_values();
+    for (&vr, &x) in plan.input_vrs.iter().zip(&plan.input_values) {
+        *real_field::<B>(vr)?.1(&mut block) = x;
+    }
+    let tables = block.load_tables(&Resources { dir }).map_err(|e| e.to_string())?;
+    block.validate(&tables).map_err(|e| e.to_string())?;
+    block.initialize(&tables);
+    block.derivatives(plan.start, &tables);
+    block.outputs(plan.start, &tables);
+    Ok((block, tables))
+}
+
+/// The physics-only column for block `B`: one run of `steps` steps.
+pub fn physics_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
+    let resources = plan.resources_dir();
+    let (mut block, tables) = initialized::<B>(plan, &resources)?;
+    let setters: Vec<(Setter<B>, f64)> = plan
+        .input_vrs
+        .iter()
+        .zip(&plan.input_values)
+        .map(|(&vr, &x)| real_field::<B>(vr).map(|f| (f.1, x)))
+        .collect::<Result<_, _>>()?;
+    let getters: Vec<Getter<B>> =
+        plan.output_vrs.iter().map(|&vr| real_field::<B>(vr).map(|f| f.0)).collect::<Result<_, _>>()?;
+    let info = describe::<B>()?;
+    let mut rk4 = Rk4::new(info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect());
+    let mut out = vec![0.0; getters.len()];
+    let h = plan.step;
+    let mut log = NoLog;
+    let started = Instant::now();
+    for k in 0..steps {
+        let t = plan.start + k as f64 * h;
+        for &(set, x) in &setters {
+            *set(&mut block) = black_box(x);
+        }
+        block.discrete_update(t, &tables, &mut log).map_err(|e| e.to_string())?;
+        let max_step = block.max_internal_step().unwrap_or(h);
+        rk4.integrate(&mut block, &tables, t, h, max_step);
+        block.derivatives(t + h, &tables);
+        block.outputs(t + h, &tables);
+        for (slot, get) in out.iter_mut().zip(&getters) {
+            *slot = *get(&block);
+        }
+        black_box(&mut out);
+    }
+    let ns = started.elapsed().as_nanos() as f64;
+    crate::check_finite(plan, &out)?;
+    Ok(ns)
+}
