@@ -282,3 +282,57 @@ pub fn json_line(
         ),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sub_steps_follow_the_declared_max_step() {
+        let engine = fmu_runtime::describe::<engines::engine_speed_out::EngineSpeedOut>().unwrap();
+        // integrator.maxStep = 5 ms: two sub-steps in 10 ms, three in 12 ms
+        // (two whole and a partial one), one in 1 ms (maxStep is cut to h).
+        assert_eq!(sub_steps(&engine, 0.01), 2);
+        assert_eq!(sub_steps(&engine, 0.012), 3);
+        assert_eq!(sub_steps(&engine, 0.001), 1);
+        let floor = fmu_runtime::describe::<bench_floor::BenchPassThrough>().unwrap();
+        assert_eq!(sub_steps(&floor, 0.01), 0, "no states, no integration");
+    }
+
+    #[test]
+    fn every_library_block_and_the_floor_are_found() {
+        for id in ["EngineSpeedOut", "EngineSpeedIn", "BenchPassThrough"] {
+            assert!(find_block(id).is_some(), "{id}");
+            assert!(physics::find(id).is_some(), "{id}");
+        }
+        assert!(find_block(C_FIXTURE_IDENTIFIER).is_none());
+    }
+
+    #[test]
+    fn a_job_runs_the_steps_in_runs_of_the_default_experiment() {
+        let plan = Plan::parse_line("A\t/a.so\t/a\t{g}\t0.0\t1.0\t0.1\t-\t-\t3").unwrap();
+        let mut runs = Vec::new();
+        let mut job = Job::new(&plan, "test", None, Box::new(|n| {
+            runs.push(n);
+            Ok(n as f64 * 1e6) // 1 ms per step
+        }));
+        job.prepare(25.0);
+        job.repeat();
+        let m = job.result().unwrap();
+        drop(job);
+        // Probe: one run of the whole experiment (10 steps); then 25 steps
+        // per repetition, in runs of 10, 10 and 5.
+        assert_eq!(runs, [10, 10, 10, 5]);
+        assert_eq!((m.steps_per_rep, m.runs_per_rep), (25, 3));
+        assert_eq!(m.ns_per_step, [1e6]);
+    }
+
+    #[test]
+    fn json_lines_carry_figures_or_the_error() {
+        let m = Measurement { ns_per_step: vec![1.5, 2.25], steps_per_rep: 10, runs_per_rep: 1 };
+        let line = json_line("X", "physics", &Ok(m), Some(2));
+        assert!(line.contains("\"ns_per_step\": [1.500, 2.250]") && line.contains("\"sub_steps\": 2"), "{line}");
+        let line = json_line("X", "physics", &Err("a \"quoted\" reason".into()), None);
+        assert!(line.contains("\"error\": \"a \\\"quoted\\\" reason\""), "{line}");
+    }
+}

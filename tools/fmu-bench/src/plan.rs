@@ -123,3 +123,44 @@ impl Plan {
         Ok(plan)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inputs_are_driven_at_the_midpoint_of_their_range_or_at_one() {
+        let spec = |min: f64, max: f64| VarSpec { min, max, ..VarSpec::DEFAULT };
+        assert_eq!(input_value(&spec(0.0, 1.0)), 0.5);
+        assert_eq!(input_value(&spec(250.0, 350.0)), 300.0);
+        assert_eq!(input_value(&spec(0.0, f64::INFINITY)), 1.0);
+        assert_eq!(input_value(&spec(f64::NEG_INFINITY, f64::INFINITY)), 1.0);
+    }
+
+    #[test]
+    fn a_plan_line_reads_back_to_the_same_plan() {
+        let info = fmu_runtime::describe::<engines::engine_speed_out::EngineSpeedOut>().unwrap();
+        let plan = Plan::from_info(&info, Path::new("/x/E.so"), Path::new("/x/E"));
+        // throttle (0..1) and shaft.torque (no range) are the Real inputs.
+        assert_eq!(plan.input_values, [0.5, 1.0]);
+        assert_eq!(plan.output_vrs.len(), 6);
+        let line = plan.to_line();
+        assert_eq!(line.split('\t').count(), 10);
+        assert_eq!(Plan::parse_line(&line).unwrap(), plan);
+        assert_eq!(plan.steps_per_run(), 2000);
+        assert_eq!(plan.resources_dir(), Path::new("/x/E/resources"));
+    }
+
+    #[test]
+    fn empty_lists_and_bad_lines() {
+        let mut plan = Plan::parse_line("A\t/a.so\t/a\t{g}\t0.0\t1.0\t0.1\t-\t-\t3").unwrap();
+        assert!(plan.input_vrs.is_empty() && plan.input_values.is_empty());
+        assert_eq!(plan.output_vrs, [3]);
+        assert_eq!(plan.steps_per_run(), 10);
+        plan.output_vrs.clear();
+        assert_eq!(Plan::parse_line(&plan.to_line()).unwrap(), plan);
+        assert!(Plan::parse_line("A\t/a.so").is_err());
+        assert!(Plan::parse_line("A\t/a.so\t/a\t{g}\t0.0\t1.0\t0.1\t1,2\t0.5\t3").is_err());
+        assert!(Plan::parse_line("A\t/a.so\t/a\t{g}\t0.0\t0.0\t0.1\t-\t-\t3").is_err());
+    }
+}
