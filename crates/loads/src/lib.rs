@@ -19,6 +19,9 @@ use mechanical::*;
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
+    entry::<roller_bearing::RollerBearing>(),
+    entry::<magnetic_bearing::MagneticBearing>(),
+    entry::<windage::Windage>(),
     entry::<flywheel::Flywheel>(),
     entry::<flywheel_reset::FlywheelReset>(),
     entry::<flywheel_mag_bearing::FlywheelMagBearing>(),

@@ -9,8 +9,11 @@ pub mod flywheel;
 pub mod flywheel_mag_bearing;
 pub mod flywheel_mag_bearing_reset;
 pub mod flywheel_reset;
+pub mod magnetic_bearing;
 pub mod magnetic_losses;
+pub mod roller_bearing;
 pub mod rotor;
+pub mod windage;
 
 /// Largest `h * |lambda|` accepted for an internal RK4 step, lambda the
 /// fastest eigenvalue of the linearized dynamics: the classical RK4's

@@ -1,0 +1,148 @@
+//! Active Magnetic Bearing (IMPACT Toolbox v3.00, seed section 7): shaft
+//! speed and bearing force in; drag torque, rotating loss and electric loss
+//! out. The loss model is [`super::magnetic_losses`], shared with the
+//! flywheels on magnetic bearings.
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resource, Resources};
+
+use super::magnetic_losses::{self as mb, BearingLosses, BearingParameters};
+
+const EQ_POWERS: Equation = Equation {
+    text: "shaft.torque = T_bearing; power.loss = P_rot = shaft.torque * shaft.speed; power.electric = P_el",
+    source: "P = T w (definition); seed section 7 (electric and rotating losses)",
+};
+
+block_variables! {
+    /// The losses of an active magnetic bearing at a speed and a force.
+    pub struct MagneticBearing {
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
+        /// Speed of the supported shaft
+        shaft_speed_rad_s: f64 = 0.0,
+        #[input(name = "force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
+        /// Force the bearing carries (its magnitude is used)
+        force_n: f64 = 1962.0,
+
+        #[parameter(name = "lossFile")]
+        /// Electric and rotating losses over force (JSON; relative names are in the FMU's resources/)
+        loss_file: String = mb::DEFAULT_LOSS_FILE,
+        #[parameter(name = "baseSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Speed at which the rotating losses of the loss file were given
+        base_speed_rad_s: f64 = mb::BASE_SPEED_RAD_S,
+        #[parameter(name = "eddyFraction", unit = "1", min = 0.0, max = 1.0)]
+        /// Share of the rotating loss at base speed that is eddy-current loss (the rest is hysteresis)
+        eddy_fraction: f64 = mb::EDDY_FRACTION,
+
+        #[output(name = "shaft.torque", unit = "N.m")]
+        #[depends(shaft_speed_rad_s, force_n)]
+        /// Drag torque on the shaft, opposing its rotation (0 at rest)
+        shaft_torque_n_m: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s, force_n)]
+        /// Rotating loss taken from the shaft (eddy plus hysteresis)
+        power_loss_w: f64 = 0.0,
+        #[output(name = "power.electric", unit = "W", display_unit = "kW")]
+        #[depends(force_n)]
+        /// Electric loss of the coils and amplifiers, drawn from the bearing's electric supply
+        power_electric_w: f64 = 0.0,
+        #[output(name = "power.eddy", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s, force_n)]
+        /// Eddy-current part of the rotating loss (~ speed squared)
+        power_eddy_w: f64 = 0.0,
+        #[output(name = "power.hysteresis", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s, force_n)]
+        /// Hysteresis part of the rotating loss (~ speed)
+        power_hysteresis_w: f64 = 0.0,
+    }
+}
+
+impl MagneticBearing {
+    fn bearing(&self) -> BearingParameters {
+        BearingParameters { base_speed_rad_s: self.base_speed_rad_s, eddy_fraction: self.eddy_fraction }
+    }
+}
+
+impl Block for MagneticBearing {
+    const IDENTIFIER: &'static str = "MagneticBearing";
+    const DESCRIPTION: &'static str =
+        "Active magnetic bearing: electric and rotating losses over force at a base speed, eddy ~ w^2, hysteresis ~ w";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Active Magnetic Bearing",
+        purpose: "An approximate model of an active magnetic bearing with a defined relation between air-gap flux \
+            and force. The electric losses and the rotating losses are interpolated linearly over the bearing \
+            force at the base speed; the rotating losses, eddy currents and hysteresis in the rotor core, are \
+            scaled with the speed (eddy with speed squared, hysteresis with speed) and returned as a drag torque \
+            on the shaft. The shaft's speed comes in, the drag torque goes back (normal causality).",
+        equations: &[mb::EQ_INTERPOLATION, mb::EQ_SEPARATION, mb::EQ_TORQUE, EQ_POWERS],
+        default_data: mb::DEFAULT_DATA,
+        limitations: "Quasi-static: no rotor dynamics, no control loop, no gyroscopic loads; the force is an \
+            input. The tables are clamped at their ends. The hysteresis torque is constant in magnitude at any \
+            non-zero speed and 0 at rest (no static friction).",
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const RESOURCES: &'static [Resource] = &[mb::LOSS_RESOURCE];
+
+    type Tables = BearingLosses;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<BearingLosses, BlockError> {
+        BearingLosses::load(resources, &self.loss_file)
+    }
+
+    fn validate(&self, _: &BearingLosses) -> Result<(), BlockError> {
+        mb::check_parameters("baseSpeed", self.bearing())
+    }
+
+    fn outputs(&mut self, _time: f64, losses: &BearingLosses) {
+        let p = losses.at(self.bearing(), self.force_n, self.shaft_speed_rad_s);
+        self.shaft_torque_n_m = p.torque_n_m;
+        self.power_loss_w = p.rotating_w;
+        self.power_electric_w = p.electric_w;
+        self.power_eddy_w = p.eddy_w;
+        self.power_hysteresis_w = p.hysteresis_w;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Harness, assert_close};
+
+    type M = Harness<MagneticBearing>;
+
+    fn at(speed: f64, force: f64) -> (f64, f64, f64, f64, f64) {
+        let mut m = M::init(&[("shaft.speed", speed), ("force", force)]);
+        m.step(0.01);
+        (m.get("shaft.torque"), m.get("power.loss"), m.get("power.electric"), m.get("power.eddy"), m.get("power.hysteresis"))
+    }
+
+    #[test]
+    fn at_base_speed_the_losses_are_the_table_values() {
+        // Between the 2 kN (262 W, 100 W) and 3 kN (402 W, 175 W) points.
+        let (t, loss, el, eddy, hyst) = at(1000.0, 2500.0);
+        assert_close(loss, 332.0, 1e-14);
+        assert_close(el, 137.5, 1e-14);
+        assert_close(eddy, 0.6 * 332.0, 1e-14);
+        assert_close(hyst, 0.4 * 332.0, 1e-14);
+        assert_close(t * 1000.0, loss, 1e-14);
+    }
+
+    #[test]
+    fn eddy_scales_with_speed_squared_hysteresis_with_speed() {
+        let (_, _, el_a, eddy_a, hyst_a) = at(250.0, 4000.0);
+        let (t_b, loss_b, el_b, eddy_b, hyst_b) = at(750.0, 4000.0);
+        assert_close(eddy_b / eddy_a, 9.0, 1e-13);
+        assert_close(hyst_b / hyst_a, 3.0, 1e-13);
+        assert_eq!(el_a, el_b, "the electric loss does not depend on speed");
+        assert_close(t_b * 750.0, loss_b, 1e-13);
+        // 598 W at base speed: 0.6 * 598 * 0.75^2 + 0.4 * 598 * 0.75.
+        assert_close(loss_b, 0.6 * 598.0 * 0.5625 + 0.4 * 598.0 * 0.75, 1e-13);
+        // Reverse rotation: the torque changes sign, the losses do not.
+        let (t_r, loss_r, ..) = at(-750.0, 4000.0);
+        assert_eq!((t_r, loss_r), (-t_b, loss_b));
+    }
+
+    #[test]
+    fn a_zero_base_speed_is_refused() {
+        assert!(M::init_err(&[("baseSpeed", 0.0)]).contains("\"baseSpeed\" = 0 is invalid"));
+    }
+}
