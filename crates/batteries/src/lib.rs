@@ -6,8 +6,11 @@
 //! current limits).
 
 pub mod battery;
+pub mod battery_thermal_r;
 pub mod cell;
 pub mod circuit;
+pub mod pulse;
+pub mod pulse_battery;
 
 #[cfg(test)]
 mod testing;
@@ -17,4 +20,6 @@ use fmu_runtime::{BlockEntry, entry};
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<battery::Battery>(),
+    entry::<battery_thermal_r::BatteryThermalR>(),
+    entry::<pulse_battery::PulseBattery>(),
 ];

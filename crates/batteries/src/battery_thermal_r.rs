@@ -1,0 +1,303 @@
+//! Generic Battery with Temperature Dependent Resistance (IMPACT Toolbox
+//! v3.00, seed section 4): the generic battery's circuit (figure 10) with
+//! the resistance a table over cell temperature and SOC, R(T, SOC); the
+//! temperature is an input. Shared physics in [`crate::cell`] and
+//! [`crate::circuit`].
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
+
+use crate::battery::EQ_RINT;
+use crate::cell::{self, StringSize, ThermalData};
+use crate::circuit;
+
+block_variables! {
+    /// V0(SOC) behind R(T, SOC), scaled to a string.
+    pub struct BatteryThermalR {
+        #[input(name = "bus.current", unit = "A")]
+        /// Current drawn from the battery: positive discharging, negative charging
+        current_a: f64 = 0.0,
+        #[input(name = "temperature", unit = "K", display_unit = "degC",
+                min = cell::TEMPERATURE_MIN_K, max = cell::TEMPERATURE_MAX_K)]
+        /// Cell temperature (the resistance table is clamped outside its temperature axis)
+        temperature_k: f64 = cell::TEMPERATURE_K,
+
+        #[parameter(name = "cellsSeries", min = 1.0, max = cell::MAX_CELLS)]
+        /// Units (cells or modules) in series in each parallel path
+        cells_series: i32 = cell::CELLS_SERIES,
+        #[parameter(name = "cellsParallel", min = 1.0, max = cell::MAX_CELLS)]
+        /// Parallel paths of cellsSeries units each
+        cells_parallel: i32 = cell::CELLS_PARALLEL,
+        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
+        /// Charge capacity of one unit (the string holds cellsParallel times this)
+        capacity_c: f64 = cell::CAPACITY_C,
+        #[parameter(name = "socInitial", unit = "1", min = 0.0, max = 1.0)]
+        /// State of charge at the start
+        soc_initial: f64 = cell::SOC_INITIAL,
+        #[parameter(name = "cellFile")]
+        /// Unit data: tables ocv (V over SOC) and resistanceThermal (Ohm over temperature and SOC); JSON, relative names are in the FMU's resources/
+        cell_file: String = cell::DEFAULT_CELL_FILE,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        /// Largest internal RK4 step (coulomb counting at a held current is exact for any step)
+        max_step_s: f64 = 1.0,
+
+        #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
+        #[depends(current_a, temperature_k, soc)]
+        /// Terminal voltage of the string
+        voltage_v: f64 = 0.0,
+        #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        #[depends(soc)]
+        /// State of charge (a continuous state, held in [0, 1])
+        soc: f64 = cell::SOC_INITIAL,
+        #[output(name = "ocv", unit = "V", display_unit = "kV")]
+        #[depends(soc)]
+        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
+        ocv_v: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(current_a, temperature_k, soc)]
+        /// Power dissipated in the string resistance
+        power_loss_w: f64 = 0.0,
+        #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
+        #[depends(soc)]
+        /// Energy stored above empty: the integral of the string OCV over the charge held
+        energy_j: f64 = 0.0,
+        #[output(name = "empty")]
+        #[depends(soc)]
+        /// True at soc = 0: no more discharge
+        empty: bool = false,
+        #[output(name = "full")]
+        #[depends(soc)]
+        /// True at soc = 1: no more charge
+        full: bool = false,
+
+        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
+        /// Rate of change of the state of charge
+        der_soc: f64 = 0.0,
+        #[local(name = "resistance", unit = "Ohm", display_unit = "mOhm")]
+        /// String resistance R(temperature, soc) * cellsSeries / cellsParallel
+        resistance_ohm: f64 = 0.0,
+        #[local(name = "soc.emptyWarned")]
+        /// True once the empty warning has been sent (re-armed above soc 0.01)
+        empty_warned: bool = false,
+        #[local(name = "soc.fullWarned")]
+        /// True once the full warning has been sent (re-armed below soc 0.99)
+        full_warned: bool = false,
+    }
+}
+
+impl BatteryThermalR {
+    fn string(&self) -> StringSize {
+        StringSize::new(self.cells_series, self.cells_parallel, self.capacity_c)
+    }
+
+    /// Every algebraic variable and the derivative from the state and the
+    /// input; allocation-free. Equations in [`crate::cell`] and
+    /// [`crate::circuit`], with their sources.
+    fn evaluate(&mut self, data: &ThermalData) {
+        let s = self.string();
+        self.ocv_v = s.voltage(data.ocv.eval(self.soc));
+        self.resistance_ohm = s.resistance(data.resistance.eval(self.temperature_k, self.soc));
+        let p = circuit::rint(self.ocv_v, self.resistance_ohm, self.current_a);
+        self.voltage_v = p.voltage_v;
+        self.power_loss_w = p.loss_w;
+        self.energy_j = s.stored_energy(&data.ocv, self.soc);
+        self.empty = cell::is_empty(self.soc);
+        self.full = cell::is_full(self.soc);
+        self.der_soc = s.soc_derivative(self.soc, self.current_a);
+    }
+}
+
+const EQ_R: Equation = Equation {
+    text: "R_string = R(temperature, soc) * cellsSeries / cellsParallel, R from the table \"resistanceThermal\" \
+           of cellFile (x = temperature in K, y = soc; bilinear interpolation, clamped at the ends)",
+    source: "seed section 4 (Generic Battery with Temperature Dependent Resistance, circuit of figure 10); \
+             Kirchhoff's laws for the string",
+};
+
+impl Block for BatteryThermalR {
+    const IDENTIFIER: &'static str = "BatteryThermalR";
+    const DESCRIPTION: &'static str =
+        "Generic battery with temperature-dependent resistance: V0(SOC) behind R(T, SOC), scaled to a string";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Generic Battery with Temperature Dependent Resistance",
+        purpose: "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
+            behind a resistance R(T, SOC) that depends on the cell temperature T, an input (the circuit of \
+            the seed's figure 10), both from the data of one unit (a cell or a module) scaled to a string \
+            of cellsSeries units in series and cellsParallel such paths in parallel, every unit at the same SOC and voltage. The block holds the bus voltage: it takes \
+            the current the bus draws from it (bus.current, positive discharging) and answers with the \
+            terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
+            empty or full is said once as a warning and shown on the outputs empty and full.",
+        equations: &[cell::EQ_STRING, cell::EQ_OCV, EQ_R, EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS],
+        default_data: crate::__default_data!(),
+        limitations: concat!(
+            "The seed: most accurate for currents up to about 3C (three times the one-hour current, here \
+             3 x 50 A for the default string); it cannot show the low-impedance response to pulses that \
+             lithium-ion cells have: use a pulse battery when pulse data are at hand. ",
+            crate::__limitations!()
+        ),
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
+    const RESOURCES: &'static [Resource] = &[cell::CELL_RESOURCE];
+
+    type Tables = ThermalData;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<ThermalData, BlockError> {
+        ThermalData::load(resources, &self.cell_file)
+    }
+
+    fn validate(&self, _: &ThermalData) -> Result<(), BlockError> {
+        cell::validate_common(self.capacity_c)
+    }
+
+    fn initialize(&mut self, data: &ThermalData) {
+        self.soc = self.soc_initial;
+        self.empty_warned = false;
+        self.full_warned = false;
+        self.evaluate(data);
+    }
+
+    fn max_internal_step(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &ThermalData, log: &mut dyn Log) -> Result<(), BlockError> {
+        cell::warn_at_limits(Self::IDENTIFIER, time, self.soc, &mut self.empty_warned, &mut self.full_warned, log);
+        Ok(())
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &ThermalData) {
+        self.evaluate(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &ThermalData) {
+        self.evaluate(data);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::battery::Battery;
+    use crate::testing::{Bat, V, Warnings, shipped_with};
+    use fmu_runtime::Model;
+
+    type B = Bat<BatteryThermalR>;
+
+    fn data() -> ThermalData {
+        ThermalData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
+            .unwrap()
+    }
+
+    const NS: f64 = cell::CELLS_SERIES as f64;
+    const NP: f64 = cell::CELLS_PARALLEL as f64;
+
+    #[test]
+    fn the_declaration_is_valid() {
+        let info = fmu_runtime::describe::<BatteryThermalR>().unwrap();
+        let states: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        assert_eq!(states, ["soc"]);
+        let t = info.variable("temperature").unwrap();
+        assert_eq!((t.spec.min, t.spec.max), (233.15, 333.15));
+        let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
+        assert_eq!(first.unwrap().spec.name, "bus.current");
+    }
+
+    #[test]
+    fn the_resistance_follows_the_table_over_temperature_and_soc() {
+        let d = data();
+        for (t_k, soc) in [(233.15, 0.5), (263.15, 0.15), (298.15, 0.8), (320.0, 0.02), (333.15, 1.0)] {
+            let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k)]);
+            let rest = b.get("bus.voltage");
+            assert_eq!(rest, b.get("ocv"));
+            assert!((rest - NS * d.ocv.eval(soc)).abs() < 1e-12);
+            b.set("bus.current", 100.0);
+            let r = d.resistance.eval(t_k, soc) * NS / NP;
+            assert!((rest - b.get("bus.voltage") - 100.0 * r).abs() < 1e-9, "{t_k} K, soc {soc}");
+            assert!((b.get("power.loss") - 1e4 * r).abs() < 1e-8);
+        }
+        // The table by hand: -40 degC, soc 0.5 is 11.48 mOhm per cell.
+        let mut b = B::init_reals(&[("socInitial", 0.5), ("temperature", 233.15)]);
+        assert!((b.get("resistance") - 0.01148 * NS / NP).abs() < 1e-15);
+        // Outside the axis the table is clamped (no extrapolation).
+        b.set("temperature", 200.0);
+        assert!((b.get("resistance") - 0.01148 * NS / NP).abs() < 1e-15);
+    }
+
+    #[test]
+    fn at_25_degc_it_is_the_generic_battery() {
+        let mut a = B::init_reals(&[("socInitial", 0.63), ("bus.current", 140.0)]);
+        let mut g = Bat::<Battery>::init_reals(&[("socInitial", 0.63), ("bus.current", 140.0)]);
+        for _ in 0..30 {
+            a.run(10.0, 1.0);
+            g.run(10.0, 1.0);
+            assert_eq!(a.get("soc"), g.get("soc"));
+            assert!((a.get("bus.voltage") - g.get("bus.voltage")).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn cold_raises_the_loss_as_the_table_says() {
+        let loss = |t_k: f64| {
+            let mut b = B::init_reals(&[("socInitial", 0.5), ("temperature", t_k), ("bus.current", 150.0)]);
+            b.get("power.loss")
+        };
+        // 0 degC against 25 degC at soc 0.5: 2.793 / 1.40 (the file's Arrhenius factor, rounded).
+        assert!((loss(273.15) / loss(298.15) - 2.793 / 1.40).abs() < 1e-12);
+    }
+
+    #[test]
+    fn terminal_energy_plus_losses_equals_the_drop_of_stored_energy() {
+        // A discharge with a temperature that changes: the balance holds at every R.
+        let mut b = B::init_reals(&[("socInitial", 0.9), ("bus.current", 120.0)]);
+        let e0 = b.get("energy.stored");
+        let (mut terminal, mut losses) = (0.0, 0.0);
+        let h = 0.5;
+        for k in 0..2400 {
+            b.set("temperature", 253.15 + 0.025 * k as f64);
+            let (v0, l0) = (b.get("bus.voltage"), b.get("power.loss"));
+            b.run(h, h);
+            // The temperature is held over the step: the trapezoid at the held value.
+            let (v1, l1) = (b.get("bus.voltage"), b.get("power.loss"));
+            terminal += 0.5 * h * (v0 + v1) * 120.0;
+            losses += 0.5 * h * (l0 + l1);
+        }
+        let drop = e0 - b.get("energy.stored");
+        assert!((terminal + losses - drop).abs() < 1e-6 * drop, "{terminal} + {losses} vs {drop}");
+    }
+
+    #[test]
+    fn empty_holds_the_soc_at_zero_and_warns_once() {
+        let mut b = B::init_reals(&[("socInitial", 0.001), ("bus.current", 200.0)]);
+        let mut log = Warnings::default();
+        for _ in 0..5 {
+            b.step_logged(1.0, &mut log);
+        }
+        assert_eq!(b.get("soc"), 0.0);
+        assert!(b.get_bool("empty"));
+        assert_eq!(log.messages.len(), 1, "{:?}", log.messages);
+        assert!(log.messages[0].starts_with("BatteryThermalR: empty"));
+    }
+
+    #[test]
+    fn bad_parameters_and_files_are_refused_with_their_names() {
+        let e = B::init_err(&[("cellsSeries", V::I(-1))]);
+        assert!(e.contains("cellsSeries"), "{e}");
+        let e = B::init_err(&[("cellFile", V::S("missing.json"))]);
+        assert!(e.contains("missing.json") && e.contains("cannot be read"), "{e}");
+        let bad = shipped_with("thermal_soc_axis.json", "\"y\": [0.0, 0.05, 0.1, 0.2", "\"y\": [0.0, 0.05, 0.1, 0.1");
+        let e = B::init_err(&[("cellFile", V::S(bad.to_str().unwrap()))]);
+        assert!(e.contains("\"resistanceThermal.y\" is not strictly increasing"), "{e}");
+        let mut b = B::init(&[]);
+        let e = b.instance.set_real(&[B::vr("temperature")], &[f64::NAN]).unwrap_err().to_string();
+        assert!(e.contains("temperature") && e.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn runs_out_of_the_box_with_its_default_experiment() {
+        let mut b = B::init(&[]);
+        let d = BatteryThermalR::DEFAULT_EXPERIMENT;
+        b.run(d.stop_time - d.start_time, d.step_size);
+        assert_eq!(b.get("soc"), cell::SOC_INITIAL);
+    }
+}

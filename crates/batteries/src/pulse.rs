@@ -1,0 +1,193 @@
+//! What the three pulse batteries (seed figures 11 and 12) share: the
+//! string's elements looked up at the present temperature and SOC, the
+//! whole operating point from the two states, and the parameter checks.
+//! Equations in [`crate::cell`] and [`crate::circuit`].
+
+use fmu_runtime::{BlockError, Equation};
+
+use crate::cell::{self, PulseData, StringSize};
+use crate::circuit::{RcBranch, RcPoint};
+
+/// Default unit capacitance: 20 kF, a time constant C Rt of about 12.6 s at
+/// mid charge and 25 degC with the shipped cell (Rt = 0.63 mOhm there).
+pub const CAPACITANCE_F: f64 = 20.0e3;
+/// Default unit charge resistor (figure 12): 0.25 mOhm.
+pub const CHARGE_RESISTANCE_OHM: f64 = 0.25e-3;
+/// Default largest internal step: 0.1 s, under 1/40 of the fastest time
+/// constant of the shipped data (C Rt_min = 20 kF x 0.2189 mOhm = 4.4 s).
+pub const MAX_STEP_S: f64 = 0.1;
+
+/// The parameters that size the string and its capacitor branch.
+#[derive(Clone, Copy, Debug)]
+pub struct PulseString {
+    pub size: StringSize,
+    /// Unit capacitance (F).
+    pub capacitance_f: f64,
+    /// Unit charge resistor (Ohm); 0 for figure 11.
+    pub charge_resistance_ohm: f64,
+}
+
+/// The operating point of a pulse battery.
+#[derive(Clone, Copy, Debug)]
+pub struct PulsePoint {
+    /// String OCV (V).
+    pub ocv_v: f64,
+    /// String capacitor voltage vC = q / C_string (V).
+    pub vc_v: f64,
+    /// String elements.
+    pub branch: RcBranch,
+    pub circuit: RcPoint,
+    /// Energy stored above empty, chemical plus capacitor (J).
+    pub energy_j: f64,
+    pub der_soc: f64,
+}
+
+impl PulseString {
+    /// The string's OCV and elements at `soc` and `temperature_k`: Re and Rt
+    /// from the tables at the unit's V0(soc) (the seed: "Re, Rt lookup tables
+    /// as a function of temperature and V0 resulting from SOC calculations"),
+    /// scaled to the string (Kirchhoff, [`StringSize`]).
+    #[inline]
+    pub fn at(&self, data: &PulseData, temperature_k: f64, soc: f64) -> (f64, RcBranch) {
+        let v0 = data.ocv.eval(soc);
+        let r = &data.resistance;
+        let s = &self.size;
+        let branch = RcBranch {
+            re_ohm: s.resistance(r.re.eval(temperature_k, v0)),
+            rt_ohm: s.resistance(r.rt.eval(temperature_k, v0)),
+            rc_ohm: s.resistance(self.charge_resistance_ohm),
+            c_f: s.capacitance(self.capacitance_f),
+        };
+        (s.voltage(v0), branch)
+    }
+
+    /// String capacitance C Np / Ns (F).
+    #[inline]
+    pub fn capacitance_f(&self) -> f64 {
+        self.size.capacitance(self.capacitance_f)
+    }
+
+    /// Everything at the states `soc` and `rc_charge_c` (the capacitor's
+    /// charge, q = C_string vC) and the inputs; allocation-free.
+    #[inline]
+    pub fn evaluate(&self, data: &PulseData, temperature_k: f64, soc: f64, rc_charge_c: f64, current_a: f64) -> PulsePoint {
+        let (ocv_v, branch) = self.at(data, temperature_k, soc);
+        let c_f = branch.c_f;
+        // Definition of capacitance: vC = q / C.
+        let vc_v = rc_charge_c / c_f;
+        let circuit = branch.evaluate(ocv_v, current_a, vc_v);
+        // Chemical energy (cell::StringSize::stored_energy) plus the
+        // capacitor's C vC^2 / 2 (definition).
+        let energy_j = self.size.stored_energy(&data.ocv, soc) + 0.5 * c_f * vc_v * vc_v;
+        let der_soc = self.size.soc_derivative(soc, current_a);
+        PulsePoint { ocv_v, vc_v, branch, circuit, energy_j, der_soc }
+    }
+
+    /// The checks a min/max cannot say: capacitance > 0, and an internal step
+    /// inside the RK4 stability interval for the fastest time constant
+    /// anywhere in the table, C (Rt_min + Rc) (scale-free: C Np / Ns times
+    /// (Rt + Rc) Ns / Np).
+    pub fn validate(&self, data: &PulseData, max_step_s: f64) -> Result<(), BlockError> {
+        cell::validate_common(self.size.capacity_c)?;
+        if self.capacitance_f <= 0.0 {
+            return Err(BlockError::InvalidParameter {
+                name: "capacitance",
+                value: self.capacitance_f,
+                reason: "must be > 0 (the RC branch needs a capacitor)",
+            });
+        }
+        let tau_min_s = self.capacitance_f * (data.min_rt() + self.charge_resistance_ohm);
+        if max_step_s > cell::RK4_STABILITY_LIMIT * tau_min_s {
+            return Err(BlockError::InvalidParameter {
+                name: "integrator.maxStep",
+                value: max_step_s,
+                reason: "too large for the fastest RC time constant C (Rt_min + Rc) of this cell data \
+                         (RK4 needs maxStep <= 2 tau); lower it",
+            });
+        }
+        Ok(())
+    }
+}
+
+pub const EQ_ELEMENTS: Equation = Equation {
+    text: "V0 = V0(soc) of one unit; Re_string = Re(temperature, V0) * cellsSeries / cellsParallel, \
+           Rt_string = Rt(temperature, V0) * cellsSeries / cellsParallel (tables \"re\" and \"rt\" of cellFile, \
+           x = temperature in K, y = V0 in V); C_string = capacitance * cellsParallel / cellsSeries",
+    source: "seed section 4 (Pulse Battery: C constant, Re and Rt tables over temperature and V0); \
+             Kirchhoff's laws for the string",
+};
+pub const EQ_FIGURE_11: Equation = Equation {
+    text: "rc.voltage = vC = rc.charge / C_string; d(rc.charge)/dt = iC = bus.current - vC / Rt; \
+           bus.voltage = ocv - Re * bus.current - vC; \
+           power.loss = Re * bus.current^2 + vC^2 / Rt; tau = C * Rt",
+    source: "seed figure 11 (V0, Re in series, C parallel to Rt); Kirchhoff's current and voltage laws; \
+             Joule's law; Plett 2015, vol. I, ch. 2 (one RC pair: R0 = Re, R1 = Rt, C1 = C)",
+};
+pub const EQ_FIGURE_12: Equation = Equation {
+    text: "vC = rc.charge / C_string; vp = Rt (Rc * bus.current + vC) / (Rt + Rc); \
+           d(rc.charge)/dt = iC = (Rt * bus.current - vC) / (Rt + Rc); bus.voltage = ocv - Re * bus.current - vp; \
+           power.loss = Re * bus.current^2 + vp^2 / Rt + Rc * iC^2; tau = C (Rt + Rc); \
+           a current step sees Re + Rt Rc / (Rt + Rc) before the capacitor moves \
+           (Rc = chargeResistance * cellsSeries / cellsParallel)",
+    source: "seed figure 12 (a resistor in series with the capacitor); Kirchhoff's current law at the \
+             parallel node and the voltage law around the loop; Joule's law",
+};
+pub const EQ_PULSE_ENERGY: Equation = Equation {
+    text: "energy.stored = cellsSeries * cellsParallel * capacity * integral_0^soc V0(s) ds + C_string vC^2 / 2; \
+           over any interval: integral(bus.voltage * bus.current) + integral(power.loss) = drop of energy.stored",
+    source: "definition (dE = V0 dQ; capacitor energy C v^2 / 2); conservation of energy in the circuit",
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn data() -> PulseData {
+        PulseData::load_path(&Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE)).unwrap()
+    }
+
+    fn string(rc: f64) -> PulseString {
+        PulseString {
+            size: StringSize::new(cell::CELLS_SERIES, cell::CELLS_PARALLEL, cell::CAPACITY_C),
+            capacitance_f: CAPACITANCE_F,
+            charge_resistance_ohm: rc,
+        }
+    }
+
+    #[test]
+    fn the_elements_come_from_the_tables_at_v0_and_scale_to_the_string() {
+        let d = data();
+        let (ocv, b) = string(CHARGE_RESISTANCE_OHM).at(&d, 298.15, 0.5);
+        assert!((ocv - 168.0 * 3.715).abs() < 1e-9);
+        assert!((b.re_ohm - 0.00077 * 84.0).abs() < 1e-15);
+        assert!((b.rt_ohm - 0.00063 * 84.0).abs() < 1e-15);
+        assert!((b.rc_ohm - 0.25e-3 * 84.0).abs() < 1e-15);
+        assert!((b.c_f - 20e3 / 84.0).abs() < 1e-12);
+        // The time constant is the unit's: 20 kF x (0.63 + 0.25) mOhm.
+        assert!((b.time_constant_s() - 20e3 * 0.88e-3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_stored_energy_adds_the_capacitor() {
+        let d = data();
+        let s = string(0.0);
+        let p = s.evaluate(&d, 298.15, 0.5, 100.0, 0.0);
+        let c = s.capacitance_f();
+        assert!((p.vc_v - 100.0 / c).abs() < 1e-12);
+        let chemical = s.size.stored_energy(&d.ocv, 0.5);
+        assert!((p.energy_j - chemical - 0.5 * 100.0 * 100.0 / c).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_step_and_the_capacitance_are_checked() {
+        let d = data();
+        string(0.0).validate(&d, MAX_STEP_S).unwrap();
+        let e = string(0.0).validate(&d, 9.0).unwrap_err().to_string();
+        assert!(e.contains("integrator.maxStep") && e.contains("RC time constant"), "{e}");
+        // 2 tau_min = 2 x 20 kF x 0.2189 mOhm = 8.756 s.
+        string(0.0).validate(&d, 8.75).unwrap();
+        let s = PulseString { capacitance_f: 0.0, ..string(0.0) };
+        assert!(s.validate(&d, 0.1).unwrap_err().to_string().contains("\"capacitance\" = 0"));
+    }
+}
