@@ -19,6 +19,8 @@ use mechanical::*;
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
+    entry::<speed_reducer::SpeedReducer>(),
+    entry::<torque_converter::TorqueConverter>(),
     entry::<roller_bearing::RollerBearing>(),
     entry::<magnetic_bearing::MagneticBearing>(),
     entry::<windage::Windage>(),

@@ -13,6 +13,8 @@ pub mod magnetic_bearing;
 pub mod magnetic_losses;
 pub mod roller_bearing;
 pub mod rotor;
+pub mod speed_reducer;
+pub mod torque_converter;
 pub mod windage;
 
 /// Largest `h * |lambda|` accepted for an internal RK4 step, lambda the
