@@ -21,6 +21,7 @@ use mechanical::*;
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<speed_reducer::SpeedReducer>(),
     entry::<torque_converter::TorqueConverter>(),
+    entry::<automatic_transmission::AutomaticTransmission>(),
     entry::<roller_bearing::RollerBearing>(),
     entry::<magnetic_bearing::MagneticBearing>(),
     entry::<windage::Windage>(),
