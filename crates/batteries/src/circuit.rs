@@ -101,9 +101,35 @@ impl RcBranch {
     /// C (Rt + Rc) dvC/dt = Rt i - vC, vC(t) = Rt i + (vC0 - Rt i) exp(-t / tau).
     #[inline]
     pub fn capacitor_voltage_after(&self, vc_v: f64, current_a: f64, duration_s: f64) -> f64 {
-        let steady_v = self.rt_ohm * current_a;
-        steady_v + (vc_v - steady_v) * (-duration_s / self.time_constant_s()).exp()
+        capacitor_voltage_over(self, self, vc_v, current_a, duration_s)
     }
+}
+
+/// The capacitor voltage after `duration_s` at the held current `current_a`
+/// while Rt moves linearly in time from its value in `start` to that in `end`
+/// (as it does while V0 moves linearly with the SOC inside a table segment;
+/// C and Rc are constants). With S(t) = Rt(t) + Rc = S0 + sigma t, the branch
+/// is C S dvC/dt = (S - Rc) i - vC, a linear ODE whose exact solution
+/// (variation of constants, the integrating factor exp(A(t)) with
+/// A(t) = integral of dt / (C S) = ln(S(t) / S0) / (C sigma), and the
+/// substitution u = S(s) in the forcing integral) is
+///   vC(h) = E vC0 + i [ (S(h) - S0 E) / (1 + C sigma) - Rc (1 - E) ],
+///   E = exp(-A(h)) = (S0 / S(h))^(1 / (C sigma)).
+/// With sigma = 0 it is the constant-element solution
+/// vC(h) = E vC0 + Rt i (1 - E), E = exp(-h / (C (Rt + Rc))).
+#[inline]
+pub fn capacitor_voltage_over(start: &RcBranch, end: &RcBranch, vc_v: f64, current_a: f64, duration_s: f64) -> f64 {
+    let (h, c) = (duration_s, start.c_f);
+    let s0 = start.rt_ohm + start.rc_ohm;
+    let s1 = end.rt_ohm + end.rc_ohm;
+    // A(h) = h ln(S1 / S0) / (C (S1 - S0)) = h / (C S0) * ln(1 + d) / d, d = S1 / S0 - 1,
+    // written so that it stays exact as d -> 0 (where ln(1 + d) / d -> 1 - d / 2).
+    let d = (s1 - s0) / s0;
+    let log_ratio = if d.abs() < 1e-12 { 1.0 - 0.5 * d } else { d.ln_1p() / d };
+    let e = (-h / (c * s0) * log_ratio).exp();
+    // C sigma = C (S1 - S0) / h.
+    let c_sigma = c * (s1 - s0) / h;
+    e * vc_v + current_a * ((s1 - s0 * e) / (1.0 + c_sigma) - start.rc_ohm * (1.0 - e))
 }
 
 /// The window the pulse battery with current limits keeps to (string values).
@@ -187,9 +213,10 @@ fn largest_within(margin: impl Fn(f64) -> f64, cap: f64) -> f64 {
 /// (the temperature held); `soc`, `vc_v` are the present states; `charge_c`
 /// is the string's charge capacity. For a current i held over the horizon h:
 /// - the SOC at the end is soc - i h / Q (coulomb counting, exact);
-/// - the capacitor voltage at the end is vC(h) = Rt i + (vC0 - Rt i) exp(-h / tau),
-///   with Rt and tau taken at the mid-horizon SOC (the elements move with
-///   V0 as the SOC does; the midpoint makes the drift second-order small);
+/// - the capacitor voltage at the end is the exact solution of the RC
+///   branch with Rt moving linearly from its value now to its value at the
+///   end SOC ([`capacitor_voltage_over`]; with the elements held it is
+///   vC(h) = Rt i + (vC0 - Rt i) exp(-h / tau));
 /// - the terminal voltage at the end is the circuit at the end SOC with vC(h).
 ///
 /// Over the horizon the terminal voltage is the sum of a V0 that moves
@@ -207,9 +234,8 @@ pub fn current_limits(at_soc: impl Fn(f64) -> (f64, RcBranch), soc: f64, vc_v: f
     let r_inst = now.instantaneous_resistance_ohm();
     let end_voltage = |current_a: f64| {
         let soc_end = (soc - current_a * h / charge_c).clamp(0.0, 1.0);
-        let (_, mid) = at_soc(0.5 * (soc + soc_end));
-        let vc_end = mid.capacitor_voltage_after(vc_v, current_a, h);
         let (ocv_end, end) = at_soc(soc_end);
+        let vc_end = capacitor_voltage_over(&now, &end, vc_v, current_a, h);
         end.evaluate(ocv_end, current_a, vc_end).voltage_v
     };
     // Discharge: current x >= 0, margin v - v_min falling with x.
@@ -274,6 +300,36 @@ mod tests {
         assert!((p.voltage_v - (600.0 - 0.09 * 100.0)).abs() < 1e-12);
         assert!((B.capacitor_voltage_after(0.0, 100.0, 1e6) - 4.0).abs() < 1e-12);
         assert!((B.capacitor_voltage_after(0.0, 100.0, 25.0) - 4.0 * (1.0 - (-1.0f64).exp())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_drifting_branch_solution_matches_a_fine_integration() {
+        // Rt rising linearly by 5 % over the step; the ODE integrated with
+        // 20000 RK4 steps as the reference.
+        let (start, end) = (B, RcBranch { rt_ohm: 0.042, ..B });
+        let (vc0, i, h) = (1.0, 300.0, 2.0);
+        let f = |t: f64, v: f64| {
+            let rt = start.rt_ohm + (end.rt_ohm - start.rt_ohm) * t / h;
+            (rt * i - v) / (B.c_f * (rt + B.rc_ohm))
+        };
+        let n = 20_000;
+        let dt = h / n as f64;
+        let mut v = vc0;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let k1 = f(t, v);
+            let k2 = f(t + dt / 2.0, v + dt / 2.0 * k1);
+            let k3 = f(t + dt / 2.0, v + dt / 2.0 * k2);
+            let k4 = f(t + dt, v + dt * k3);
+            v += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        let predicted = capacitor_voltage_over(&start, &end, vc0, i, h);
+        // Exact for a linear Rt(t): only the reference's own error is left.
+        assert!((predicted - v).abs() < 1e-13, "{predicted} vs {v}");
+        // Held elements: the plain exponential.
+        let held = capacitor_voltage_over(&B, &B, vc0, i, h);
+        assert!((held - B.capacitor_voltage_after(vc0, i, h)).abs() < 1e-15);
+        assert!((held - (12.0 + (1.0 - 12.0) * (-h / 25.0f64).exp())).abs() < 1e-12);
     }
 
     #[test]

@@ -11,6 +11,8 @@ pub mod cell;
 pub mod circuit;
 pub mod pulse;
 pub mod pulse_battery;
+pub mod pulse_battery_charge_r;
+pub mod pulse_battery_limits;
 
 #[cfg(test)]
 mod testing;
@@ -22,4 +24,6 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<battery::Battery>(),
     entry::<battery_thermal_r::BatteryThermalR>(),
     entry::<pulse_battery::PulseBattery>(),
+    entry::<pulse_battery_charge_r::PulseBatteryChargeR>(),
+    entry::<pulse_battery_limits::PulseBatteryLimits>(),
 ];

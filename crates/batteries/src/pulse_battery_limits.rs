@@ -1,0 +1,436 @@
+//! Pulse Battery with Current Limits (IMPACT Toolbox v3.00, seed section 4,
+//! figure 12): the pulse battery with charge resistor, plus the present
+//! largest discharge and charge currents that keep the terminal voltage
+//! and the SOC within their limits over the coming communication step.
+//! Shared physics in [`crate::cell`], [`crate::circuit`] (the limits) and
+//! [`crate::pulse`].
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
+
+use crate::cell::{self, PulseData, StringSize};
+use crate::circuit::{self, Window};
+use crate::pulse::{self, PulseString};
+
+block_variables! {
+    /// Figure 12 scaled to a string, with its present current limits.
+    pub struct PulseBatteryLimits {
+        #[input(name = "bus.current", unit = "A")]
+        /// Current drawn from the battery: positive discharging, negative charging
+        current_a: f64 = 0.0,
+        #[input(name = "temperature", unit = "K", display_unit = "degC",
+                min = cell::TEMPERATURE_MIN_K, max = cell::TEMPERATURE_MAX_K)]
+        /// Cell temperature (the resistance tables are clamped outside their temperature axis)
+        temperature_k: f64 = cell::TEMPERATURE_K,
+
+        #[parameter(name = "cellsSeries", min = 1.0, max = cell::MAX_CELLS)]
+        /// Units (cells or modules) in series in each parallel path
+        cells_series: i32 = cell::CELLS_SERIES,
+        #[parameter(name = "cellsParallel", min = 1.0, max = cell::MAX_CELLS)]
+        /// Parallel paths of cellsSeries units each
+        cells_parallel: i32 = cell::CELLS_PARALLEL,
+        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
+        /// Charge capacity of one unit (the string holds cellsParallel times this)
+        capacity_c: f64 = cell::CAPACITY_C,
+        #[parameter(name = "socInitial", unit = "1", min = 0.0, max = 1.0)]
+        /// State of charge at the start (the capacitor starts uncharged, at rest)
+        soc_initial: f64 = cell::SOC_INITIAL,
+        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
+        /// Capacitance C of one unit, parallel to Rt
+        capacitance_f: f64 = pulse::CAPACITANCE_F,
+        #[parameter(name = "chargeResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
+        /// Resistance Rc of one unit in series with its capacitor
+        charge_resistance_ohm: f64 = pulse::CHARGE_RESISTANCE_OHM,
+        #[parameter(name = "cellVoltageMin", unit = "V", min = 0.0)]
+        /// Lowest terminal voltage of one unit (the string's is cellsSeries times this)
+        cell_voltage_min_v: f64 = 3.0,
+        #[parameter(name = "cellVoltageMax", unit = "V", min = 0.0)]
+        /// Highest terminal voltage of one unit
+        cell_voltage_max_v: f64 = 4.2,
+        #[parameter(name = "socMin", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        /// Lowest SOC the discharge limit allows
+        soc_min: f64 = 0.0,
+        #[parameter(name = "socMax", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        /// Highest SOC the charge limit allows
+        soc_max: f64 = 1.0,
+        #[parameter(name = "limits.horizon", unit = "s", min = 1e-9)]
+        /// Time the limits hold for: set it to the master's communication step size
+        horizon_s: f64 = 0.1,
+        #[parameter(name = "cellFile")]
+        /// Unit data: tables ocv (V over SOC), re and rt (Ohm over temperature and V0); JSON, relative names are in the FMU's resources/
+        cell_file: String = cell::DEFAULT_CELL_FILE,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        /// Largest internal RK4 step (checked against the fastest RC time constant of the data)
+        max_step_s: f64 = pulse::MAX_STEP_S,
+
+        #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
+        #[depends(current_a, temperature_k, soc, rc_charge_c)]
+        /// Terminal voltage of the string
+        voltage_v: f64 = 0.0,
+        #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        #[depends(soc)]
+        /// State of charge (a continuous state, held in [0, 1])
+        soc: f64 = cell::SOC_INITIAL,
+        #[output(name = "ocv", unit = "V", display_unit = "kV")]
+        #[depends(soc)]
+        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
+        ocv_v: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(current_a, temperature_k, soc, rc_charge_c)]
+        /// Power dissipated in Re, Rt and Rc
+        power_loss_w: f64 = 0.0,
+        #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
+        #[depends(soc, rc_charge_c)]
+        /// Energy stored above empty: the integral of the string OCV over the charge held, plus the capacitor's energy
+        energy_j: f64 = 0.0,
+        #[output(name = "rc.voltage", unit = "V")]
+        #[depends(rc_charge_c)]
+        /// Voltage of the string's capacitor, positive after discharging
+        vc_v: f64 = 0.0,
+        #[output(name = "current.maxDischarge", unit = "A", min = 0.0)]
+        #[depends(temperature_k, soc, rc_charge_c)]
+        /// Largest discharge current that keeps bus.voltage >= cellsSeries * cellVoltageMin and soc >= socMin over limits.horizon
+        max_discharge_a: f64 = 0.0,
+        #[output(name = "current.maxCharge", unit = "A", min = 0.0)]
+        #[depends(temperature_k, soc, rc_charge_c)]
+        /// Largest charge current that keeps bus.voltage <= cellsSeries * cellVoltageMax and soc <= socMax over limits.horizon
+        max_charge_a: f64 = 0.0,
+        #[output(name = "empty")]
+        #[depends(soc)]
+        /// True at soc = 0: no more discharge
+        empty: bool = false,
+        #[output(name = "full")]
+        #[depends(soc)]
+        /// True at soc = 1: no more charge
+        full: bool = false,
+
+        #[local(name = "rc.charge", unit = "C")]
+        /// Charge on the string's capacitor, C_string * rc.voltage (a continuous state)
+        rc_charge_c: f64 = 0.0,
+        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
+        /// Rate of change of the state of charge
+        der_soc: f64 = 0.0,
+        #[local(name = "der(rc.charge)", unit = "A", derivative_of = "rc.charge")]
+        /// Capacitor current
+        der_rc_charge_a: f64 = 0.0,
+        #[local(name = "resistance.series", unit = "Ohm", display_unit = "mOhm")]
+        /// String series resistance Re
+        re_ohm: f64 = 0.0,
+        #[local(name = "resistance.parallel", unit = "Ohm", display_unit = "mOhm")]
+        /// String resistance Rt parallel to the capacitor
+        rt_ohm: f64 = 0.0,
+        #[local(name = "rc.timeConstant", unit = "s")]
+        /// Time constant C (Rt + Rc) of the RC branch at the present temperature and SOC
+        time_constant_s: f64 = 0.0,
+        #[local(name = "soc.emptyWarned")]
+        /// True once the empty warning has been sent (re-armed above soc 0.01)
+        empty_warned: bool = false,
+        #[local(name = "soc.fullWarned")]
+        /// True once the full warning has been sent (re-armed below soc 0.99)
+        full_warned: bool = false,
+    }
+}
+
+impl PulseBatteryLimits {
+    fn string(&self) -> PulseString {
+        PulseString {
+            size: StringSize::new(self.cells_series, self.cells_parallel, self.capacity_c),
+            capacitance_f: self.capacitance_f,
+            charge_resistance_ohm: self.charge_resistance_ohm,
+        }
+    }
+
+    /// Every algebraic variable and both derivatives from the states and
+    /// the inputs; allocation-free.
+    fn evaluate(&mut self, data: &PulseData) {
+        let p = self.string().evaluate(data, self.temperature_k, self.soc, self.rc_charge_c, self.current_a);
+        self.ocv_v = p.ocv_v;
+        self.vc_v = p.vc_v;
+        self.voltage_v = p.circuit.voltage_v;
+        self.power_loss_w = p.circuit.loss_w;
+        self.energy_j = p.energy_j;
+        self.re_ohm = p.branch.re_ohm;
+        self.rt_ohm = p.branch.rt_ohm;
+        self.time_constant_s = p.branch.time_constant_s();
+        self.empty = cell::is_empty(self.soc);
+        self.full = cell::is_full(self.soc);
+        self.der_soc = p.der_soc;
+        self.der_rc_charge_a = p.circuit.capacitor_current_a;
+    }
+
+    /// The present current limits ([`circuit::current_limits`], with the
+    /// equations and their sources); allocation-free.
+    fn limits(&mut self, data: &PulseData) {
+        let string = self.string();
+        let window = Window {
+            v_min: string.size.voltage(self.cell_voltage_min_v),
+            v_max: string.size.voltage(self.cell_voltage_max_v),
+            soc_min: self.soc_min,
+            soc_max: self.soc_max,
+            horizon_s: self.horizon_s,
+        };
+        let t_k = self.temperature_k;
+        let l = circuit::current_limits(
+            |soc| string.at(data, t_k, soc),
+            self.soc,
+            self.vc_v,
+            string.size.charge_c(),
+            &window,
+        );
+        self.max_discharge_a = l.max_discharge_a;
+        self.max_charge_a = l.max_charge_a;
+    }
+}
+
+const EQ_CURRENT_LIMITS: Equation = Equation {
+    text: "for a current i held over h = limits.horizon: soc(h) = soc - i h / (cellsParallel capacity); \
+           S = Rt + Rc moving linearly from S0 (now) to S1 (at soc(h)), sigma = (S1 - S0) / h: \
+           vC(h) = E vC + i ((S1 - S0 E) / (1 + C sigma) - Rc (1 - E)), E = (S0 / S1)^(1 / (C sigma)) \
+           (= exp(-h / (C S0)) for sigma = 0); v(h) = the circuit at soc(h) with vC(h); \
+           v(0+) = ocv - Rt vC / (Rt + Rc) - (Re + Rt Rc / (Rt + Rc)) i. \
+           current.maxDischarge = the largest i >= 0 with v(0+) >= vMin, v(h) >= vMin, soc(h) >= socMin; \
+           current.maxCharge = the largest -i >= 0 with v(0+) <= vMax, v(h) <= vMax, soc(h) <= socMax \
+           (vMin = cellsSeries cellVoltageMin, vMax = cellsSeries cellVoltageMax); v(h) = vMin (vMax) solved \
+           by the Illinois method; both 0 at empty and full",
+    source: "seed section 4 (present-state terminal current limits from SOC); circuit of figure 12 with the \
+             exact solution of its linear ODE C S dvC/dt = (S - Rc) i - vC (variation of constants); coulomb \
+             counting (Plett 2015, vol. I, ch. 2); the extreme of v over the step lies at an end (v is a \
+             linear V0 term plus a monotone exponential); Dowell and Jarratt, BIT 11 (1971) 168-174 \
+             (Illinois method)",
+};
+
+impl Block for PulseBatteryLimits {
+    const IDENTIFIER: &'static str = "PulseBatteryLimits";
+    const DESCRIPTION: &'static str =
+        "Pulse battery with charge resistor and its present maximum discharge and charge currents";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Pulse Battery with Current Limits",
+        purpose: "The pulse battery with charge resistor (the seed's figure 12: V0(SOC), a series \
+            resistance Re, and a capacitor C in series with a resistor Rc, both parallel to a resistance Rt) \
+            that also says how much current it can give or take right now: current.maxDischarge and \
+            current.maxCharge are the largest currents which, held over the coming communication step \
+            (limits.horizon), keep the terminal voltage within cellsSeries x [cellVoltageMin, \
+            cellVoltageMax] and the SOC within [socMin, socMax]. Applied exactly, such a current takes the \
+            terminal voltage (or the SOC) exactly to its limit at the end of the step. The limits depend on \
+            the states and the temperature only, not on bus.current, so a controller can read them before \
+            it sets the current. Re and Rt are tables over the cell temperature (an input) and the V0 that \
+            the SOC gives; C and Rc are constants. The block holds the bus voltage: bus.current in \
+            (positive discharging), bus.voltage out. At empty (full) the discharge (charge) limit is 0, \
+            and reaching either is said once as a warning.",
+        equations: &[cell::EQ_STRING, cell::EQ_OCV, pulse::EQ_ELEMENTS, pulse::EQ_FIGURE_12, EQ_CURRENT_LIMITS,
+            cell::EQ_SOC, pulse::EQ_PULSE_ENERGY, cell::EQ_LIMITS],
+        default_data: crate::__default_data!(),
+        limitations: concat!(
+            "One RC pair: one time constant of relaxation. The elements follow the temperature and V0 at \
+             once; the capacitor starts uncharged (at rest). The limits assume the temperature stays as it \
+             is over limits.horizon and hold exactly for a step of that length: a master with another step \
+             size should set limits.horizon to it. They are the circuit's limits only: no thermal or \
+             hardware current rating is included (with the default data and horizon the discharge limit is \
+             about 1500 A, 30C of the 50 A.h string, at mid charge and 25 degC). ",
+            crate::__limitations!()
+        ),
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 120.0, step_size: 0.1 };
+    const RESOURCES: &'static [Resource] = &[cell::CELL_RESOURCE];
+
+    type Tables = PulseData;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<PulseData, BlockError> {
+        PulseData::load(resources, &self.cell_file)
+    }
+
+    fn validate(&self, data: &PulseData) -> Result<(), BlockError> {
+        self.string().validate(data, self.max_step_s)?;
+        if self.cell_voltage_min_v >= self.cell_voltage_max_v {
+            return Err(BlockError::InvalidParameter {
+                name: "cellVoltageMin",
+                value: self.cell_voltage_min_v,
+                reason: "must be below cellVoltageMax",
+            });
+        }
+        if self.soc_min >= self.soc_max {
+            return Err(BlockError::InvalidParameter {
+                name: "socMin",
+                value: self.soc_min,
+                reason: "must be below socMax",
+            });
+        }
+        Ok(())
+    }
+
+    fn initialize(&mut self, data: &PulseData) {
+        self.soc = self.soc_initial;
+        self.rc_charge_c = 0.0;
+        self.empty_warned = false;
+        self.full_warned = false;
+        self.evaluate(data);
+    }
+
+    fn max_internal_step(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &PulseData, log: &mut dyn Log) -> Result<(), BlockError> {
+        cell::warn_at_limits(Self::IDENTIFIER, time, self.soc, &mut self.empty_warned, &mut self.full_warned, log);
+        Ok(())
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate(data);
+        self.limits(data);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pulse_battery_charge_r::PulseBatteryChargeR;
+    use crate::testing::{Bat, V, Warnings};
+    use fmu_runtime::Model;
+
+    type B = Bat<PulseBatteryLimits>;
+
+    const NS: f64 = cell::CELLS_SERIES as f64;
+
+    /// Applies the present limit (discharge if `discharge`, else charge)
+    /// over one step of `h` = limits.horizon; returns (v(0+), v(h), soc(h)).
+    fn apply(b: &mut B, discharge: bool, h: f64) -> (f64, f64, f64) {
+        let i = if discharge { b.get("current.maxDischarge") } else { -b.get("current.maxCharge") };
+        b.set("bus.current", i);
+        let start = b.get("bus.voltage");
+        b.run(h, h);
+        (start, b.get("bus.voltage"), b.get("soc"))
+    }
+
+    #[test]
+    fn the_declaration_is_valid_and_the_limits_do_not_depend_on_the_current() {
+        let info = fmu_runtime::describe::<PulseBatteryLimits>().unwrap();
+        let current = info.variable("bus.current").unwrap().value_reference;
+        for name in ["current.maxDischarge", "current.maxCharge"] {
+            assert!(!info.variable(name).unwrap().depends_on.contains(&current), "{name}");
+        }
+    }
+
+    #[test]
+    fn the_discharge_limit_lands_the_voltage_exactly_on_its_minimum() {
+        // Cold and low: the voltage limit binds long before the SOC limit.
+        for (soc, t_k, h) in [(0.2, 253.15, 0.1), (0.12, 298.15, 0.1), (0.5, 233.15, 1.0), (0.07, 313.15, 0.02)] {
+            let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k), ("limits.horizon", h)]);
+            // A pulse first, so that the capacitor is charged and the SOC has moved.
+            b.set("bus.current", 150.0);
+            b.run(3.0, h);
+            b.set("bus.current", 0.0);
+            let limit = b.get("current.maxDischarge");
+            assert!(limit > 100.0, "{limit}");
+            let (start, end, _) = apply(&mut b, true, h);
+            assert!((end - NS * 3.0).abs() < 1e-9, "soc {soc}, {t_k} K: v(h) = {end}");
+            assert!(start >= NS * 3.0, "{start}");
+        }
+    }
+
+    #[test]
+    fn the_charge_limit_lands_the_voltage_exactly_on_its_maximum() {
+        for (soc, t_k, h) in [(0.9, 273.15, 0.1), (0.97, 298.15, 0.5), (0.6, 243.15, 0.1)] {
+            let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k), ("limits.horizon", h)]);
+            b.set("bus.current", -80.0);
+            b.run(2.0, h);
+            let (start, end, _) = apply(&mut b, false, h);
+            assert!((end - NS * 4.2).abs() < 1e-9, "soc {soc}, {t_k} K: v(h) = {end}");
+            assert!(start <= NS * 4.2, "{start}");
+        }
+    }
+
+    #[test]
+    fn the_soc_limits_land_the_soc_exactly_on_them() {
+        let h = 0.1;
+        let mut b = B::init_reals(&[("socInitial", 0.50001), ("socMin", 0.5), ("socMax", 0.50002)]);
+        let (_, end, soc) = apply(&mut b, true, h);
+        assert!((soc - 0.5).abs() < 1e-15, "{soc}");
+        assert!(end > NS * 3.0);
+        // There: no more discharge, and charge up to socMax.
+        assert_eq!(b.get("current.maxDischarge"), 0.0);
+        let (_, _, soc) = apply(&mut b, false, h);
+        assert!((soc - 0.50002).abs() < 1e-15, "{soc}");
+        assert_eq!(b.get("current.maxCharge"), 0.0);
+    }
+
+    #[test]
+    fn after_a_heavy_pulse_the_start_of_the_step_binds() {
+        // A heavy discharge charges the capacitor; the limit then holds the
+        // voltage right after the current step at the minimum, and the
+        // relaxing capacitor lifts it over the step.
+        let h = 1.0;
+        let mut b = B::init_reals(&[("socInitial", 0.3), ("limits.horizon", h)]);
+        b.set("bus.current", 1500.0);
+        b.run(30.0, 0.1);
+        b.set("bus.current", 0.0);
+        b.run(0.1, 0.1);
+        let (start, end, _) = apply(&mut b, true, h);
+        assert!((start - NS * 3.0).abs() < 1e-9, "v(0+) = {start}");
+        assert!(end > NS * 3.0 + 0.01, "v(h) = {end}");
+    }
+
+    #[test]
+    fn at_empty_and_full_the_limits_are_zero() {
+        let mut b = B::init_reals(&[("socInitial", 0.0)]);
+        assert_eq!(b.get("current.maxDischarge"), 0.0);
+        assert!(b.get("current.maxCharge") > 0.0);
+        let mut b = B::init_reals(&[("socInitial", 1.0)]);
+        assert_eq!(b.get("current.maxCharge"), 0.0);
+        assert!(b.get("current.maxDischarge") > 0.0);
+        // Run empty under a held current: the limit falls to 0 and stays there.
+        let mut b = B::init_reals(&[("socInitial", 0.001), ("bus.current", 300.0)]);
+        let mut log = Warnings::default();
+        for _ in 0..20 {
+            b.step_logged(0.1, &mut log);
+            assert!(b.get("current.maxDischarge") >= 0.0 && b.get("current.maxCharge") >= 0.0);
+        }
+        assert_eq!(b.get("soc"), 0.0);
+        assert_eq!(b.get("current.maxDischarge"), 0.0);
+        assert_eq!(log.messages.len(), 1, "{:?}", log.messages);
+        assert!(log.messages[0].starts_with("PulseBatteryLimits: empty"));
+    }
+
+    #[test]
+    fn the_circuit_is_the_charge_resistor_variant() {
+        let values = [("socInitial", 0.4), ("temperature", 283.15)];
+        let mut a = B::init_reals(&values);
+        let mut c = Bat::<PulseBatteryChargeR>::init_reals(&values);
+        for (i, n) in [(300.0, 40), (-120.0, 30)] {
+            a.set("bus.current", i);
+            c.set("bus.current", i);
+            for _ in 0..n {
+                a.run(0.1, 0.1);
+                c.run(0.1, 0.1);
+                for name in ["bus.voltage", "soc", "rc.voltage", "power.loss", "energy.stored"] {
+                    assert_eq!(a.get(name), c.get(name), "{name}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_windows_are_refused_with_their_names() {
+        let e = B::init_err(&[("cellVoltageMin", V::R(4.3))]);
+        assert!(e.contains("\"cellVoltageMin\" = 4.3 is invalid: must be below cellVoltageMax"), "{e}");
+        let e = B::init_err(&[("socMin", V::R(0.6)), ("socMax", V::R(0.4))]);
+        assert!(e.contains("\"socMin\" = 0.6"), "{e}");
+        let mut i = B::fresh();
+        let e = i.set_real(&[B::vr("limits.horizon")], &[0.0]).unwrap_err().to_string();
+        assert!(e.contains("limits.horizon"), "{e}");
+    }
+
+    #[test]
+    fn runs_out_of_the_box_with_its_default_experiment() {
+        let mut b = B::init(&[]);
+        let d = PulseBatteryLimits::DEFAULT_EXPERIMENT;
+        b.run(d.stop_time - d.start_time, d.step_size);
+        assert_eq!(b.get("bus.voltage"), b.get("ocv"));
+        assert!(b.get("current.maxDischarge") > 0.0 && b.get("current.maxCharge") > 0.0);
+    }
+}
