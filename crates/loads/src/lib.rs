@@ -25,6 +25,7 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<roller_bearing::RollerBearing>(),
     entry::<magnetic_bearing::MagneticBearing>(),
     entry::<windage::Windage>(),
+    entry::<active_suspension::ActiveSuspension>(),
     entry::<flywheel::Flywheel>(),
     entry::<flywheel_reset::FlywheelReset>(),
     entry::<flywheel_mag_bearing::FlywheelMagBearing>(),

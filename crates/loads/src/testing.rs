@@ -14,7 +14,6 @@ pub const RESOURCES_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/resources"
 pub enum Value<'a> {
     Real(f64),
     Integer(i32),
-    Boolean(bool),
     String(&'a str),
 }
 
@@ -45,7 +44,6 @@ impl<B: Block> Harness<B> {
             match value {
                 Value::Real(x) => i.set_real(&vr, &[x]),
                 Value::Integer(x) => i.set_integer(&vr, &[x]),
-                Value::Boolean(x) => i.set_boolean(&vr, &[x as i32]),
                 Value::String(x) => i.set_string(&vr, &[x]),
             }
             .unwrap_or_else(|e| panic!("setting {name}: {e}"));

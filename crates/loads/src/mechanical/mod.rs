@@ -4,6 +4,7 @@
 //! flywheels). One file per block; the physics several blocks share is
 //! written once in [`coupling`], [`rotor`] and [`magnetic_losses`].
 
+pub mod active_suspension;
 pub mod automatic_transmission;
 pub mod coupling;
 pub mod flywheel;
