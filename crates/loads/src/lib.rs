@@ -15,10 +15,14 @@ mod testing;
 
 use fmu_runtime::{BlockEntry, entry};
 
-use mechanical::*;
+use mechanical::{
+    active_suspension, automatic_transmission, flywheel, flywheel_mag_bearing, flywheel_mag_bearing_reset,
+    flywheel_reset, magnetic_bearing, roller_bearing, speed_reducer, torque_converter, windage,
+};
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
+    // Mechanical couplings and loads (seed section 7).
     entry::<speed_reducer::SpeedReducer>(),
     entry::<torque_converter::TorqueConverter>(),
     entry::<automatic_transmission::AutomaticTransmission>(),
