@@ -32,7 +32,7 @@ block_variables! {
         #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
         /// Charge capacity of one unit (the string holds cellsParallel times this)
         capacity_c: f64 = cell::CAPACITY_C,
-        #[parameter(name = "socInitial", unit = "1", min = 0.0, max = 1.0)]
+        #[parameter(name = "socInitial", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         /// State of charge at the start (the capacitor starts uncharged, at rest)
         soc_initial: f64 = cell::SOC_INITIAL,
         #[parameter(name = "capacitance", unit = "F", min = 0.0)]
