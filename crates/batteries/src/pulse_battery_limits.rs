@@ -194,9 +194,9 @@ const EQ_CURRENT_LIMITS: Equation = Equation {
            by the Illinois method; both 0 at empty and full",
     source: "seed section 4 (present-state terminal current limits from SOC); circuit of figure 12 with the \
              exact solution of its linear ODE C S dvC/dt = (S - Rc) i - vC (variation of constants); coulomb \
-             counting (Plett 2015, vol. I, ch. 2); the extreme of v over the step lies at an end (v is a \
-             linear V0 term plus a monotone exponential); Dowell and Jarratt, BIT 11 (1971) 168-174 \
-             (Illinois method)",
+             counting (Plett 2015, vol. I, ch. 2); the extreme of v over the step lies at an end (inside a \
+             table segment v is a linear V0 term plus a monotone exponential); Dowell and Jarratt, BIT 11 \
+             (1971) 168-174 (Illinois method)",
 };
 
 impl Block for PulseBatteryLimits {
