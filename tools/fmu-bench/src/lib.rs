@@ -306,6 +306,10 @@ mod tests {
             assert!(physics::find(id).is_some(), "{id}");
         }
         assert!(find_block(C_FIXTURE_IDENTIFIER).is_none());
+        // Every physics line names a block of a library (or the floor).
+        for p in physics::PHYSICS {
+            assert!(find_block(p.identifier).is_some(), "{}", p.identifier);
+        }
     }
 
     #[test]

@@ -47,6 +47,22 @@ fn default_max_step<B: Block>() -> Option<f64> {
 pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<engines::engine_speed_out::EngineSpeedOut>(),
     physics::<engines::engine_speed_in::EngineSpeedIn>(),
+    physics::<batteries::battery::Battery>(),
+    physics::<batteries::battery_thermal_r::BatteryThermalR>(),
+    physics::<batteries::pulse_battery::PulseBattery>(),
+    physics::<batteries::pulse_battery_charge_r::PulseBatteryChargeR>(),
+    physics::<batteries::pulse_battery_limits::PulseBatteryLimits>(),
+    physics::<loads::mechanical::speed_reducer::SpeedReducer>(),
+    physics::<loads::mechanical::torque_converter::TorqueConverter>(),
+    physics::<loads::mechanical::automatic_transmission::AutomaticTransmission>(),
+    physics::<loads::mechanical::roller_bearing::RollerBearing>(),
+    physics::<loads::mechanical::magnetic_bearing::MagneticBearing>(),
+    physics::<loads::mechanical::windage::Windage>(),
+    physics::<loads::mechanical::active_suspension::ActiveSuspension>(),
+    physics::<loads::mechanical::flywheel::Flywheel>(),
+    physics::<loads::mechanical::flywheel_reset::FlywheelReset>(),
+    physics::<loads::mechanical::flywheel_mag_bearing::FlywheelMagBearing>(),
+    physics::<loads::mechanical::flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
