@@ -1,0 +1,85 @@
+/* The FMI 2.0 C ABI as far as the fuzz driver needs it: the types of the
+ * standard's fmi2TypesPlatform.h ("default" platform) and the signatures of
+ * fmi2FunctionTypes.h, written out from FMI 2.0.x section 2.1 (types) and
+ * sections 2.1.x / 4.2.x (functions). Declared here rather than taken from
+ * a header so the driver builds with nothing but gcc and libc. */
+#ifndef FMUFUZZ_FMI2ABI_H
+#define FMUFUZZ_FMI2ABI_H
+
+#include <stddef.h>
+
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef void *fmi2FMUstate;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef char fmi2Char;
+typedef const fmi2Char *fmi2String;
+typedef char fmi2Byte;
+
+/* section 2.1.3 */
+enum { fmi2OK = 0, fmi2Warning = 1, fmi2Discard = 2, fmi2Error = 3, fmi2Fatal = 4, fmi2Pending = 5 };
+typedef int fmi2Status;
+/* section 2.1.5 */
+enum { fmi2ModelExchange = 0, fmi2CoSimulation = 1 };
+typedef int fmi2Type;
+/* section 4.2.3 */
+enum { fmi2DoStepStatus = 0, fmi2PendingStatus = 1, fmi2LastSuccessfulTime = 2, fmi2Terminated = 3 };
+typedef int fmi2StatusKind;
+
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String instanceName, fmi2Status,
+                                   fmi2String category, fmi2String message, ...);
+typedef void *(*fmi2CallbackAllocateMemory)(size_t, size_t);
+typedef void (*fmi2CallbackFreeMemory)(void *);
+typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment, fmi2Status);
+
+typedef struct {
+    fmi2CallbackLogger logger;
+    fmi2CallbackAllocateMemory allocateMemory;
+    fmi2CallbackFreeMemory freeMemory;
+    fmi2StepFinished stepFinished;
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+typedef const char *(*fmi2GetTypesPlatformTYPE)(void);
+typedef const char *(*fmi2GetVersionTYPE)(void);
+typedef fmi2Status (*fmi2SetDebugLoggingTYPE)(fmi2Component, fmi2Boolean, size_t, const fmi2String[]);
+typedef fmi2Component (*fmi2InstantiateTYPE)(fmi2String, fmi2Type, fmi2String, fmi2String,
+                                             const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
+typedef void (*fmi2FreeInstanceTYPE)(fmi2Component);
+typedef fmi2Status (*fmi2SetupExperimentTYPE)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
+                                              fmi2Real);
+typedef fmi2Status (*fmi2VoidTYPE)(fmi2Component); /* Enter/ExitInitializationMode, Terminate, Reset, CancelStep */
+typedef fmi2Status (*fmi2GetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
+typedef fmi2Status (*fmi2GetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Boolean[]);
+typedef fmi2Status (*fmi2GetStringTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2String[]);
+typedef fmi2Status (*fmi2SetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
+typedef fmi2Status (*fmi2SetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                         const fmi2Integer[]);
+typedef fmi2Status (*fmi2SetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                         const fmi2Boolean[]);
+typedef fmi2Status (*fmi2SetStringTYPE)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2String[]);
+typedef fmi2Status (*fmi2GetFMUstateTYPE)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*fmi2SetFMUstateTYPE)(fmi2Component, fmi2FMUstate);
+typedef fmi2Status (*fmi2FreeFMUstateTYPE)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*fmi2SerializedFMUstateSizeTYPE)(fmi2Component, fmi2FMUstate, size_t *);
+typedef fmi2Status (*fmi2SerializeFMUstateTYPE)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
+typedef fmi2Status (*fmi2DeSerializeFMUstateTYPE)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
+typedef fmi2Status (*fmi2GetDirectionalDerivativeTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                                       const fmi2ValueReference[], size_t, const fmi2Real[],
+                                                       fmi2Real[]);
+typedef fmi2Status (*fmi2SetRealInputDerivativesTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                                      const fmi2Integer[], const fmi2Real[]);
+typedef fmi2Status (*fmi2GetRealOutputDerivativesTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                                       const fmi2Integer[], fmi2Real[]);
+typedef fmi2Status (*fmi2DoStepTYPE)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+typedef fmi2Status (*fmi2GetStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2Status *);
+typedef fmi2Status (*fmi2GetRealStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2Real *);
+typedef fmi2Status (*fmi2GetIntegerStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2Integer *);
+typedef fmi2Status (*fmi2GetBooleanStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2Boolean *);
+typedef fmi2Status (*fmi2GetStringStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2String *);
+
+#endif
