@@ -72,9 +72,10 @@ def load(path: pathlib.Path) -> dict:
             m["error"] = r["error"]
             continue
         m["samples"] += r["ns_per_step"]
-        for k in ("steps_per_rep", "runs_per_rep", "sub_steps", "log_messages"):
+        for k in ("steps_per_rep", "runs_per_rep", "sub_steps"):
             if r.get(k) is not None:
                 m[k] = r[k]
+        m["log_messages"] = m.get("log_messages", 0) + r.get("log_messages", 0)
         m["allocations"] += r.get("allocations", 0)
         m["counted_steps"] += r.get("counted_steps", 0)
     return merged
@@ -112,6 +113,16 @@ def ratio_of_minima(a, b) -> str:
     disturbed by other load on the machine."""
     x, y = minimum(a), minimum(b)
     return f"{x / y:.2f}x" if x is not None and y else "-"
+
+
+def alloc_cell(m) -> str:
+    """Allocations in the counted steps, and any logger message the FMU sent."""
+    if not m or m["error"]:
+        return "-"
+    text = f"{m['allocations']} in {m['counted_steps']:,}"
+    if m.get("log_messages"):
+        text += f"; {m['log_messages']} logger messages"
+    return text
 
 
 def verdict(ok: bool | None) -> str:
@@ -240,7 +251,7 @@ def main() -> int:
         c, rm, ph = get(i, "c_abi"), get(i, "rust_model"), get(i, "physics")
         sub = next((m.get("sub_steps") for m in (rm, ph) if m and m.get("sub_steps") is not None), "-")
         r2, _ = ratio_cell(median(c), median(rm))
-        allocs = f"{c['allocations']} in {c['counted_steps']:,}" if c and not c["error"] else "-"
+        allocs = alloc_cell(c)
         w(f"| {i} | {sub} | {cell(c)} | {cell(rm)} | {cell(ph)} | {r} {verdict(ok)} | {ratio_of_minima(c, ph)} | "
           f"{r2} | {allocs} | "
           f"{cell(get(i, 'fmpy_slave'), 1e-3, 2)} | {cell(get(i, 'fmpy_simulate'), 1e-3, 2)} |")
@@ -252,8 +263,8 @@ def main() -> int:
     w(f"`{FLOOR}` (tools/fmu-bench/floor) copies two Real inputs to two Real outputs through this runtime; "
       f"`{FIXTURE}` (tools/fmu-bench/c/passthrough_fmu.c) is the same pass-through written by hand in C with the "
       "same checks (component pointer and magic, state table, value references and causality, finite values "
-      "checked before any is written, step continuity and stop time). Both run through the same harness, "
-      "interleaved, in the same run.")
+      "checked before any is written, step continuity and stop time); `c/same_checks.c` makes the same refused "
+      "calls on both before they are timed. Both run through the same harness, interleaved, in the same run.")
     w("")
     w("| binary | C ABI, ns per step | vs the C fixture, medians | same, minima | runtime without C ABI, ns | "
       "physics only, ns | allocations |")
@@ -261,7 +272,7 @@ def main() -> int:
     for i in (FIXTURE, FLOOR):
         c = get(i, "c_abi")
         r, ok = ratio_cell(median(c), median(fixture))
-        allocs = f"{c['allocations']} in {c['counted_steps']:,}" if c and not c["error"] else "-"
+        allocs = alloc_cell(c)
         w(f"| {i} | {cell(c)} | {r}{'' if i == FIXTURE else ' ' + verdict(ok)} | {ratio_of_minima(c, fixture)} | "
           f"{cell(get(i, 'rust_model'))} | {cell(get(i, 'physics'))} | {allocs} |")
     w("")

@@ -34,9 +34,15 @@ gcc -O2 -Wall -Wextra -rdynamic -o "$WORK/harness" "$BENCH_DIR/c/harness.c" -ldl
 gcc -O2 -Wall -Wextra -fPIC -shared -fvisibility=hidden -o "$WORK/passthrough_c.so" \
     "$BENCH_DIR/c/passthrough_fmu.c" -lm
 
+gcc -O2 -Wall -Wextra -o "$WORK/same_checks" "$BENCH_DIR/c/same_checks.c" -ldl -lm
+
 echo "fmu-bench: plans (from each FMU's modelDescription.xml)" >&2
 "$TARGET_DIR/release/bench-plan" c-fixture "$WORK/passthrough_c.so" "$WORK/floor" > "$WORK/plan.tsv"
 "$TARGET_DIR/release/bench-plan" floor "$TARGET_DIR/release/libbench_floor.so" "$WORK/floor" >> "$WORK/plan.tsv"
+# The floor and the C fixture must make the same checks before they are compared.
+"$WORK/same_checks" "$WORK/passthrough_c.so" "$(cut -f4 "$WORK/plan.tsv" | sed -n 1p)" "$WORK/floor/resources" >&2
+"$WORK/same_checks" "$TARGET_DIR/release/libbench_floor.so" "$(cut -f4 "$WORK/plan.tsv" | sed -n 2p)" \
+    "$WORK/floor/resources" >&2
 shopt -s nullglob
 fmus=(dist/*.fmu)
 "$PY" "$BENCH_DIR/plan.py" --unzip "$WORK/fmus" --out "$WORK/plan_dist.tsv" "${fmus[@]}"

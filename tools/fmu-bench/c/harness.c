@@ -113,7 +113,7 @@ typedef struct {
     long steps, steps_per_run, runs_per_rep;
     double rep_ns[MAX_REPS];
     int reps_done;
-    uint64_t allocations, counted_steps, log_messages;
+    uint64_t allocations, counted_steps, log_messages, warning_runs;
     char error[512];
 } Entry;
 
@@ -230,10 +230,13 @@ static int run(Entry *e, long steps, double *elapsed_ns) {
     counting = 0;
     e->allocations += allocations - allocations_before;
     e->counted_steps += (uint64_t)steps;
-    if (worst != 0) {
-        snprintf(e->error, sizeof e->error, "a step returned a status other than fmi2OK");
+    /* fmi2Warning (1) is a legal answer (a tank ran dry); anything worse
+     * ends the FMU's measurement. The statuses are OR-ed: above 1 is worse. */
+    if (worst > (unsigned)fmi2Warning) {
+        snprintf(e->error, sizeof e->error, "a step returned fmi2Discard, fmi2Error or fmi2Fatal");
         goto done;
     }
+    if (worst == (unsigned)fmi2Warning) e->warning_runs++;
     for (size_t j = 0; j < n_out; j++) {
         if (!isfinite(out_value[j])) {
             snprintf(e->error, sizeof e->error, "output vr %u is %g after the run", out_vr[j], out_value[j]);
@@ -313,9 +316,9 @@ static void report(const Entry *e, const char *column) {
     printf(", \"ns_per_step\": [");
     for (int r = 0; r < e->reps_done; r++) printf("%s%.3f", r ? ", " : "", e->rep_ns[r]);
     printf("], \"steps_per_rep\": %ld, \"runs_per_rep\": %ld, \"allocations\": %llu, \"counted_steps\": %llu, "
-           "\"log_messages\": %llu, \"error\": null}\n",
+           "\"log_messages\": %llu, \"warning_runs\": %llu, \"error\": null}\n",
            e->steps, e->runs_per_rep, (unsigned long long)e->allocations, (unsigned long long)e->counted_steps,
-           (unsigned long long)e->log_messages);
+           (unsigned long long)e->log_messages, (unsigned long long)e->warning_runs);
 }
 
 int main(int argc, char **argv) {
