@@ -1,16 +1,23 @@
 #!/usr/bin/env bash
 # Installs everything `make test` and `make demo` need on a fresh Debian
-# machine: libclang-dev for fmi-sys's bindgen, and a Python venv with the
-# masters and checkers from tests/requirements.txt. Safe to run again: it
+# machine: libclang-dev for fmi-sys's bindgen, valgrind and libtbb12 for the
+# robustness suite and ecospy, and a Python venv with the masters and
+# checkers from tests/requirements.txt. Safe to run again: it
 # skips what is already there.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-if ! dpkg -s libclang-dev >/dev/null 2>&1; then
-    echo "install-deps: installing libclang-dev (needed by bindgen in fmi-sys)"
+# Debian packages: libclang-dev for bindgen in fmi-sys; valgrind for the
+# memory checks and libtbb12 for ecospy's co-simulation engine (issue 5).
+missing=()
+for pkg in libclang-dev valgrind libtbb12; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+    echo "install-deps: installing ${missing[*]} through apt"
     if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
     $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libclang-dev >/dev/null
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then
