@@ -280,9 +280,15 @@ def main() -> int:
     f_abi, f_phys = median(floor), median(get(FLOOR, "physics"))
     if f_abi is not None and f_phys is not None:
         fixed = f_abi - f_phys
+        threshold = fixed / (TARGET - 1)
+        failing = [(i, median(get(i, "physics")), median(get(i, "c_abi"))) for i, _, ok in block_rows if ok is False]
+        cheap = [i for i, p, _ in failing if p < threshold]
+        others = [f"{i} ({c - p:.0f} ns over {p:.0f} ns)" for i, p, c in failing if p >= threshold]
         w(f"The FMI layer's fixed cost per step, the floor's C ABI minus its physics, is {fixed:.0f} ns. A block "
           f"whose physics costs p ns meets the {TARGET}x target only if p + {fixed:.0f} <= {TARGET} p, that is "
-          f"p >= {fixed / (TARGET - 1):.0f} ns: the blocks that fail it above are the ones cheaper than that.")
+          f"p >= {threshold:.0f} ns. Of the {len(failing)} blocks that fail it above, {len(cheap)} are cheaper "
+          "than that" + (f"; the others pay more than the floor's overhead: {', '.join(others)}" if others else "")
+          + ".")
         w("")
 
     cg = callgrind(res)
