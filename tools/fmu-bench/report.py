@@ -101,7 +101,9 @@ def ratio_cell(a, b) -> tuple[str, bool | None]:
     if a is None or b is None or b <= 0:
         return "-", None
     r = a / b
-    return f"{r:.2f}x", r <= TARGET
+    # Three decimals where two would round across the target.
+    digits = 3 if abs(r - TARGET) < 0.005 else 2
+    return f"{r:.{digits}f}x", r <= TARGET
 
 
 def minimum(m) -> float | None:
@@ -113,6 +115,15 @@ def ratio_of_minima(a, b) -> str:
     disturbed by other load on the machine."""
     x, y = minimum(a), minimum(b)
     return f"{x / y:.2f}x" if x is not None and y else "-"
+
+
+def simulate_cell(m) -> str:
+    """µs per step of a whole simulate_fmu, and over how many steps the
+    call's fixed costs (XML, loading, instantiation) are spread."""
+    text = cell(m, 1e-3, 2)
+    if m and not m["error"] and m.get("steps_per_rep"):
+        text += f" over {m['steps_per_rep']:,} steps"
+    return text
 
 
 def alloc_cell(m) -> str:
@@ -254,7 +265,7 @@ def main() -> int:
         allocs = alloc_cell(c)
         w(f"| {i} | {sub} | {cell(c)} | {cell(rm)} | {cell(ph)} | {r} {verdict(ok)} | {ratio_of_minima(c, ph)} | "
           f"{r2} | {allocs} | "
-          f"{cell(get(i, 'fmpy_slave'), 1e-3, 2)} | {cell(get(i, 'fmpy_simulate'), 1e-3, 2)} |")
+          f"{cell(get(i, 'fmpy_slave'), 1e-3, 2)} | {simulate_cell(get(i, 'fmpy_simulate'))} |")
     w("")
 
     # ---- floor table
