@@ -35,6 +35,7 @@ pub fn find_by_guid(blocks: &[BlockEntry], guid: &str) -> Option<BlockEntry> {
 /// failure moves the instance to `Error` (from where only the getters,
 /// reset and free are possible, FMI 2.0 section 2.1.3). A `Fatal` instance
 /// stays `Fatal`.
+#[inline]
 pub fn dispatch<R>(
     model: &mut dyn Model,
     function: FmiFunction,

@@ -150,6 +150,7 @@ fn status_of(_error: &FmiError) -> fmi2Status {
 /// # Safety
 /// `c` is NULL or a component returned by [`instantiate`] and not yet freed
 /// (the FMI 2.0 contract of every function that takes an instance).
+#[inline]
 unsafe fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
     // SAFETY: by the contract above, a non-NULL `c` points to a live
     // Component; the magic number then refuses a stale or foreign pointer
@@ -159,6 +160,7 @@ unsafe fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
 }
 
 /// Steps 2-4 of the module comment, for every function with an instance.
+#[inline]
 fn guarded(
     component: Option<&mut Component>,
     function: FmiFunction,
@@ -175,28 +177,45 @@ fn guarded(
     match outcome {
         Ok(Ok(status)) if status == OK && logger.warnings > 0 => WARNING,
         Ok(Ok(status)) => status,
-        Ok(Err(error)) => {
-            let status = status_of(&error);
-            logger.send(status, category_bit(status), &format!("{}: {error}", function.name()));
-            status
-        }
-        Err(panic) => {
-            model.set_state(ModelState::Fatal);
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            logger.send(FATAL, LogFilter::FATAL, &format!("{}: internal error (panic): {what}", function.name()));
-            FATAL
-        }
+        Ok(Err(error)) => report_error(logger, function, &error),
+        Err(panic) => report_panic(model.as_mut(), logger, function, panic),
     }
+}
+
+/// Step 4 for an error: one logger message, and its status. Kept out of
+/// line so the successful path of every call stays short.
+#[cold]
+#[inline(never)]
+fn report_error(logger: &mut Logger, function: FmiFunction, error: &FmiError) -> fmi2Status {
+    let status = status_of(error);
+    logger.send(status, category_bit(status), &format!("{}: {error}", function.name()));
+    status
+}
+
+/// A panic inside a call: the instance becomes Fatal, the panic message is logged.
+#[cold]
+#[inline(never)]
+fn report_panic(
+    model: &mut dyn Model,
+    logger: &mut Logger,
+    function: FmiFunction,
+    panic: Box<dyn std::any::Any + Send>,
+) -> fmi2Status {
+    model.set_state(ModelState::Fatal);
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    logger.send(FATAL, LogFilter::FATAL, &format!("{}: internal error (panic): {what}", function.name()));
+    FATAL
 }
 
 /// A slice from a C array; NULL is allowed only for an empty array.
 ///
 /// # Safety
 /// `ptr` must point to `n` valid elements when it is not NULL.
+#[inline]
 unsafe fn slice<'a, T>(ptr: *const T, n: usize, argument: &'static str) -> Result<&'a [T], FmiError> {
     if n == 0 {
         return Ok(&[]);
@@ -210,6 +229,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, argument: &'static str) -> Resul
 
 /// # Safety
 /// As [`slice`], for writing.
+#[inline]
 unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, argument: &'static str) -> Result<&'a mut [T], FmiError> {
     if n == 0 {
         return Ok(&mut []);
@@ -467,6 +487,7 @@ type SetFn<T> = fn(&mut dyn Model, &[u32], &[T]) -> Result<(), FmiError>;
 /// # Safety
 /// `c` as [`component`]; `vr` holds `nvr` value references and `value`
 /// has room for `nvr` values.
+#[inline]
 unsafe fn get_array<T>(
     c: fmi2Component,
     function: FmiFunction,
@@ -487,6 +508,7 @@ unsafe fn get_array<T>(
 ///
 /// # Safety
 /// `c` as [`component`]; `vr` and `value` hold `nvr` elements each.
+#[inline]
 unsafe fn set_array<T>(
     c: fmi2Component,
     function: FmiFunction,

@@ -103,10 +103,12 @@ impl<B: Block> Instance<B> {
         self.tables.as_ref()
     }
 
+    #[inline]
     fn variable(vr: u32) -> Result<&'static Variable<B>, FmiError> {
         B::VARIABLES.get(vr as usize).ok_or(FmiError::UnknownValueReference { vr })
     }
 
+    #[inline]
     fn ensure_tables(&mut self) -> Result<(), FmiError> {
         if self.tables.is_none() {
             let resources = Resources { dir: &self.resources_dir };
@@ -117,6 +119,7 @@ impl<B: Block> Instance<B> {
 
     /// Brings the outputs up to date with inputs and states. In
     /// initialization mode the states are first set from the parameters.
+    #[inline]
     fn refresh_outputs(&mut self) -> Result<(), FmiError> {
         if !self.outputs_stale {
             return Ok(());
@@ -134,6 +137,7 @@ impl<B: Block> Instance<B> {
 
     /// Whether `var` may be set in the present state (FMI 2.0 section 4.2.4,
     /// the table of which variables may be set in which state).
+    #[inline]
     fn check_settable(&self, var: &Variable<B>) -> Result<(), FmiError> {
         let spec = &var.spec;
         let variability = spec.variability(var.field.var_type());
@@ -158,11 +162,12 @@ impl<B: Block> Instance<B> {
 
     /// Validates every value first and writes only if all are good, so a
     /// refused call changes nothing.
+    #[inline]
     fn set_values<T: Copy>(
         &mut self,
         vrs: &[u32],
         values: &[T],
-        requested: &'static str,
+        requested: VarType,
         check: impl Fn(&Variable<B>, T) -> Result<(), FmiError>,
         write: impl Fn(&mut B, &Variable<B>, T),
     ) -> Result<(), FmiError> {
@@ -171,9 +176,13 @@ impl<B: Block> Instance<B> {
         }
         for (&vr, &value) in vrs.iter().zip(values) {
             let var = Self::variable(vr)?;
-            let declared = var.field.var_type().xml_name();
+            let declared = var.field.var_type();
             if declared != requested {
-                return Err(FmiError::WrongType { variable: var.spec.name, declared, requested });
+                return Err(FmiError::WrongType {
+                    variable: var.spec.name,
+                    declared: declared.xml_name(),
+                    requested: requested.xml_name(),
+                });
             }
             self.check_settable(var)?;
             check(var, value)?;
@@ -185,11 +194,12 @@ impl<B: Block> Instance<B> {
         Ok(())
     }
 
+    #[inline]
     fn get_values<T>(
         &mut self,
         vrs: &[u32],
         out: &mut [T],
-        requested: &'static str,
+        requested: VarType,
         read: impl Fn(&B, &Variable<B>) -> Option<T>,
     ) -> Result<(), FmiError> {
         if vrs.len() != out.len() {
@@ -200,10 +210,10 @@ impl<B: Block> Instance<B> {
         }
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             let var = Self::variable(vr)?;
-            *slot = read(&self.block, var).ok_or(FmiError::WrongType {
+            *slot = read(&self.block, var).ok_or_else(|| FmiError::WrongType {
                 variable: var.spec.name,
                 declared: var.field.var_type().xml_name(),
-                requested,
+                requested: requested.xml_name(),
             })?;
         }
         Ok(())
@@ -230,6 +240,14 @@ impl<B: Block> Instance<B> {
     }
 }
 
+/// A refused step: formatted out of line, so the step itself stays short.
+#[cold]
+#[inline(never)]
+fn bad_step(reason: std::fmt::Arguments<'_>) -> FmiError {
+    FmiError::BadStep { reason: reason.to_string() }
+}
+
+#[inline]
 fn check_range<B>(var: &Variable<B>, value: f64) -> Result<(), FmiError> {
     let spec = &var.spec;
     if value < spec.min || value > spec.max {
@@ -238,6 +256,7 @@ fn check_range<B>(var: &Variable<B>, value: f64) -> Result<(), FmiError> {
     Ok(())
 }
 
+#[inline]
 fn check_real<B>(var: &Variable<B>, value: f64) -> Result<(), FmiError> {
     if !value.is_finite() {
         return Err(FmiError::NotFinite { variable: var.spec.name, value });
@@ -310,21 +329,21 @@ impl<B: Block> Model for Instance<B> {
     }
 
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
-        self.get_values(vrs, out, "Real", |b, v| match v.field {
+        self.get_values(vrs, out, VarType::Real, |b, v| match v.field {
             Field::Real(get, _) => Some(*get(b)),
             _ => None,
         })
     }
 
     fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
-        self.get_values(vrs, out, "Integer", |b, v| match v.field {
+        self.get_values(vrs, out, VarType::Integer, |b, v| match v.field {
             Field::Integer(get, _) => Some(*get(b)),
             _ => None,
         })
     }
 
     fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
-        self.get_values(vrs, out, "Boolean", |b, v| match v.field {
+        self.get_values(vrs, out, VarType::Boolean, |b, v| match v.field {
             Field::Boolean(get, _) => Some(*get(b) as i32),
             _ => None,
         })
@@ -351,7 +370,7 @@ impl<B: Block> Model for Instance<B> {
     }
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
-        self.set_values(vrs, values, "Real", check_real, |b, v, x| {
+        self.set_values(vrs, values, VarType::Real, check_real, |b, v, x| {
             if let Field::Real(_, get_mut) = v.field {
                 *get_mut(b) = x;
             }
@@ -362,7 +381,7 @@ impl<B: Block> Model for Instance<B> {
         self.set_values(
             vrs,
             values,
-            "Integer",
+            VarType::Integer,
             |v, x| {
                 if v.spec.causality == Causality::Parameter {
                     check_range(v, x as f64)?;
@@ -379,7 +398,7 @@ impl<B: Block> Model for Instance<B> {
 
     /// FMI 2.0 Booleans are C ints: any non-zero value is true.
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
-        self.set_values(vrs, values, "Boolean", |_, _| Ok(()), |b, v, x| {
+        self.set_values(vrs, values, VarType::Boolean, |_, _| Ok(()), |b, v, x| {
             if let Field::Boolean(_, get_mut) = v.field {
                 *get_mut(b) = x != 0;
             }
@@ -387,7 +406,7 @@ impl<B: Block> Model for Instance<B> {
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmiError> {
-        self.set_values(vrs, values, "String", |_, _| Ok(()), |b, v, x| {
+        self.set_values(vrs, values, VarType::String, |_, _| Ok(()), |b, v, x| {
             if let Field::String(_, get_mut) = v.field {
                 *get_mut(b) = x.to_string();
             }
@@ -398,23 +417,23 @@ impl<B: Block> Model for Instance<B> {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<StepOutcome, FmiError> {
-        // Written so that NaN fails too.
-        if h.is_nan() || h <= 0.0 || h.is_infinite() {
-            return Err(FmiError::BadStep { reason: format!("communicationStepSize {h} is not > 0") });
+        // Written so that NaN fails too (every comparison with NaN is false).
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !(h > 0.0 && h < f64::INFINITY) {
+            return Err(bad_step(format_args!("communicationStepSize {h} is not > 0")));
         }
-        if !t.is_finite() || (t - self.time).abs() > TIME_TOLERANCE * self.time.abs().max(1.0) {
-            return Err(FmiError::BadStep {
-                reason: format!(
-                    "currentCommunicationPoint {t} is not the end of the previous step {}",
-                    self.time
-                ),
-            });
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !((t - self.time).abs() <= TIME_TOLERANCE * self.time.abs().max(1.0)) {
+            return Err(bad_step(format_args!(
+                "currentCommunicationPoint {t} is not the end of the previous step {}",
+                self.time
+            )));
         }
         let end = t + h;
         if let Some(stop) = self.stop_time
             && end > stop + TIME_TOLERANCE * stop.abs().max(1.0)
         {
-            return Err(FmiError::BadStep { reason: format!("step to {end} passes the stop time {stop}") });
+            return Err(bad_step(format_args!("step to {end} passes the stop time {stop}")));
         }
         self.ensure_tables()?;
         let tables = self.tables.as_ref().expect("tables loaded above");

@@ -152,6 +152,7 @@ impl FmiFunction {
 }
 
 /// The one guard: is `function` legal in `state`?
+#[inline]
 pub fn check(function: FmiFunction, state: ModelState) -> Result<(), FmiError> {
     if function.allowed_in() & state.bit() != 0 {
         Ok(())
