@@ -1,0 +1,69 @@
+//! `fmu-master run X.fmu --step H --steps N [--set name=value]...`
+//!
+//! Runs one FMU through the `fmi` crate's importer and prints one JSON
+//! object: the final time and every Real output, as the hex of its IEEE-754
+//! bits (exact) and as a number (readable).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use fmu_master::{Fmu, Session, Value};
+
+fn run(args: &[String]) -> Result<String, String> {
+    let mut it = args.iter();
+    let (Some(cmd), Some(path)) = (it.next(), it.next()) else {
+        return Err("usage: fmu-master run X.fmu --step H --steps N [--set name=value]...".into());
+    };
+    if cmd != "run" {
+        return Err(format!("unknown command \"{cmd}\""));
+    }
+    let fmu = Fmu::load(&PathBuf::from(path))?;
+    let (mut step, _) = fmu.default_experiment();
+    let mut steps = 100usize;
+    let mut starts = Vec::new();
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        match flag.as_str() {
+            "--step" => step = value.parse().map_err(|_| format!("bad --step {value}"))?,
+            "--steps" => steps = value.parse().map_err(|_| format!("bad --steps {value}"))?,
+            "--set" => {
+                let (name, v) = value.split_once('=').ok_or_else(|| format!("--set {value}: expected name=value"))?;
+                starts.push((name.to_string(), Value::parse(v)?));
+            }
+            _ => return Err(format!("unknown option {flag}")),
+        }
+    }
+    let mut session = Session::start(&fmu, "rust-master", &starts)?;
+    for _ in 0..steps {
+        session.step(step)?;
+    }
+    let values = session.outputs()?;
+    let mut bits = serde_json::Map::new();
+    let mut numbers = serde_json::Map::new();
+    for ((name, _), y) in fmu.real_outputs().into_iter().zip(values) {
+        bits.insert(name.clone(), format!("{:016x}", y.to_bits()).into());
+        numbers.insert(name, serde_json::Number::from_f64(y).map_or(serde_json::Value::Null, Into::into));
+    }
+    let out = serde_json::json!({
+        "fmu": fmu.identifier(),
+        "time": session.time,
+        "steps": steps,
+        "outputs": bits,
+        "values": numbers,
+    });
+    Ok(out.to_string())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match run(&args) {
+        Ok(json) => {
+            println!("{json}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("fmu-master: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
