@@ -29,7 +29,9 @@ from fmpy.fmi1 import FMICallException
 from fmi_harness import DIST, ROOT, Slave, default_step, fmu_paths, unpack
 
 FUZZ = ROOT / "tools" / "fmu-fuzz"
-FUZZ_SECONDS = float(os.environ.get("FUZZ_SECONDS", "3"))
+# A fixed number of sequences (not seconds), so that a run is the same on a
+# busy machine as on an idle one: about 3 s per library under ASan.
+FUZZ_SEQUENCES = int(os.environ.get("FUZZ_SEQUENCES", "4000"))
 VALGRIND_CYCLES = int(os.environ.get("VALGRIND_CYCLES", "100"))
 # Every (function, state) pair the fuzzer can reach: 31 functions in the 5
 # states these FMUs enter (StepFailed needs a Discard and Fatal a panic;
@@ -118,16 +120,16 @@ def test_the_oracle_notices_a_wrong_state_table(fuzz_work):
 
 @pytest.mark.parametrize("library", list(LIBRARIES))
 def test_fuzzed_call_sequences_find_nothing(fuzz_work, library):
-    """A few seconds of random call sequences through the ASan+UBSan build:
+    """A few thousand random call sequences through the ASan+UBSan build:
     every status as the state table and the arguments demand, every error
     message naming its instance, function and culprit, no fmi2Fatal, no
     crash, no hang, no leak (LeakSanitizer at each worker's exit), and every
     instance usable again after reset."""
     group = LIBRARIES[library]
     rc, rows, err = run_json(
-        [str(fuzz_work / "bin/fmufuzz-asan"), "fuzz", "--seconds", str(FUZZ_SECONDS), "--name", library,
+        [str(fuzz_work / "bin/fmufuzz-asan"), "fuzz", "--count", str(FUZZ_SEQUENCES), "--name", library,
          *specs_of(fuzz_work, group)],
-        FUZZ_SECONDS + 120,
+        600,
         env={"ASAN_OPTIONS": "detect_leaks=1"},
     )
     summary = rows[-1]
@@ -135,7 +137,7 @@ def test_fuzzed_call_sequences_find_nothing(fuzz_work, library):
     assert summary["failures"] == 0, f"{summary['first_failure']}\n{err[-4000:]}"
     assert (summary["crashes"], summary["hangs"], summary["leaks"], summary["fatal"]) == (0, 0, 0, 0), err[-4000:]
     assert rc == 0, err[-4000:]
-    assert summary["sequences"] >= 200
+    assert summary["sequences"] == FUZZ_SEQUENCES
     assert summary["expected_errors"] > 0 and summary["status"]["OK"] > 0
     assert summary["covered_function_states"] >= REACHABLE_PAIRS - 3, summary["uncovered"]
 

@@ -6,9 +6,9 @@
 #   run.sh --long [--work DIR]    `make fuzz`: 10^6 fuzz sequences per library, valgrind over
 #                                 10^4 cycles per FMU, 64 instances on 8 threads
 #
-# Environment: FUZZ_SEQUENCES (long run, per library, default 1000000), FUZZ_SECONDS (short
-# run, per library, default 3), VALGRIND_CYCLES (default 100 short / 10000 long),
-# FUZZ_SEED (default 1), FUZZ_JOBS (default: the number of cores, at most 2... 16).
+# Environment: FUZZ_SEQUENCES (long run, per library, default 1000000), FUZZ_SHORT_SEQUENCES
+# (short run, per library, default 4000: about 3 s under ASan), VALGRIND_CYCLES (default 100
+# short / 10000 long), FUZZ_SEED (default 1), FUZZ_JOBS (default: the number of cores, at most 16).
 # Prints one JSON line per check and a closing table; writes DIR/summary.json; exits
 # non-zero if anything failed.
 set -euo pipefail
@@ -75,7 +75,7 @@ while read -r library specs_line; do
         cycles="${VALGRIND_CYCLES:-10000}"
     else
         out=$(ASAN_OPTIONS=detect_leaks=1 "$work/bin/fmufuzz-asan" fuzz --seed "$seed" \
-            --seconds "${FUZZ_SECONDS:-3}" --name "$library" "${specs[@]}") || status=1
+            --count "${FUZZ_SHORT_SEQUENCES:-4000}" --name "$library" "${specs[@]}") || status=1
         record "$out"
         cycles="${VALGRIND_CYCLES:-100}"
     fi
