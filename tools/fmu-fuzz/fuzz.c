@@ -644,7 +644,15 @@ static void op_set(Ctx *x, Inst *in, int t, int chaos) {
     case 2: s = x->L->SetBoolean(in->c, vr, l.n, l.null_val ? NULL : iv); break;
     default: s = x->L->SetString(in->c, vr, l.n, l.null_val ? NULL : sv); break;
     }
-    if (post(x, in, fn, s, expect, culprit) != fmi2OK) return;
+    s = post(x, in, fn, s, expect, culprit);
+    if (x->cfg->trace && !l.null_vr && !l.null_val)
+        for (size_t i = 0; i < l.n; i++) {
+            const Var *v = spec_var(sp, l.vr[i]);
+            if (t == 0) fprintf(stderr, "       %s = %.17g\n", v ? v->name : "?", rv[i]);
+            else if (t < 3) fprintf(stderr, "       %s = %d\n", v ? v->name : "?", iv[i]);
+            else fprintf(stderr, "       %s = \"%s\"\n", v ? v->name : "?", sv[i] && sv[i] != NOT_UTF8 ? sv[i] : "(bad)");
+        }
+    if (s != fmi2OK) return;
     for (size_t i = 0; i < l.n; i++) {
         const Var *v = spec_var(sp, l.vr[i]);
         int differs = 0;
