@@ -29,7 +29,6 @@ import re
 import shutil
 import struct
 import subprocess
-import tempfile
 import zipfile
 
 import pytest

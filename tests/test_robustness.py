@@ -10,7 +10,6 @@ one cdylib; the fuzzer dlopens it once and reaches each block by its GUID.
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import json
 import os
