@@ -149,12 +149,6 @@ def first_fmu_with_states() -> pathlib.Path | None:
     return None
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="runtime: a step of 1e300 s without a stop time asks Rk4::integrate for ~1e302 sub-steps "
-    "(crates/fmu-runtime/src/integrator.rs has no cap) and does not return; the fuzzer keeps "
-    "unbounded steps below 1e6 s until the runtime refuses or caps them",
-)
 def test_an_enormous_step_returns(fuzz_work):
     path = first_fmu_with_states()
     if path is None:
@@ -300,12 +294,6 @@ def guid_offset_state(blob: bytes) -> int:
     return 20 + length
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="runtime: Instance::restore takes the state-machine state from the snapshot unchecked, so "
-    "crafted bytes that say Error or Fatal put a healthy instance there (GetFMUstate never saves "
-    "those states, so restore could refuse them)",
-)
 def test_a_state_claiming_fatal_is_refused():
     s = Slave(unpack(fmu_paths()[0])).initialize()
     state = s.fmu.getFMUstate()

@@ -66,6 +66,9 @@ pub struct Instance<B: Block> {
     /// Inputs or parameters changed since the outputs were last computed.
     outputs_stale: bool,
     integrator: Rk4,
+    /// Value references of the states and Real outputs, checked to be
+    /// finite after every step.
+    checked_after_step: Vec<usize>,
 }
 
 /// Relative tolerance on the communication point: the master's `t` may
@@ -78,6 +81,12 @@ impl<B: Block> Instance<B> {
         let info = describe::<B>()?;
         let states: Vec<(usize, usize)> =
             info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect();
+        let mut checked_after_step: Vec<usize> = states.iter().map(|&(s, _)| s).collect();
+        checked_after_step.extend(info.variables.iter().filter_map(|v| {
+            let real_output = v.spec.causality == Causality::Output && v.var_type == VarType::Real;
+            (real_output && !states.iter().any(|&(s, _)| s == v.value_reference as usize))
+                .then_some(v.value_reference as usize)
+        }));
         Ok(Instance {
             block: B::from_start_values(),
             tables: None,
@@ -90,6 +99,7 @@ impl<B: Block> Instance<B> {
             terminated_by_model: false,
             outputs_stale: true,
             integrator: Rk4::new(states),
+            checked_after_step,
         })
     }
 
@@ -237,6 +247,32 @@ impl<B: Block> Instance<B> {
         let tables = self.tables.as_ref().expect("tables are loaded before validation");
         self.block.validate(tables)?;
         Ok(())
+    }
+}
+
+/// The most RK4 sub-steps one communication step may take: about a second
+/// of computing for the dearest block. Beyond it a step (say 1e300 s) would
+/// not return in any useful time.
+const MAX_SUB_STEPS: u64 = 10_000_000;
+
+#[cold]
+#[inline(never)]
+fn too_many_sub_steps(h: f64, max_step: f64) -> FmiError {
+    bad_step(format_args!(
+        "communicationStepSize {h} needs {} sub-steps of integrator.maxStep = {max_step} s, \
+         more than the {MAX_SUB_STEPS} one step may take: take shorter steps or raise integrator.maxStep",
+        Rk4::sub_steps(h, max_step)
+    ))
+}
+
+#[cold]
+#[inline(never)]
+fn not_finite_after_step(variable: &'static str, value: f64, time: f64) -> FmiError {
+    FmiError::BadStep {
+        reason: format!(
+            "\"{variable}\" became {value} over the step to t = {time}: an input or parameter is far \
+             outside the range the physics holds for"
+        ),
     }
 }
 
@@ -439,11 +475,24 @@ impl<B: Block> Model for Instance<B> {
         let tables = self.tables.as_ref().expect("tables loaded above");
         self.block.discrete_update(t, tables, log)?;
         let max_step = self.block.max_internal_step().unwrap_or(h);
+        if !self.integrator.is_empty() && Rk4::sub_steps(h, max_step) > MAX_SUB_STEPS {
+            return Err(too_many_sub_steps(h, max_step));
+        }
         self.integrator.integrate(&mut self.block, tables, t, h, max_step);
         self.time = end;
         self.block.derivatives(end, tables);
         self.block.outputs(end, tables);
         self.outputs_stale = false;
+        // A state or output that overflowed (an input far outside its
+        // physical range) is reported, not handed on as if it were a result.
+        for &i in &self.checked_after_step {
+            if let Field::Real(get, _) = B::VARIABLES[i].field {
+                let value = *get(&self.block);
+                if !value.is_finite() {
+                    return Err(not_finite_after_step(B::VARIABLES[i].spec.name, value, end));
+                }
+            }
+        }
         Ok(StepOutcome::Ok)
     }
 
@@ -480,6 +529,17 @@ impl<B: Block> Model for Instance<B> {
         }
         if s.reals.iter().any(|x| !x.is_finite()) {
             return Err(FmiError::BadState { reason: "the state holds a non-finite Real".into() });
+        }
+        // fmi2GetFMUstate is never legal in Error or Fatal, so no genuine
+        // state holds them: such bytes were crafted or corrupted.
+        if matches!(s.state, ModelState::Error | ModelState::Fatal) {
+            return Err(FmiError::BadState {
+                reason: format!("the state claims state {}, which no saved FMU state can hold", s.state.name()),
+            });
+        }
+        let times = [Some(s.time), Some(s.start_time), s.stop_time];
+        if times.iter().flatten().any(|t| !t.is_finite()) {
+            return Err(FmiError::BadState { reason: "the state holds a non-finite time".into() });
         }
         let old_strings: Vec<String> = self.snapshot().strings;
         let (mut r, mut i, mut b, mut st) = (0, 0, 0, 0);

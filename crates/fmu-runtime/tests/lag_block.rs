@@ -268,3 +268,34 @@ fn instances_on_many_threads_share_nothing() {
         assert_eq!(h.join().unwrap().to_bits(), alone.to_bits());
     }
 }
+
+#[test]
+fn an_enormous_step_is_refused_instead_of_never_returning() {
+    let mut i = initialized(0.01);
+    let e = i.do_step(0.0, 1e300, &mut NoLog).unwrap_err().to_string();
+    assert!(e.contains("needs 1e302 sub-steps") || e.contains("sub-steps of integrator.maxStep"), "{e}");
+    assert_eq!(i.time(), 0.0, "a refused step does not move time");
+}
+
+#[test]
+fn a_state_claiming_error_or_fatal_is_refused() {
+    let mut i = initialized(0.01);
+    for state in [ModelState::Error, ModelState::Fatal] {
+        let mut crafted = i.snapshot();
+        crafted.state = state;
+        let e = i.restore(&crafted).unwrap_err().to_string();
+        assert!(e.contains(&format!("claims state {}", state.name())), "{e}");
+    }
+    let mut crafted = i.snapshot();
+    crafted.time = f64::NAN;
+    assert!(i.restore(&crafted).unwrap_err().to_string().contains("non-finite time"));
+}
+
+#[test]
+fn an_overflow_over_the_step_is_reported_naming_the_variable() {
+    let mut i = initialized(0.01);
+    // gain * u = 2 * 1e308 overflows: the physics holds no such input.
+    i.set_real(&[0], &[1e308]).unwrap();
+    let e = i.do_step(0.0, 0.1, &mut NoLog).unwrap_err().to_string();
+    assert!(e.starts_with("\"y\" became"), "{e}");
+}
