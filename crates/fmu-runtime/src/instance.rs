@@ -537,8 +537,9 @@ impl<B: Block> Model for Instance<B> {
                 reason: format!("the state claims state {}, which no saved FMU state can hold", s.state.name()),
             });
         }
-        let times = [Some(s.time), Some(s.start_time), s.stop_time];
-        if times.iter().flatten().any(|t| !t.is_finite()) {
+        // A stop time of +inf is legal (fmi2SetupExperiment accepts it); the
+        // times themselves are always finite.
+        if !s.time.is_finite() || !s.start_time.is_finite() || s.stop_time.is_some_and(f64::is_nan) {
             return Err(FmiError::BadState { reason: "the state holds a non-finite time".into() });
         }
         let old_strings: Vec<String> = self.snapshot().strings;

@@ -292,6 +292,16 @@ fn a_state_claiming_error_or_fatal_is_refused() {
 }
 
 #[test]
+fn a_state_saved_with_an_infinite_stop_time_restores() {
+    let mut i = Instance::<Lag>::new(std::env::temp_dir()).unwrap();
+    i.setup_experiment(0.0, Some(f64::INFINITY)).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.exit_initialization_mode().unwrap();
+    let saved = i.snapshot();
+    i.restore(&saved).unwrap();
+}
+
+#[test]
 fn an_overflow_over_the_step_is_reported_naming_the_variable() {
     let mut i = initialized(0.01);
     // gain * u = 2 * 1e308 overflows: the physics holds no such input.
