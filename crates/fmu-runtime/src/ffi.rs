@@ -477,11 +477,6 @@ pub unsafe fn reset(c: fmi2Component) -> fmi2Status {
     })
 }
 
-/// A typed getter of [`Model`] (`Model::get_real`, ...).
-type GetFn<T> = fn(&mut dyn Model, &[u32], &mut [T]) -> Result<(), FmiError>;
-/// A typed setter of [`Model`] (`Model::set_real`, ...).
-type SetFn<T> = fn(&mut dyn Model, &[u32], &[T]) -> Result<(), FmiError>;
-
 /// The body of fmi2GetReal, fmi2GetInteger and fmi2GetBoolean.
 ///
 /// # Safety
@@ -494,7 +489,7 @@ unsafe fn get_array<T>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut T,
-    read: GetFn<T>,
+    read: impl FnOnce(&mut dyn Model, &[u32], &mut [T]) -> Result<(), FmiError>,
 ) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, function, |m, _, _| {
@@ -515,7 +510,7 @@ unsafe fn set_array<T>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const T,
-    write: SetFn<T>,
+    write: impl FnOnce(&mut dyn Model, &[u32], &[T]) -> Result<(), FmiError>,
 ) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, function, |m, _, _| {

@@ -52,6 +52,9 @@ pub trait Model: Send {
     fn terminated_by_model(&self) -> bool;
 }
 
+/// A Real variable's FMI name and the accessor that reads it.
+type NamedReader<B> = (&'static str, fn(&B) -> &f64);
+
 /// A block's instance.
 pub struct Instance<B: Block> {
     pub block: B,
@@ -66,9 +69,8 @@ pub struct Instance<B: Block> {
     /// Inputs or parameters changed since the outputs were last computed.
     outputs_stale: bool,
     integrator: Rk4,
-    /// Value references of the states and Real outputs, checked to be
-    /// finite after every step.
-    checked_after_step: Vec<usize>,
+    /// The states and Real outputs, checked to be finite after every step.
+    checked_after_step: Vec<NamedReader<B>>,
 }
 
 /// Relative tolerance on the communication point: the master's `t` may
@@ -81,12 +83,16 @@ impl<B: Block> Instance<B> {
         let info = describe::<B>()?;
         let states: Vec<(usize, usize)> =
             info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect();
-        let mut checked_after_step: Vec<usize> = states.iter().map(|&(s, _)| s).collect();
-        checked_after_step.extend(info.variables.iter().filter_map(|v| {
-            let real_output = v.spec.causality == Causality::Output && v.var_type == VarType::Real;
-            (real_output && !states.iter().any(|&(s, _)| s == v.value_reference as usize))
-                .then_some(v.value_reference as usize)
-        }));
+        let is_state = |i: usize| states.iter().any(|&(s, _)| s == i);
+        let checked_after_step = B::VARIABLES
+            .iter()
+            .enumerate()
+            .filter(|&(i, v)| is_state(i) || v.spec.causality == Causality::Output)
+            .filter_map(|(_, v)| match v.field {
+                Field::Real(get, _) => Some((v.spec.name, get)),
+                _ => None,
+            })
+            .collect();
         Ok(Instance {
             block: B::from_start_values(),
             tables: None,
@@ -474,23 +480,23 @@ impl<B: Block> Model for Instance<B> {
         self.ensure_tables()?;
         let tables = self.tables.as_ref().expect("tables loaded above");
         self.block.discrete_update(t, tables, log)?;
-        let max_step = self.block.max_internal_step().unwrap_or(h);
-        if !self.integrator.is_empty() && Rk4::sub_steps(h, max_step) > MAX_SUB_STEPS {
-            return Err(too_many_sub_steps(h, max_step));
+        if !self.integrator.is_empty() {
+            let max_step = self.block.max_internal_step().unwrap_or(h);
+            if Rk4::sub_steps(h, max_step) > MAX_SUB_STEPS {
+                return Err(too_many_sub_steps(h, max_step));
+            }
+            self.integrator.integrate(&mut self.block, tables, t, h, max_step);
         }
-        self.integrator.integrate(&mut self.block, tables, t, h, max_step);
         self.time = end;
         self.block.derivatives(end, tables);
         self.block.outputs(end, tables);
         self.outputs_stale = false;
         // A state or output that overflowed (an input far outside its
         // physical range) is reported, not handed on as if it were a result.
-        for &i in &self.checked_after_step {
-            if let Field::Real(get, _) = B::VARIABLES[i].field {
-                let value = *get(&self.block);
-                if !value.is_finite() {
-                    return Err(not_finite_after_step(B::VARIABLES[i].spec.name, value, end));
-                }
+        for &(name, get) in &self.checked_after_step {
+            let value = *get(&self.block);
+            if !value.is_finite() {
+                return Err(not_finite_after_step(name, value, end));
             }
         }
         Ok(StepOutcome::Ok)
