@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use crate::block::Block;
 use crate::error::FmiError;
+use crate::ffi::{Bound, bind};
 use crate::instance::{Instance, Model};
 use crate::model_info::{ModelInfo, describe};
 use crate::state_machine::{self, FmiFunction, ModelState};
@@ -14,7 +15,10 @@ use crate::state_machine::{self, FmiFunction, ModelState};
 pub struct BlockEntry {
     pub identifier: &'static str,
     pub describe: fn() -> Result<ModelInfo, String>,
+    /// A fresh instance, for Rust callers (tests, benchmarks).
     pub instantiate: fn(PathBuf) -> Result<Box<dyn Model>, String>,
+    /// A fresh instance behind the C boundary (`fmi2Instantiate`).
+    pub(crate) bind: fn(PathBuf) -> Result<Box<dyn Bound>, String>,
 }
 
 fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {
@@ -23,7 +27,7 @@ fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {
 
 /// The registry entry of block `B`: `pub const BLOCKS: &[BlockEntry] = &[entry::<MyBlock>()];`
 pub const fn entry<B: Block>() -> BlockEntry {
-    BlockEntry { identifier: B::IDENTIFIER, describe: describe::<B>, instantiate: instantiate::<B> }
+    BlockEntry { identifier: B::IDENTIFIER, describe: describe::<B>, instantiate: instantiate::<B>, bind: bind::<B> }
 }
 
 /// Finds the block whose GUID is `guid`.
@@ -35,15 +39,31 @@ pub fn find_by_guid(blocks: &[BlockEntry], guid: &str) -> Option<BlockEntry> {
 /// failure moves the instance to `Error` (from where only the getters,
 /// reset and free are possible, FMI 2.0 section 2.1.3). A `Fatal` instance
 /// stays `Fatal`.
-#[inline]
-pub fn dispatch<R>(
-    model: &mut dyn Model,
+///
+/// Generic over the model so that it runs inside the block's own code: the
+/// C boundary calls it with `M = dyn Model`, and the step-path methods of
+/// [`Model`] (`fmi2_set_real`, `fmi2_do_step`, ...) with the concrete
+/// instance, where reading the state is a field load, not a virtual call.
+#[inline(always)]
+pub fn dispatch<M: Model + ?Sized, R>(
+    model: &mut M,
     function: FmiFunction,
-    body: impl FnOnce(&mut dyn Model) -> Result<R, FmiError>,
+    body: impl FnOnce(&mut M) -> Result<R, FmiError>,
 ) -> Result<R, FmiError> {
-    let result = state_machine::check(function, model.state()).and_then(|()| body(model));
-    if result.is_err() && model.state() != ModelState::Fatal {
-        model.set_state(ModelState::Error);
+    let result = match state_machine::check(function, model.state()) {
+        Ok(()) => body(model),
+        Err(e) => Err(e),
+    };
+    if result.is_err() {
+        into_error_state(model);
     }
     result
+}
+
+#[cold]
+#[inline(never)]
+fn into_error_state<M: Model + ?Sized>(model: &mut M) {
+    if model.state() != ModelState::Fatal {
+        model.set_state(ModelState::Error);
+    }
 }

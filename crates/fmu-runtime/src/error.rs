@@ -31,10 +31,32 @@ impl fmt::Display for BlockError {
     }
 }
 
-/// Everything a call into an FMU can fail with. Messages leave out the
-/// function's name: the boundary puts it in front (`fmi2DoStep: ...`).
+/// Everything a call into an FMU can fail with, boxed: a `Result<T,
+/// FmiError>` is then one pointer wider than `T` and comes back in
+/// registers, which matters on the step path (`fmi2SetReal`, `fmi2DoStep`,
+/// `fmi2GetReal`), where every call returns one. The box is made only when
+/// a call fails.
 #[derive(Clone, Debug, PartialEq)]
-pub enum FmiError {
+pub struct FmiError(Box<ErrorKind>);
+
+impl FmiError {
+    /// What went wrong.
+    pub fn kind(&self) -> &ErrorKind {
+        &self.0
+    }
+}
+
+impl From<ErrorKind> for FmiError {
+    #[cold]
+    fn from(kind: ErrorKind) -> Self {
+        FmiError(Box::new(kind))
+    }
+}
+
+/// The kinds of [`FmiError`]. Messages leave out the function's name: the
+/// boundary puts it in front (`fmi2DoStep: ...`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ErrorKind {
     IllegalCall { state: ModelState },
     UnknownValueReference { vr: u32 },
     WrongType { variable: &'static str, declared: &'static str, requested: &'static str },
@@ -49,40 +71,48 @@ pub enum FmiError {
 }
 
 impl From<BlockError> for FmiError {
+    #[cold]
     fn from(e: BlockError) -> Self {
-        FmiError::Block(e)
+        ErrorKind::Block(e).into()
     }
 }
 
 impl fmt::Display for FmiError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl fmt::Display for ErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            FmiError::IllegalCall { state } => write!(f, "illegal call in state {}", state.name()),
-            FmiError::UnknownValueReference { vr } => write!(f, "unknown value reference {vr}"),
-            FmiError::WrongType { variable, declared, requested } => write!(
+            ErrorKind::IllegalCall { state } => write!(f, "illegal call in state {}", state.name()),
+            ErrorKind::UnknownValueReference { vr } => write!(f, "unknown value reference {vr}"),
+            ErrorKind::WrongType { variable, declared, requested } => write!(
                 f,
                 "variable \"{variable}\" is of type {declared}, not {requested}"
             ),
-            FmiError::NotFinite { variable, value } => {
+            ErrorKind::NotFinite { variable, value } => {
                 write!(f, "variable \"{variable}\" set to {value}: only finite values are accepted")
             }
-            FmiError::OutOfRange { variable, value, min, max } => write!(
+            ErrorKind::OutOfRange { variable, value, min, max } => write!(
                 f,
                 "variable \"{variable}\" set to {value}: outside its range [{min}, {max}]"
             ),
-            FmiError::NotSettable { variable, causality, state } => write!(
+            ErrorKind::NotSettable { variable, causality, state } => write!(
                 f,
                 "variable \"{variable}\" ({causality}) cannot be set in state {}",
                 state.name()
             ),
-            FmiError::NullPointer { argument } => write!(f, "argument \"{argument}\" is NULL"),
-            FmiError::BadStep { reason } => f.write_str(reason),
-            FmiError::Unsupported { why } => write!(f, "not supported: {why}"),
-            FmiError::BadState { reason } => write!(f, "FMU state: {reason}"),
-            FmiError::Block(e) => e.fmt(f),
+            ErrorKind::NullPointer { argument } => write!(f, "argument \"{argument}\" is NULL"),
+            ErrorKind::BadStep { reason } => f.write_str(reason),
+            ErrorKind::Unsupported { why } => write!(f, "not supported: {why}"),
+            ErrorKind::BadState { reason } => write!(f, "FMU state: {reason}"),
+            ErrorKind::Block(e) => e.fmt(f),
         }
     }
 }
 
 impl std::error::Error for FmiError {}
+impl std::error::Error for ErrorKind {}
 impl std::error::Error for BlockError {}

@@ -20,8 +20,9 @@ use fmi_sys::fmi2::*;
 
 use crate::block::Log;
 use crate::component::{BlockEntry, dispatch, find_by_guid};
-use crate::error::FmiError;
-use crate::instance::{Model, StepOutcome};
+use crate::error::{ErrorKind, FmiError};
+use crate::block::Block;
+use crate::instance::{Instance, Model};
 use crate::model_info::LOG_CATEGORIES;
 use crate::snapshot::Snapshot;
 use crate::state_machine::{FmiFunction, ModelState};
@@ -73,7 +74,7 @@ fn category_name(bit: u32) -> &'static CStr {
 }
 
 /// The master's logger and what is needed to call it.
-struct Logger {
+pub(crate) struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
@@ -126,11 +127,90 @@ impl Log for Logger {
 /// What an `fmi2Component` points to.
 pub struct Component {
     magic: u64,
-    model: Box<dyn Model>,
+    bound: Box<dyn Bound>,
+}
+
+/// One instance and what the boundary keeps beside it. Made for each
+/// block (`Parts<Instance<B>>`, by [`bind`]), so that the step path of
+/// [`Bound`] is compiled for the block's own types.
+pub(crate) struct Parts<M> {
+    model: M,
     logger: Logger,
     /// Backing store for the pointers fmi2GetString hands out; valid until
     /// the next call, as FMI 2.0 section 2.1.7 requires.
     strings: Vec<CString>,
+}
+
+/// The boundary's handle on one instance. The calls of a communication
+/// step (get and set of Real, Integer and Boolean values, `fmi2DoStep`)
+/// are methods, compiled for each block: one virtual call reaches code in
+/// which the guard, the value table and the block are all static. Every
+/// other call goes through [`Bound::parts`] and `dyn Model`.
+pub(crate) trait Bound {
+    fn parts(&mut self) -> (&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>);
+    /// # Safety
+    /// As [`get_array`], for each of the six below.
+    unsafe fn get_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status;
+    unsafe fn get_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status;
+    unsafe fn get_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status;
+    unsafe fn set_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status;
+    unsafe fn set_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status;
+    unsafe fn set_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status;
+    fn do_step(&mut self, t: fmi2Real, h: fmi2Real) -> fmi2Status;
+}
+
+/// A fresh instance of block `B` behind the boundary (its logger is set by
+/// [`instantiate`]); `BlockEntry::bind`.
+pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<Box<dyn Bound>, String> {
+    let logger = Logger {
+        callback: None,
+        environment: std::ptr::null_mut(),
+        instance_name: CString::default(),
+        filter: LogFilter(0),
+        warnings: 0,
+    };
+    Ok(Box::new(Parts { model: Instance::<B>::new(resources)?, logger, strings: Vec::new() }))
+}
+
+impl<M: Model + 'static> Bound for Parts<M> {
+    fn parts(&mut self) -> (&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>) {
+        (&mut self.model, &mut self.logger, &mut self.strings)
+    }
+
+    unsafe fn get_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { get_array(self, FmiFunction::GetReal, vr, nvr, value, |m, v, o| m.get_real(v, o)) }
+    }
+
+    unsafe fn get_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { get_array(self, FmiFunction::GetInteger, vr, nvr, value, |m, v, o| m.get_integer(v, o)) }
+    }
+
+    unsafe fn get_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { get_array(self, FmiFunction::GetBoolean, vr, nvr, value, |m, v, o| m.get_boolean(v, o)) }
+    }
+
+    unsafe fn set_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { set_array(self, FmiFunction::SetReal, vr, nvr, value, |m, v, x| m.set_real(v, x)) }
+    }
+
+    unsafe fn set_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { set_array(self, FmiFunction::SetInteger, vr, nvr, value, |m, v, x| m.set_integer(v, x)) }
+    }
+
+    unsafe fn set_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { set_array(self, FmiFunction::SetBoolean, vr, nvr, value, |m, v, x| m.set_boolean(v, x)) }
+    }
+
+    fn do_step(&mut self, t: fmi2Real, h: fmi2Real) -> fmi2Status {
+        let Parts { model, logger, strings } = self;
+        boundary(model, logger, strings, FmiFunction::DoStep, true, |m, logger, _| ok(m.do_step(t, h, logger)))
+    }
 }
 
 /// What an `fmi2FMUstate` points to: plain data, no pointers into the instance.
@@ -159,26 +239,42 @@ unsafe fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
     (component.magic == COMPONENT_MAGIC).then_some(component)
 }
 
-/// Steps 2-4 of the module comment, for every function with an instance.
+/// Steps 2-4 of the module comment, for the calls outside the step path.
 #[inline]
 fn guarded(
     component: Option<&mut Component>,
     function: FmiFunction,
-    body: impl FnOnce(&mut dyn Model, &mut Logger, &mut Vec<CString>) -> Result<fmi2Status, FmiError>,
+    body: impl FnOnce(&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
     let Some(component) = component else {
         return ERROR;
     };
-    component.logger.warnings = 0;
-    let Component { model, logger, strings, .. } = component;
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        dispatch(model.as_mut(), function, |m| body(m, logger, strings))
-    }));
+    let (model, logger, strings) = component.bound.parts();
+    boundary(model, logger, strings, function, true, body)
+}
+
+/// Steps 2-4 of the module comment for a model of type `M`: `dyn Model`
+/// from [`guarded`], the block's own `Instance<B>` on the step path.
+/// `may_warn` is false for the calls that never hand the block the logger
+/// (getting and setting values), which then skip the warning count.
+#[inline(always)]
+fn boundary<M: Model + ?Sized>(
+    model: &mut M,
+    logger: &mut Logger,
+    strings: &mut Vec<CString>,
+    function: FmiFunction,
+    may_warn: bool,
+    body: impl FnOnce(&mut M, &mut Logger, &mut Vec<CString>) -> Result<fmi2Status, FmiError>,
+) -> fmi2Status {
+    if may_warn {
+        logger.warnings = 0;
+    }
+    let outcome = catch_unwind(AssertUnwindSafe(|| dispatch(&mut *model, function, |m| body(m, logger, strings))));
     match outcome {
-        Ok(Ok(status)) if status == OK && logger.warnings > 0 => WARNING,
+        Ok(Ok(status)) if may_warn && status == OK && logger.warnings > 0 => WARNING,
         Ok(Ok(status)) => status,
         Ok(Err(error)) => report_error(logger, function, &error),
-        Err(panic) => report_panic(model.as_mut(), logger, function, panic),
+        Err(panic) => report_panic(model, logger, function, panic),
     }
 }
 
@@ -195,8 +291,8 @@ fn report_error(logger: &mut Logger, function: FmiFunction, error: &FmiError) ->
 /// A panic inside a call: the instance becomes Fatal, the panic message is logged.
 #[cold]
 #[inline(never)]
-fn report_panic(
-    model: &mut dyn Model,
+fn report_panic<M: Model + ?Sized>(
+    model: &mut M,
     logger: &mut Logger,
     function: FmiFunction,
     panic: Box<dyn std::any::Any + Send>,
@@ -221,7 +317,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, argument: &'static str) -> Resul
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(FmiError::NullPointer { argument });
+        return Err(ErrorKind::NullPointer { argument }.into());
     }
     // SAFETY: the caller guarantees `n` valid elements at `ptr`.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -235,7 +331,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, argument: &'static str) -> Res
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(FmiError::NullPointer { argument });
+        return Err(ErrorKind::NullPointer { argument }.into());
     }
     // SAFETY: the caller guarantees `n` writable elements at `ptr`.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -245,11 +341,11 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, argument: &'static str) -> Res
 /// `ptr`, if not NULL, must point to a NUL-terminated string.
 unsafe fn c_str<'a>(ptr: fmi2String, argument: &'static str) -> Result<&'a str, FmiError> {
     if ptr.is_null() {
-        return Err(FmiError::NullPointer { argument });
+        return Err(ErrorKind::NullPointer { argument }.into());
     }
     // SAFETY: the caller guarantees a NUL-terminated string.
     let s = unsafe { CStr::from_ptr(ptr) };
-    s.to_str().map_err(|_| FmiError::BadState { reason: format!("argument \"{argument}\" is not UTF-8") })
+    s.to_str().map_err(|_| ErrorKind::BadState { reason: format!("argument \"{argument}\" is not UTF-8") }.into())
 }
 
 /// Turns `fmuResourceLocation` (a `file:` URI, FMI 2.0 section 2.1.6) into a
@@ -362,11 +458,13 @@ pub unsafe fn instantiate(
             Ok(d) => d,
             Err(e) => return refuse(e),
         };
-        let model = match (entry.instantiate)(dir) {
+        let model = match (entry.bind)(dir) {
             Ok(m) => m,
             Err(e) => return refuse(e),
         };
-        let component = Box::new(Component { magic: COMPONENT_MAGIC, model, logger, strings: Vec::new() });
+        let mut bound = model;
+        *bound.parts().1 = logger;
+        let component = Box::new(Component { magic: COMPONENT_MAGIC, bound });
         Box::into_raw(component) as fmi2Component
     }));
     outcome.unwrap_or(std::ptr::null_mut())
@@ -480,19 +578,18 @@ pub unsafe fn reset(c: fmi2Component) -> fmi2Status {
 /// The body of fmi2GetReal, fmi2GetInteger and fmi2GetBoolean.
 ///
 /// # Safety
-/// `c` as [`component`]; `vr` holds `nvr` value references and `value`
-/// has room for `nvr` values.
-#[inline]
-unsafe fn get_array<T>(
-    c: fmi2Component,
+/// `vr` holds `nvr` value references and `value` has room for `nvr` values.
+#[inline(always)]
+unsafe fn get_array<M: Model, T>(
+    parts: &mut Parts<M>,
     function: FmiFunction,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut T,
-    read: impl FnOnce(&mut dyn Model, &[u32], &mut [T]) -> Result<(), FmiError>,
+    read: impl FnOnce(&mut M, &[u32], &mut [T]) -> Result<(), FmiError>,
 ) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, function, |m, _, _| {
+    let Parts { model, logger, strings } = parts;
+    boundary(model, logger, strings, function, false, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
         ok(read(m, vrs, out))
@@ -502,18 +599,18 @@ unsafe fn get_array<T>(
 /// The body of fmi2SetReal, fmi2SetInteger and fmi2SetBoolean.
 ///
 /// # Safety
-/// `c` as [`component`]; `vr` and `value` hold `nvr` elements each.
-#[inline]
-unsafe fn set_array<T>(
-    c: fmi2Component,
+/// `vr` and `value` hold `nvr` elements each.
+#[inline(always)]
+unsafe fn set_array<M: Model, T>(
+    parts: &mut Parts<M>,
     function: FmiFunction,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const T,
-    write: impl FnOnce(&mut dyn Model, &[u32], &[T]) -> Result<(), FmiError>,
+    write: impl FnOnce(&mut M, &[u32], &[T]) -> Result<(), FmiError>,
 ) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, function, |m, _, _| {
+    let Parts { model, logger, strings } = parts;
+    boundary(model, logger, strings, function, false, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
         let (vrs, values) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
         ok(write(m, vrs, values))
@@ -521,24 +618,34 @@ unsafe fn set_array<T>(
 }
 
 /// # Safety
-/// As [`get_array`].
+/// `c` as [`component`]; the arrays as [`get_array`].
+#[inline]
 pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { get_array(c, FmiFunction::GetReal, vr, nvr, value, |m, v, o| m.get_real(v, o)) }
+    match unsafe { component(c) } {
+        // SAFETY: forwarded contract.
+        Some(component) => unsafe { component.bound.get_real(vr, nvr, value) },
+        None => ERROR,
+    }
 }
 
 /// # Safety
 /// As [`get_array`].
 pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { get_array(c, FmiFunction::GetInteger, vr, nvr, value, |m, v, o| m.get_integer(v, o)) }
+    match unsafe { component(c) } {
+        // SAFETY: forwarded contract.
+        Some(component) => unsafe { component.bound.get_integer(vr, nvr, value) },
+        None => ERROR,
+    }
 }
 
 /// # Safety
 /// As [`get_array`].
 pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { get_array(c, FmiFunction::GetBoolean, vr, nvr, value, |m, v, o| m.get_boolean(v, o)) }
+    match unsafe { component(c) } {
+        // SAFETY: forwarded contract.
+        Some(component) => unsafe { component.bound.get_boolean(vr, nvr, value) },
+        None => ERROR,
+    }
 }
 
 /// # Safety
@@ -563,23 +670,33 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
 
 /// # Safety
 /// As [`set_array`].
+#[inline]
 pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { set_array(c, FmiFunction::SetReal, vr, nvr, value, |m, v, x| m.set_real(v, x)) }
+    match unsafe { component(c) } {
+        // SAFETY: forwarded contract.
+        Some(component) => unsafe { component.bound.set_real(vr, nvr, value) },
+        None => ERROR,
+    }
 }
 
 /// # Safety
 /// As [`set_array`].
 pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { set_array(c, FmiFunction::SetInteger, vr, nvr, value, |m, v, x| m.set_integer(v, x)) }
+    match unsafe { component(c) } {
+        // SAFETY: forwarded contract.
+        Some(component) => unsafe { component.bound.set_integer(vr, nvr, value) },
+        None => ERROR,
+    }
 }
 
 /// # Safety
 /// As [`set_array`].
 pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe { set_array(c, FmiFunction::SetBoolean, vr, nvr, value, |m, v, x| m.set_boolean(v, x)) }
+    match unsafe { component(c) } {
+        // SAFETY: forwarded contract.
+        Some(component) => unsafe { component.bound.set_boolean(vr, nvr, value) },
+        None => ERROR,
+    }
 }
 
 /// # Safety
@@ -604,7 +721,7 @@ pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2S
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetFMUstate, |m, _, _| {
         if state.is_null() {
-            return Err(FmiError::NullPointer { argument: "FMUstate" });
+            return Err(ErrorKind::NullPointer { argument: "FMUstate" }.into());
         }
         let snapshot = m.snapshot();
         // SAFETY: `state` is a valid pointer to an fmi2FMUstate slot.
@@ -613,7 +730,7 @@ pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2S
         // (FMI 2.0: it is then overwritten); the magic refuses anything else.
         match unsafe { (*slot as *mut SavedState).as_mut() } {
             Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
-            Some(_) => return Err(FmiError::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }),
+            Some(_) => return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into()),
             None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
         }
         Ok(OK)
@@ -626,8 +743,8 @@ unsafe fn saved<'a>(state: fmi2FMUstate) -> Result<&'a SavedState, FmiError> {
     // SAFETY: the caller guarantees NULL or one of ours; the magic checks it.
     match unsafe { (state as *const SavedState).as_ref() } {
         Some(s) if s.magic == STATE_MAGIC => Ok(s),
-        Some(_) => Err(FmiError::BadState { reason: "not an FMUstate of this FMU".into() }),
-        None => Err(FmiError::NullPointer { argument: "FMUstate" }),
+        Some(_) => Err(ErrorKind::BadState { reason: "not an FMUstate of this FMU".into() }.into()),
+        None => Err(ErrorKind::NullPointer { argument: "FMUstate" }.into()),
     }
 }
 
@@ -675,7 +792,7 @@ pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, s
         // SAFETY: forwarded contract.
         let saved = unsafe { saved(state) }?;
         // SAFETY: `size`, if not NULL, is writable.
-        let size = unsafe { size.as_mut() }.ok_or(FmiError::NullPointer { argument: "size" })?;
+        let size = unsafe { size.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "size" })?;
         *size = saved.snapshot.to_bytes().len();
         Ok(OK)
     })
@@ -690,9 +807,9 @@ pub unsafe fn serialize_fmu_state(c: fmi2Component, state: fmi2FMUstate, bytes: 
         let saved = unsafe { saved(state) }?;
         let data = saved.snapshot.to_bytes();
         if data.len() != size {
-            return Err(FmiError::BadState {
+            return Err(ErrorKind::BadState {
                 reason: format!("buffer of {size} bytes given, the state needs {}", data.len()),
-            });
+            }.into());
         }
         // SAFETY: `bytes` has room for `size` bytes.
         let out = unsafe { slice_mut(bytes as *mut u8, size, "serializedState") }?;
@@ -715,19 +832,19 @@ pub unsafe fn deserialize_fmu_state(
         let data = unsafe { slice(bytes as *const u8, size, "serializedState") }?;
         let snapshot = Snapshot::from_bytes(data)?;
         if snapshot.guid != m.guid() {
-            return Err(FmiError::BadState {
+            return Err(ErrorKind::BadState {
                 reason: format!("the state belongs to the FMU with GUID {}, not {}", snapshot.guid, m.guid()),
-            });
+            }.into());
         }
         if state.is_null() {
-            return Err(FmiError::NullPointer { argument: "FMUstate" });
+            return Err(ErrorKind::NullPointer { argument: "FMUstate" }.into());
         }
         // SAFETY: `state` is a valid slot; a non-NULL one is ours (checked).
         let slot = unsafe { &mut *state };
         // SAFETY: as in get_fmu_state.
         match unsafe { (*slot as *mut SavedState).as_mut() } {
             Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
-            Some(_) => return Err(FmiError::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }),
+            Some(_) => return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into()),
             None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
         }
         Ok(OK)
@@ -738,17 +855,18 @@ pub unsafe fn deserialize_fmu_state(
 /// `c` is NULL or a live component from [`instantiate`].
 pub unsafe fn unsupported(c: fmi2Component, function: FmiFunction, why: &'static str) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, function, |_, _, _| Err(FmiError::Unsupported { why }))
+    guarded(unsafe { component(c) }, function, |_, _, _| Err(ErrorKind::Unsupported { why }.into()))
 }
 
 /// # Safety
 /// `c` is NULL or a live component from [`instantiate`].
+#[inline]
 pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::DoStep, |m, logger, _| match m.do_step(t, h, logger)? {
-        StepOutcome::Ok => Ok(OK),
-        StepOutcome::Discard => Ok(DISCARD),
-    })
+    match unsafe { component(c) } {
+        Some(component) => component.bound.do_step(t, h),
+        None => ERROR,
+    }
 }
 
 /// Status information this FMU cannot give is answered with fmi2Discard
@@ -768,7 +886,7 @@ pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetStatus, |_, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
-        let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        let _ = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
         not_available(logger, FmiFunction::GetStatus, kind)
     })
 }
@@ -779,7 +897,7 @@ pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mu
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetRealStatus, |m, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
-        let value = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        let value = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
         if kind == fmi2StatusKind_fmi2LastSuccessfulTime {
             *value = m.last_successful_time();
             return Ok(OK);
@@ -794,7 +912,7 @@ pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: 
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetIntegerStatus, |_, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
-        let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        let _ = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
         not_available(logger, FmiFunction::GetIntegerStatus, kind)
     })
 }
@@ -805,7 +923,7 @@ pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: 
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetBooleanStatus, |m, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
-        let value = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        let value = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
         if kind == fmi2StatusKind_fmi2Terminated {
             *value = m.terminated_by_model() as fmi2Boolean;
             return Ok(OK);
@@ -820,7 +938,7 @@ pub unsafe fn get_string_status(c: fmi2Component, kind: fmi2StatusKind, value: *
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetStringStatus, |_, logger, _| {
         // SAFETY: `value`, if not NULL, is writable.
-        let _ = unsafe { value.as_mut() }.ok_or(FmiError::NullPointer { argument: "value" })?;
+        let _ = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
         not_available(logger, FmiFunction::GetStringStatus, kind)
     })
 }

@@ -43,6 +43,7 @@ impl Rk4 {
     }
 
     /// The number of internal sub-steps that a step of `h` takes.
+    #[inline]
     pub fn sub_steps(h: f64, max_step: f64) -> u64 {
         let ratio = h / max_step;
         let n = ratio.ceil();

@@ -25,8 +25,8 @@ pub mod variables;
 
 pub use block::{Block, DefaultExperiment, Documentation, Equation, Log, NoLog, Resource, Resources};
 pub use component::{BlockEntry, entry};
-pub use error::{BlockError, FmiError};
-pub use instance::{Instance, Model, StepOutcome};
+pub use error::{BlockError, ErrorKind, FmiError};
+pub use instance::{Instance, Model};
 pub use model_info::{ModelInfo, describe};
 pub use table::{Table1D, Table2D};
 pub use variables::Variables;

@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::FmiError;
+use crate::error::{ErrorKind, FmiError};
 use crate::state_machine::ModelState;
 
 /// The first bytes of every serialized state.
@@ -57,7 +57,7 @@ impl Snapshot {
     }
 
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, FmiError> {
-        let bad = |reason: String| FmiError::BadState { reason };
+        let bad = |reason: String| FmiError::from(ErrorKind::BadState { reason });
         if bytes.len() < 12 || &bytes[..8] != MAGIC {
             return Err(bad("the bytes are not a serialized IMPACT-FMU state".into()));
         }

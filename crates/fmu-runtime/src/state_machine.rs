@@ -6,7 +6,7 @@
 //! `fmi2Error` only the getters, reset and free remain, and after
 //! `fmi2Fatal` only free.
 
-use crate::error::FmiError;
+use crate::error::{ErrorKind, FmiError};
 
 /// The states of one instance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -157,8 +157,14 @@ pub fn check(function: FmiFunction, state: ModelState) -> Result<(), FmiError> {
     if function.allowed_in() & state.bit() != 0 {
         Ok(())
     } else {
-        Err(FmiError::IllegalCall { state })
+        Err(illegal_call(state))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn illegal_call(state: ModelState) -> FmiError {
+    ErrorKind::IllegalCall { state }.into()
 }
 
 #[cfg(test)]

@@ -211,6 +211,13 @@ pub trait Variables: Sized + 'static {
     const VARIABLES: &'static [Variable<Self>];
     /// A block with every variable at its start value.
     fn from_start_values() -> Self;
+    /// Copies the Real inputs and parameters from `reals` (indexed by value
+    /// reference) into the fields: straight-line code, made by the macro.
+    fn load_settable_reals(&mut self, reals: &[f64]);
+    /// Copies every other Real field (outputs, locals, calculated
+    /// parameters) into `reals`, by value reference; true if all of them
+    /// are finite.
+    fn store_computed_reals(&self, reals: &mut [f64]) -> bool;
 }
 
 /// Maps a Rust field type to its [`Field`] and [`Start`] variants; used
@@ -238,6 +245,29 @@ macro_rules! __start_of {
 macro_rules! __init_of {
     (String, $v:expr) => { ::std::string::String::from($v) };
     ($t:ident, $v:expr) => { $v };
+}
+
+/// One line of `load_settable_reals`: Real inputs and parameters only.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __load_real {
+    (input, f64, $b:ident . $f:ident = $r:ident [$i:expr]) => { $b.$f = $r[$i]; };
+    (parameter, f64, $b:ident . $f:ident = $r:ident [$i:expr]) => { $b.$f = $r[$i]; };
+    ($c:ident, $t:ident, $($rest:tt)*) => {};
+}
+
+/// One line of `store_computed_reals`: every Real that is not set by the
+/// master, with its finiteness folded into `$ok`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __store_real {
+    (input, $t:ident, $($rest:tt)*) => {};
+    (parameter, $t:ident, $($rest:tt)*) => {};
+    ($c:ident, f64, $r:ident [$i:expr] = $b:ident . $f:ident, $ok:ident) => {
+        $r[$i] = $b.$f;
+        $ok &= $b.$f.is_finite();
+    };
+    ($c:ident, $t:ident, $($rest:tt)*) => {};
 }
 
 #[doc(hidden)]
@@ -323,6 +353,33 @@ macro_rules! block_variables {
                 }
                 $name { $( $field: $crate::__init_of!($ty, $start), )* }
             }
+
+            #[inline]
+            #[allow(unused_assignments, unused_variables, unused_mut)]
+            fn load_settable_reals(&mut self, reals: &[f64]) {
+                // One length check here lets the compiler drop the others.
+                let reals: &[f64; Self::__COUNT] = reals.try_into().expect("one slot per variable");
+                let b = self;
+                let mut vr = 0usize;
+                $( $crate::__load_real!($causality, $ty, b.$field = reals[vr]); vr += 1; )*
+            }
+
+            #[inline]
+            #[allow(unused_assignments, unused_variables, unused_mut)]
+            fn store_computed_reals(&self, reals: &mut [f64]) -> bool {
+                let reals: &mut [f64; Self::__COUNT] = reals.try_into().expect("one slot per variable");
+                let b = self;
+                let mut vr = 0usize;
+                let mut finite = true;
+                $( $crate::__store_real!($causality, $ty, reals[vr] = b.$field, finite); vr += 1; )*
+                finite
+            }
+        }
+
+        impl $name {
+            /// The number of declared variables.
+            #[doc(hidden)]
+            pub const __COUNT: usize = [$(stringify!($field)),*].len();
         }
     };
 }

@@ -187,6 +187,17 @@ fn unknown_value_references_and_wrong_types_are_named() {
         i.get_real(&[1], &mut out).unwrap_err().to_string(),
         "variable \"hold\" is of type Boolean, not Real"
     );
+    // Setting a Real into a Boolean input is refused and changes nothing,
+    // before stepping and while stepping alike.
+    for mut i in [Instance::<Lag>::new(std::path::PathBuf::new()).unwrap(), initialized(0.01)] {
+        assert_eq!(
+            i.set_real(&[0, 1], &[0.5, 1.0]).unwrap_err().to_string(),
+            "variable \"hold\" is of type Boolean, not Real"
+        );
+        let mut hold = [7];
+        i.get_boolean(&[1], &mut hold).unwrap();
+        assert_eq!(hold, [0]);
+    }
 }
 
 #[test]

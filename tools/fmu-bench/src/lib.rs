@@ -6,10 +6,10 @@
 //! - **C ABI** (`c/harness.c`): a native harness dlopen()s the FMU's
 //!   `binaries/linux64/<Identifier>.so` and per step calls `fmi2SetReal`
 //!   (every Real input), `fmi2DoStep`, `fmi2GetReal` (every Real output);
-//! - **runtime, no C ABI** ([`model_run`]): the same three calls on the
-//!   safe side of the boundary, exactly as `ffi.rs` makes them — through
-//!   `component::dispatch` (the state guard) into the instance behind a
-//!   `Box<dyn Model>` from `BlockEntry::instantiate`;
+//! - **runtime, no C ABI** ([`model_run_on`]): the same three calls on the
+//!   safe side of the boundary, as `ffi.rs` makes them behind its one
+//!   virtual call — `component::dispatch` (the state guard) into the
+//!   block's `Instance<B>`, all static ([`physics::PhysicsEntry::runtime`]);
 //! - **physics only** ([`physics::physics_run`]): the concrete block struct
 //!   with its inputs written into its fields, `discrete_update`, the
 //!   runtime's RK4 over the step, `derivatives` and `outputs`, the outputs
@@ -33,7 +33,7 @@ use std::time::Instant;
 
 use fmu_runtime::component::dispatch;
 use fmu_runtime::state_machine::FmiFunction;
-use fmu_runtime::{BlockEntry, FmiError, Model, ModelInfo, NoLog, StepOutcome};
+use fmu_runtime::{BlockEntry, FmiError, Model, ModelInfo, NoLog};
 
 pub use plan::{Plan, input_value};
 
@@ -199,51 +199,60 @@ fn named(function: FmiFunction) -> impl Fn(FmiError) -> String {
 }
 
 /// One call as `ffi.rs` makes it: the state guard, then the method.
-fn call<R>(
-    model: &mut dyn Model,
+#[inline]
+fn call<M: Model + ?Sized, R>(
+    model: &mut M,
     function: FmiFunction,
-    body: impl FnOnce(&mut dyn Model) -> Result<R, FmiError>,
+    body: impl FnOnce(&mut M) -> Result<R, FmiError>,
 ) -> Result<R, String> {
     dispatch(model, function, body).map_err(named(function))
+}
+
+/// Takes `m` to StepComplete with the plan's inputs set.
+pub fn initialize<M: Model + ?Sized>(m: &mut M, plan: &Plan) -> Result<(), String> {
+    call(m, FmiFunction::SetupExperiment, |m| m.setup_experiment(plan.start, None))?;
+    call(m, FmiFunction::EnterInitializationMode, |m| m.enter_initialization_mode())?;
+    call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
+    call(m, FmiFunction::ExitInitializationMode, |m| m.exit_initialization_mode())
 }
 
 /// An instance of `entry`, initialized with the plan's inputs, in StepComplete.
 pub fn initialized(entry: &BlockEntry, plan: &Plan) -> Result<Box<dyn Model>, String> {
     let mut model = (entry.instantiate)(plan.resources_dir())?;
-    let m = model.as_mut();
-    call(m, FmiFunction::SetupExperiment, |m| m.setup_experiment(plan.start, None))?;
-    call(m, FmiFunction::EnterInitializationMode, |m| m.enter_initialization_mode())?;
-    call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
-    call(m, FmiFunction::ExitInitializationMode, |m| m.exit_initialization_mode())?;
+    initialize(model.as_mut(), plan)?;
     Ok(model)
 }
 
 /// The three calls of one communication step from `t`, as the C harness
-/// makes them, on the safe side of the boundary.
+/// makes them, on the safe side of the boundary. With `M = Instance<B>`
+/// this is the code `ffi.rs` runs behind one virtual call (its `Bound`
+/// methods); with `M = dyn Model` every call is dynamically dispatched.
 #[inline]
-pub fn model_step(m: &mut dyn Model, plan: &Plan, t: f64, out: &mut [f64]) -> Result<(), String> {
+pub fn model_step<M: Model + ?Sized>(m: &mut M, plan: &Plan, t: f64, out: &mut [f64]) -> Result<(), String> {
     call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
-    match call(m, FmiFunction::DoStep, |m| m.do_step(t, plan.step, &mut NoLog))? {
-        StepOutcome::Ok => {}
-        StepOutcome::Discard => return Err(format!("fmi2DoStep: discard at t = {t}")),
-    }
+    call(m, FmiFunction::DoStep, |m| m.do_step(t, plan.step, &mut NoLog))?;
     call(m, FmiFunction::GetReal, |m| m.get_real(&plan.output_vrs, out))
 }
 
-/// The "runtime, no C ABI" column: one run of `steps` steps on a fresh
-/// instance; returns the ns of the step loop.
-pub fn model_run(entry: &BlockEntry, plan: &Plan, steps: u64) -> Result<f64, String> {
-    let mut model = initialized(entry, plan)?;
-    let m = model.as_mut();
+/// The "runtime, no C ABI" column: one run of `steps` steps on `model`,
+/// fresh from instantiation; returns the ns of the step loop.
+pub fn model_run_on<M: Model + ?Sized>(model: &mut M, plan: &Plan, steps: u64) -> Result<f64, String> {
+    initialize(model, plan)?;
     let mut out = vec![0.0; plan.output_vrs.len()];
     let started = Instant::now();
     for k in 0..steps {
-        model_step(m, plan, plan.start + k as f64 * plan.step, &mut out)?;
+        model_step(model, plan, plan.start + k as f64 * plan.step, &mut out)?;
     }
     let ns = started.elapsed().as_nanos() as f64;
     check_finite(plan, &out)?;
-    call(m, FmiFunction::Terminate, |m| m.terminate())?;
+    call(model, FmiFunction::Terminate, |m| m.terminate())?;
     Ok(ns)
+}
+
+/// [`model_run_on`] for a block known only by its registry entry.
+pub fn model_run(entry: &BlockEntry, plan: &Plan, steps: u64) -> Result<f64, String> {
+    let mut model = (entry.instantiate)(plan.resources_dir())?;
+    model_run_on(model.as_mut(), plan, steps)
 }
 
 /// Every output of the last step is finite (the figure is of a sane run).

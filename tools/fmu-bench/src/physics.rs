@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use fmu_runtime::integrator::Rk4;
 use fmu_runtime::variables::Field;
-use fmu_runtime::{Block, NoLog, Resources, describe};
+use fmu_runtime::{Block, Instance, NoLog, Resources, describe};
 
 use crate::plan::Plan;
 
@@ -32,10 +32,22 @@ pub struct PhysicsEntry {
     pub run: fn(&Plan, u64) -> Result<f64, String>,
     /// The block's own `max_internal_step()` with its default parameters.
     pub max_internal_step: fn() -> Option<f64>,
+    /// The "runtime, no C ABI" column: one run through `Instance<B>`.
+    pub runtime: fn(&Plan, u64) -> Result<f64, String>,
 }
 
 pub const fn physics<B: Block>() -> PhysicsEntry {
-    PhysicsEntry { identifier: B::IDENTIFIER, run: physics_run::<B>, max_internal_step: default_max_step::<B> }
+    PhysicsEntry {
+        identifier: B::IDENTIFIER,
+        run: physics_run::<B>,
+        max_internal_step: default_max_step::<B>,
+        runtime: runtime_run::<B>,
+    }
+}
+
+fn runtime_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
+    let mut instance = Instance::<B>::new(plan.resources_dir())?;
+    crate::model_run_on(&mut instance, plan, steps)
 }
 
 fn default_max_step<B: Block>() -> Option<f64> {

@@ -1,5 +1,5 @@
 //! The direct Rust columns of the benchmark, for every plan line whose
-//! identifier is a Rust block: "runtime, no C ABI" (`fmu_bench::model_run`)
+//! identifier is a Rust block: "runtime, no C ABI" (`fmu_bench::model_run_on`)
 //! and "physics only" (`fmu_bench::physics`). Repetitions of every block
 //! and column are interleaved. One JSON line per FMU and column on stdout.
 //!
@@ -70,9 +70,9 @@ fn main() -> ExitCode {
             jobs.push(Job::failed(plan, "rust_model", subs, e));
             continue;
         }
-        jobs.push(Job::new(plan, "rust_model", subs, Box::new(move |n| model_run(&entry, plan, n))));
         match physics::find(&plan.identifier) {
             Some(p) => {
+                jobs.push(Job::new(plan, "rust_model", subs, Box::new(move |n| (p.runtime)(plan, n))));
                 // The sub-step count read from the declaration must be the
                 // one the block's own max_internal_step() gives.
                 let own = match (p.max_internal_step)() {
@@ -88,12 +88,15 @@ fn main() -> ExitCode {
                 }
                 jobs.push(Job::new(plan, "physics", subs, Box::new(move |n| (p.run)(plan, n))));
             }
-            None => jobs.push(Job::failed(
-                plan,
-                "physics",
-                subs,
-                "no physics entry (one line in tools/fmu-bench/src/physics.rs)".into(),
-            )),
+            None => {
+                jobs.push(Job::new(plan, "rust_model", subs, Box::new(move |n| model_run(&entry, plan, n))));
+                jobs.push(Job::failed(
+                    plan,
+                    "physics",
+                    subs,
+                    "no physics entry (one line in tools/fmu-bench/src/physics.rs)".into(),
+                ));
+            }
         }
     }
     run_interleaved(&mut jobs, target_ms, reps);
