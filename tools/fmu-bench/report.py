@@ -274,7 +274,8 @@ def main() -> int:
     w(f"`{FLOOR}` (tools/fmu-bench/floor) copies two Real inputs to two Real outputs through this runtime; "
       f"`{FIXTURE}` (tools/fmu-bench/c/passthrough_fmu.c) is the same pass-through written by hand in C with the "
       "same checks (component pointer and magic, state table, value references and causality, finite values "
-      "checked before any is written, step continuity and stop time); `c/same_checks.c` makes the same refused "
+      "checked before any is written, step continuity and stop time, every computed value finite after the "
+      "step); `c/same_checks.c` makes the same refused "
       "calls on both before they are timed. Both run through the same harness, interleaved, in the same run.")
     w("")
     w("| binary | C ABI, ns per step | vs the C fixture, medians | same, minima | runtime without C ABI, ns | "

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::block::Block;
 use crate::error::FmiError;
-use crate::ffi::{Bound, bind};
+use crate::ffi::bind;
 use crate::instance::{Instance, Model};
 use crate::model_info::{ModelInfo, describe};
 use crate::state_machine::{self, FmiFunction, ModelState};
@@ -18,7 +18,7 @@ pub struct BlockEntry {
     /// A fresh instance, for Rust callers (tests, benchmarks).
     pub instantiate: fn(PathBuf) -> Result<Box<dyn Model>, String>,
     /// A fresh instance behind the C boundary (`fmi2Instantiate`).
-    pub(crate) bind: fn(PathBuf) -> Result<Box<dyn Bound>, String>,
+    pub(crate) bind: fn(PathBuf) -> Result<fmi_sys::fmi2::fmi2Component, String>,
 }
 
 fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {

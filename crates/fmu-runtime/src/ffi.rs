@@ -124,16 +124,26 @@ impl Log for Logger {
     }
 }
 
-/// What an `fmi2Component` points to.
-pub struct Component {
-    magic: u64,
-    bound: Box<dyn Bound>,
+/// What an `fmi2Component` points to: one allocation per instance, a
+/// header every exported function can read without knowing the block
+/// (`repr(C)`, so it sits at the same offsets for every block), then the
+/// instance itself.
+#[repr(C)]
+struct Component<M> {
+    header: Header,
+    parts: Parts<M>,
 }
 
-/// One instance and what the boundary keeps beside it. Made for each
-/// block (`Parts<Instance<B>>`, by [`bind`]), so that the step path of
-/// [`Bound`] is compiled for the block's own types.
-pub(crate) struct Parts<M> {
+#[repr(C)]
+struct Header {
+    /// [`COMPONENT_MAGIC`] while the instance lives.
+    magic: u64,
+    /// The block's half of every exported function.
+    calls: &'static Calls,
+}
+
+/// One instance and what the boundary keeps beside it.
+struct Parts<M> {
     model: M,
     logger: Logger,
     /// Backing store for the pointers fmi2GetString hands out; valid until
@@ -141,27 +151,35 @@ pub(crate) struct Parts<M> {
     strings: Vec<CString>,
 }
 
-/// The boundary's handle on one instance. The calls of a communication
+/// The model, the logger and the string buffer of one instance.
+type PartsFn<'a> = &'a mut dyn FnMut(&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>);
+
+/// The block-specific half of the exported functions: one table per block
+/// ([`Component::CALLS`]), like a vtable. The calls of a communication
 /// step (get and set of Real, Integer and Boolean values, `fmi2DoStep`)
-/// are methods, compiled for each block: one virtual call reaches code in
-/// which the guard, the value table and the block are all static. Every
-/// other call goes through [`Bound::parts`] and `dyn Model`.
-pub(crate) trait Bound {
-    fn parts(&mut self) -> (&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>);
-    /// # Safety
-    /// As [`get_array`], for each of the six below.
-    unsafe fn get_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status;
-    unsafe fn get_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status;
-    unsafe fn get_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status;
-    unsafe fn set_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status;
-    unsafe fn set_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status;
-    unsafe fn set_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status;
-    fn do_step(&mut self, t: fmi2Real, h: fmi2Real) -> fmi2Status;
+/// are compiled for the block, so the guard, the value table and the
+/// physics are all static in them; being C functions (which cannot
+/// unwind) they end the exported function in a plain jump. Every other
+/// call reaches `dyn Model` through `with_parts`.
+///
+/// Each entry's contract: `c` is a live `Component<M>` of this table's `M`
+/// (its header carries this table), and the pointer arguments are those
+/// of the FMI 2.0 function of the same name.
+struct Calls {
+    with_parts: unsafe fn(c: fmi2Component, body: PartsFn<'_>),
+    free: unsafe fn(c: fmi2Component),
+    get_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status,
+    get_integer: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status,
+    get_boolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status,
+    set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
+    set_integer: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
+    set_boolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
+    do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real) -> fmi2Status,
 }
 
-/// A fresh instance of block `B` behind the boundary (its logger is set by
-/// [`instantiate`]); `BlockEntry::bind`.
-pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<Box<dyn Bound>, String> {
+/// A fresh instance of block `B` behind the boundary, with a silent
+/// logger ([`instantiate`] gives it the master's); `BlockEntry::bind`.
+pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<fmi2Component, String> {
     let logger = Logger {
         callback: None,
         environment: std::ptr::null_mut(),
@@ -169,46 +187,89 @@ pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<Box<dyn Bound>, Strin
         filter: LogFilter(0),
         warnings: 0,
     };
-    Ok(Box::new(Parts { model: Instance::<B>::new(resources)?, logger, strings: Vec::new() }))
+    let component = Box::new(Component {
+        header: Header { magic: COMPONENT_MAGIC, calls: &Component::<Instance<B>>::CALLS },
+        parts: Parts { model: Instance::<B>::new(resources)?, logger, strings: Vec::new() },
+    });
+    Ok(Box::into_raw(component) as fmi2Component)
 }
 
-impl<M: Model + 'static> Bound for Parts<M> {
-    fn parts(&mut self) -> (&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>) {
-        (&mut self.model, &mut self.logger, &mut self.strings)
+impl<M: Model + 'static> Component<M> {
+    const CALLS: Calls = Calls {
+        with_parts: Self::with_parts,
+        free: Self::free,
+        get_real: Self::get_real,
+        get_integer: Self::get_integer,
+        get_boolean: Self::get_boolean,
+        set_real: Self::set_real,
+        set_integer: Self::set_integer,
+        set_boolean: Self::set_boolean,
+        do_step: Self::do_step,
+    };
+
+    /// # Safety
+    /// The contract of [`Calls`].
+    #[inline(always)]
+    unsafe fn parts<'a>(c: fmi2Component) -> &'a mut Parts<M> {
+        // SAFETY: by the contract, `c` came from Box::into_raw of a
+        // Component<M> in `bind` and is not freed; the master calls an
+        // instance from one thread at a time (FMI 2.0 section 2.1.4), so
+        // no other reference to it is live during the call.
+        unsafe { &mut (*(c as *mut Self)).parts }
     }
 
-    unsafe fn get_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+    /// # Safety
+    /// The contract of [`Calls`].
+    unsafe fn with_parts(c: fmi2Component, body: PartsFn<'_>) {
         // SAFETY: forwarded contract.
-        unsafe { get_array(self, FmiFunction::GetReal, vr, nvr, value, |m, v, o| m.get_real(v, o)) }
+        let parts = unsafe { Self::parts(c) };
+        body(&mut parts.model, &mut parts.logger, &mut parts.strings);
     }
 
-    unsafe fn get_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+    /// # Safety
+    /// The contract of [`Calls`]; `c` is not used again.
+    unsafe fn free(c: fmi2Component) {
+        // SAFETY: `c` was made by Box::into_raw in `bind` and is taken back
+        // exactly once: the magic is cleared first, so a second free is
+        // refused by the header check.
+        let mut component = unsafe { Box::from_raw(c as *mut Self) };
+        component.header.magic = 0;
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(component)));
+    }
+
+    unsafe extern "C" fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
         // SAFETY: forwarded contract.
-        unsafe { get_array(self, FmiFunction::GetInteger, vr, nvr, value, |m, v, o| m.get_integer(v, o)) }
+        unsafe { get_array(Self::parts(c), FmiFunction::GetReal, vr, nvr, value, |m, v, o| m.get_real(v, o)) }
     }
 
-    unsafe fn get_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+    unsafe extern "C" fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
         // SAFETY: forwarded contract.
-        unsafe { get_array(self, FmiFunction::GetBoolean, vr, nvr, value, |m, v, o| m.get_boolean(v, o)) }
+        unsafe { get_array(Self::parts(c), FmiFunction::GetInteger, vr, nvr, value, |m, v, o| m.get_integer(v, o)) }
     }
 
-    unsafe fn set_real(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+    unsafe extern "C" fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
         // SAFETY: forwarded contract.
-        unsafe { set_array(self, FmiFunction::SetReal, vr, nvr, value, |m, v, x| m.set_real(v, x)) }
+        unsafe { get_array(Self::parts(c), FmiFunction::GetBoolean, vr, nvr, value, |m, v, o| m.get_boolean(v, o)) }
     }
 
-    unsafe fn set_integer(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+    unsafe extern "C" fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
         // SAFETY: forwarded contract.
-        unsafe { set_array(self, FmiFunction::SetInteger, vr, nvr, value, |m, v, x| m.set_integer(v, x)) }
+        unsafe { set_array(Self::parts(c), FmiFunction::SetReal, vr, nvr, value, |m, v, x| m.set_real(v, x)) }
     }
 
-    unsafe fn set_boolean(&mut self, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+    unsafe extern "C" fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
         // SAFETY: forwarded contract.
-        unsafe { set_array(self, FmiFunction::SetBoolean, vr, nvr, value, |m, v, x| m.set_boolean(v, x)) }
+        unsafe { set_array(Self::parts(c), FmiFunction::SetInteger, vr, nvr, value, |m, v, x| m.set_integer(v, x)) }
     }
 
-    fn do_step(&mut self, t: fmi2Real, h: fmi2Real) -> fmi2Status {
-        let Parts { model, logger, strings } = self;
+    unsafe extern "C" fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        unsafe { set_array(Self::parts(c), FmiFunction::SetBoolean, vr, nvr, value, |m, v, x| m.set_boolean(v, x)) }
+    }
+
+    unsafe extern "C" fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real) -> fmi2Status {
+        // SAFETY: forwarded contract.
+        let Parts { model, logger, strings } = unsafe { Self::parts(c) };
         boundary(model, logger, strings, FmiFunction::DoStep, true, |m, logger, _| ok(m.do_step(t, h, logger)))
     }
 }
@@ -225,32 +286,48 @@ fn status_of(_error: &FmiError) -> fmi2Status {
     ERROR
 }
 
+/// A checked `fmi2Component`: live, one of ours, and its block's calls.
+#[derive(Clone, Copy)]
+struct Checked {
+    c: fmi2Component,
+    calls: &'static Calls,
+}
+
 /// Step 1 of the module comment: the component behind an `fmi2Component`.
 ///
 /// # Safety
 /// `c` is NULL or a component returned by [`instantiate`] and not yet freed
 /// (the FMI 2.0 contract of every function that takes an instance).
-#[inline]
-unsafe fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
+#[inline(always)]
+unsafe fn component(c: fmi2Component) -> Option<Checked> {
     // SAFETY: by the contract above, a non-NULL `c` points to a live
-    // Component; the magic number then refuses a stale or foreign pointer
-    // that still points to readable memory.
-    let component = unsafe { (c as *mut Component).as_mut() }?;
-    (component.magic == COMPONENT_MAGIC).then_some(component)
+    // Component, whose repr(C) header comes first; the magic number then
+    // refuses a stale or foreign pointer that still points to readable
+    // memory. The reference ends before the block's call uses `c`.
+    let header = unsafe { (c as *const Header).as_ref() }?;
+    (header.magic == COMPONENT_MAGIC).then_some(Checked { c, calls: header.calls })
 }
 
 /// Steps 2-4 of the module comment, for the calls outside the step path.
 #[inline]
 fn guarded(
-    component: Option<&mut Component>,
+    component: Option<Checked>,
     function: FmiFunction,
     body: impl FnOnce(&mut (dyn Model + 'static), &mut Logger, &mut Vec<CString>) -> Result<fmi2Status, FmiError>,
 ) -> fmi2Status {
-    let Some(component) = component else {
+    let Some(Checked { c, calls }) = component else {
         return ERROR;
     };
-    let (model, logger, strings) = component.bound.parts();
-    boundary(model, logger, strings, function, true, body)
+    let mut body = Some(body);
+    let mut status = ERROR;
+    // SAFETY: `c` was checked to be a live Component with these calls.
+    unsafe {
+        (calls.with_parts)(c, &mut |model, logger, strings| {
+            let body = body.take().expect("with_parts calls its body once");
+            status = boundary(model, logger, strings, function, true, body);
+        })
+    };
+    status
 }
 
 /// Steps 2-4 of the module comment for a model of type `M`: `dyn Model`
@@ -458,14 +535,22 @@ pub unsafe fn instantiate(
             Ok(d) => d,
             Err(e) => return refuse(e),
         };
-        let model = match (entry.bind)(dir) {
+        let component = match (entry.bind)(dir) {
             Ok(m) => m,
             Err(e) => return refuse(e),
         };
-        let mut bound = model;
-        *bound.parts().1 = logger;
-        let component = Box::new(Component { magic: COMPONENT_MAGIC, bound });
-        Box::into_raw(component) as fmi2Component
+        // SAFETY: `component` was just made by `bind`, with its block's calls.
+        let calls = unsafe { (component as *const Header).as_ref() }.expect("bind returns a component").calls;
+        let mut logger = Some(logger);
+        // SAFETY: as above.
+        unsafe {
+            (calls.with_parts)(component, &mut |_, slot, _| {
+                if let Some(master_logger) = logger.take() {
+                    *slot = master_logger;
+                }
+            })
+        };
+        component
     }));
     outcome.unwrap_or(std::ptr::null_mut())
 }
@@ -474,14 +559,13 @@ pub unsafe fn instantiate(
 /// `c` is NULL or was returned by [`instantiate`] and not yet freed.
 pub unsafe fn free_instance(c: fmi2Component) {
     // SAFETY: `c` is passed on under this function's own contract.
-    let status = guarded(unsafe { component(c) }, FmiFunction::FreeInstance, |_, _, _| Ok(OK));
-    if status == OK && !c.is_null() {
-        // SAFETY: `guarded` accepted `c` as a live Component made by
-        // Box::into_raw in `instantiate`; it is taken back exactly once
-        // (the magic is cleared first, so a second free is refused).
-        let mut component = unsafe { Box::from_raw(c as *mut Component) };
-        component.magic = 0;
-        let _ = catch_unwind(AssertUnwindSafe(move || drop(component)));
+    // SAFETY: `c` is passed on under this function's own contract.
+    let checked = unsafe { component(c) };
+    let status = guarded(checked, FmiFunction::FreeInstance, |_, _, _| Ok(OK));
+    if let (OK, Some(k)) = (status, checked) {
+        // SAFETY: `guarded` accepted `c` as a live component; it is not
+        // used again (a second free finds the magic cleared).
+        unsafe { (k.calls.free)(k.c) };
     }
 }
 
@@ -623,7 +707,7 @@ unsafe fn set_array<M: Model, T>(
 pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
     match unsafe { component(c) } {
         // SAFETY: forwarded contract.
-        Some(component) => unsafe { component.bound.get_real(vr, nvr, value) },
+        Some(k) => unsafe { (k.calls.get_real)(k.c, vr, nvr, value) },
         None => ERROR,
     }
 }
@@ -633,7 +717,7 @@ pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usi
 pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
     match unsafe { component(c) } {
         // SAFETY: forwarded contract.
-        Some(component) => unsafe { component.bound.get_integer(vr, nvr, value) },
+        Some(k) => unsafe { (k.calls.get_integer)(k.c, vr, nvr, value) },
         None => ERROR,
     }
 }
@@ -643,7 +727,7 @@ pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: 
 pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
     match unsafe { component(c) } {
         // SAFETY: forwarded contract.
-        Some(component) => unsafe { component.bound.get_boolean(vr, nvr, value) },
+        Some(k) => unsafe { (k.calls.get_boolean)(k.c, vr, nvr, value) },
         None => ERROR,
     }
 }
@@ -674,7 +758,7 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
 pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
     match unsafe { component(c) } {
         // SAFETY: forwarded contract.
-        Some(component) => unsafe { component.bound.set_real(vr, nvr, value) },
+        Some(k) => unsafe { (k.calls.set_real)(k.c, vr, nvr, value) },
         None => ERROR,
     }
 }
@@ -684,7 +768,7 @@ pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usi
 pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
     match unsafe { component(c) } {
         // SAFETY: forwarded contract.
-        Some(component) => unsafe { component.bound.set_integer(vr, nvr, value) },
+        Some(k) => unsafe { (k.calls.set_integer)(k.c, vr, nvr, value) },
         None => ERROR,
     }
 }
@@ -694,7 +778,7 @@ pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: 
 pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
     match unsafe { component(c) } {
         // SAFETY: forwarded contract.
-        Some(component) => unsafe { component.bound.set_boolean(vr, nvr, value) },
+        Some(k) => unsafe { (k.calls.set_boolean)(k.c, vr, nvr, value) },
         None => ERROR,
     }
 }
@@ -864,7 +948,8 @@ pub unsafe fn unsupported(c: fmi2Component, function: FmiFunction, why: &'static
 pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     match unsafe { component(c) } {
-        Some(component) => component.bound.do_step(t, h),
+        // SAFETY: checked above; `t` and `h` are plain numbers.
+        Some(k) => unsafe { (k.calls.do_step)(k.c, t, h) },
         None => ERROR,
     }
 }

@@ -9,7 +9,8 @@
  *     input; NULL arrays only for n = 0;
  *   - every value set is finite, and all are checked before any is written;
  *   - fmi2DoStep: h > 0, t is the end of the previous step (relative
- *     tolerance 1e-9), t + h does not pass the stop time;
+ *     tolerance 1e-9), t + h does not pass the stop time, and every value
+ *     computed over the step is finite;
  * and on a failed check the instance moves to Error and the logger (if any)
  * gets one message, formatted only then. Only the functions the harness
  * calls are exported. Written for this project; not a general FMU. */
@@ -175,5 +176,7 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
     i->values[2] = i->values[0];
     i->values[3] = i->values[1];
     i->time = end;
+    if (!isfinite(i->values[2]) || !isfinite(i->values[3]))
+        return fail(i, "fmi2DoStep", "an output became non-finite over the step", i->values[2] + i->values[3]);
     return fmi2OK;
 }
