@@ -211,9 +211,9 @@ pub trait Variables: Sized + 'static {
     const VARIABLES: &'static [Variable<Self>];
     /// A block with every variable at its start value.
     fn from_start_values() -> Self;
-    /// Copies the Real inputs and parameters from `reals` (indexed by value
-    /// reference) into the fields: straight-line code, made by the macro.
-    fn load_settable_reals(&mut self, reals: &[f64]);
+    /// Writes `value` into the Real input or parameter with value reference
+    /// `vr`; does nothing for any other variable. Made by the macro.
+    fn set_settable_real(&mut self, vr: usize, value: f64);
     /// Copies every other Real field (outputs, locals, calculated
     /// parameters) into `reals`, by value reference; true if all of them
     /// are finite.
@@ -247,25 +247,44 @@ macro_rules! __init_of {
     ($t:ident, $v:expr) => { $v };
 }
 
-/// One line of `load_settable_reals`: Real inputs and parameters only.
+/// One arm of `set_settable_real`: Real inputs and parameters only.
 #[doc(hidden)]
 #[macro_export]
-macro_rules! __load_real {
-    (input, f64, $b:ident . $f:ident = $r:ident [$i:expr]) => { $b.$f = $r[$i]; };
-    (parameter, f64, $b:ident . $f:ident = $r:ident [$i:expr]) => { $b.$f = $r[$i]; };
+macro_rules! __set_real {
+    (input, f64, $b:ident . $f:ident = $x:ident if $i:ident == $vr:ident) => {
+        if $i == $vr {
+            $b.$f = $x;
+            return;
+        }
+    };
+    (parameter, f64, $b:ident . $f:ident = $x:ident if $i:ident == $vr:ident) => {
+        if $i == $vr {
+            $b.$f = $x;
+            return;
+        }
+    };
     ($c:ident, $t:ident, $($rest:tt)*) => {};
 }
 
 /// One line of `store_computed_reals`: every Real that is not set by the
 /// master, with its finiteness folded into `$ok`.
+///
+/// Each value is copied on its own, behind a compiler fence (which costs no
+/// instruction): the block has just written these fields one 8-byte store
+/// at a time, and the compiler would otherwise merge neighbouring copies
+/// into 16-byte loads, which a CPU cannot serve from two pending 8-byte
+/// stores (a store-forwarding stall; measured at some 10 to 25 ns per step
+/// on blocks whose variables sit side by side).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __store_real {
     (input, $t:ident, $($rest:tt)*) => {};
     (parameter, $t:ident, $($rest:tt)*) => {};
     ($c:ident, f64, $r:ident [$i:expr] = $b:ident . $f:ident, $ok:ident) => {
-        $r[$i] = $b.$f;
-        $ok &= $b.$f.is_finite();
+        let value = $b.$f;
+        $r[$i] = value;
+        $ok &= value.is_finite();
+        ::core::sync::atomic::compiler_fence(::core::sync::atomic::Ordering::SeqCst);
     };
     ($c:ident, $t:ident, $($rest:tt)*) => {};
 }
@@ -354,14 +373,13 @@ macro_rules! block_variables {
                 $name { $( $field: $crate::__init_of!($ty, $start), )* }
             }
 
-            #[inline]
+            #[inline(always)]
             #[allow(unused_assignments, unused_variables, unused_mut)]
-            fn load_settable_reals(&mut self, reals: &[f64]) {
-                // One length check here lets the compiler drop the others.
-                let reals: &[f64; Self::__COUNT] = reals.try_into().expect("one slot per variable");
+            fn set_settable_real(&mut self, vr: usize, value: f64) {
+                // The arms test constants (the compiler folds `i`): a jump table.
                 let b = self;
-                let mut vr = 0usize;
-                $( $crate::__load_real!($causality, $ty, b.$field = reals[vr]); vr += 1; )*
+                let mut i = 0usize;
+                $( $crate::__set_real!($causality, $ty, b.$field = value if i == vr); i += 1; )*
             }
 
             #[inline]
