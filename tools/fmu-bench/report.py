@@ -290,16 +290,23 @@ def main() -> int:
     w("")
 
     f_abi, f_phys = median(floor), median(get(FLOOR, "physics"))
+    c_fix = median(fixture)
     if f_abi is not None and f_phys is not None:
         fixed = f_abi - f_phys
         threshold = fixed / (TARGET - 1)
         failing = [(i, median(get(i, "physics")), median(get(i, "c_abi"))) for i, _, ok in block_rows if ok is False]
-        cheap = [i for i, p, _ in failing if p < threshold]
+        cheap = [f"{i} at {p:.0f} ns" for i, p, _ in failing if p < threshold]
         others = [f"{i} ({c - p:.0f} ns over {p:.0f} ns)" for i, p, c in failing if p >= threshold]
+        fixture_note = ""
+        if c_fix is not None:
+            fixture_note = (f" The hand-written C fixture's whole step, its two copies included, costs {c_fix:.0f} ns: "
+                            f"with that in place of {fixed:.0f} ns, no FMU of any make could meet the target for "
+                            f"physics under {c_fix / (TARGET - 1):.0f} ns.")
         w(f"The FMI layer's fixed cost per step, the floor's C ABI minus its physics, is {fixed:.0f} ns. A block "
           f"whose physics costs p ns meets the {TARGET}x target only if p + {fixed:.0f} <= {TARGET} p, that is "
-          f"p >= {threshold:.0f} ns. Of the {len(failing)} blocks that fail it above, {len(cheap)} are cheaper "
-          "than that" + (f"; the others pay more than the floor's overhead: {', '.join(others)}" if others else "")
+          f"p >= {threshold:.0f} ns.{fixture_note} Of the {len(failing)} blocks that fail it above, {len(cheap)} "
+          "are cheaper than that" + (f" ({', '.join(cheap)})" if cheap else "")
+          + (f"; the others pay more than the floor's overhead: {', '.join(others)}" if others else "")
           + ".")
         w("")
 
@@ -330,14 +337,18 @@ def main() -> int:
     w("- **C ABI**: `tools/fmu-bench/c/harness.c` (gcc -O2) dlopen()s `binaries/linux64/<Identifier>.so` of the "
       "extracted FMU, instantiates it with the GUID of its modelDescription.xml (logging off), and times "
       "`fmi2SetReal(all Real inputs)`, `fmi2DoStep(t, h)`, `fmi2GetReal(all Real outputs)` per step.")
-    w("- **runtime without C ABI**: the same three calls from Rust, as `ffi.rs` makes them but without crossing "
-      "the C boundary: `component::dispatch` (the state guard) into `Model::set_real`, `Model::do_step`, "
-      "`Model::get_real` of the `Box<dyn Model>` from `BlockEntry::instantiate` (`fmu_bench::model_run`). "
-      "C ABI minus this is the cost of `ffi.rs` itself (pointer and magic check, catch_unwind, slices, status).")
-    w("- **physics only**: the concrete block struct, inputs written into its fields, `discrete_update`, the "
-      "runtime's RK4 over the step (same sub-steps and clamps), `derivatives` and `outputs` at the end, outputs "
-      "read from the fields (`fmu_bench::physics`): the block's own work, with no value references, checks, "
-      "state machine or dynamic dispatch. This is \"its direct Rust call\" of the target.")
+    w("- **runtime without C ABI**: the same three calls from Rust, as `ffi.rs` makes them behind its call "
+      "table but without crossing the C boundary: `component::dispatch` (the state guard) into "
+      "`Model::set_real`, `Model::do_step`, `Model::get_real` of the block's own `Instance<B>`, all static "
+      "(`fmu_bench::model_run_on`). C ABI minus this is the cost of `ffi.rs` itself (pointer and magic check, "
+      "call table, catch_unwind, slices, status) and of the three calls being apart, which the Rust loop lets "
+      "the compiler see through.")
+    w("- **physics only**: the concrete block struct with the plan's inputs written into its fields once (they "
+      "are the same at every step), then per step `discrete_update`, the runtime's RK4 over the step (same "
+      "sub-steps and clamps), `derivatives` and `outputs` at the end, and `black_box` on the block; the outputs "
+      "are read after the loop (`fmu_bench::physics`). This is the block's own work and nothing else: no value "
+      "references, no copies in or out, no checks, no state machine, no dynamic dispatch. It is \"its direct "
+      "Rust call\" of the target, taken at its cheapest.")
     w("- **fmpy**: `FMU2Slave` running the same loop from Python (µs per step), and one whole "
       "`simulate_fmu(validate=False)` of the DefaultExperiment on the extracted FMU divided by its steps "
       "(includes reading the XML, loading, instantiating and recording).")

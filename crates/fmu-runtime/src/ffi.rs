@@ -194,6 +194,40 @@ pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<fmi2Component, String
     Ok(Box::into_raw(component) as fmi2Component)
 }
 
+/// Makes the typed get/set entries of [`Calls`] in `impl Component<M>`:
+/// `name: body, FmiFunction variant, value pointer type;`, each calling the
+/// `Model` method of the same name.
+macro_rules! value_calls {
+    ($($name:ident: $body:ident, $function:ident, $value:ty;)*) => {
+        $(
+            unsafe extern "C" fn $name(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: $value) -> fmi2Status {
+                // SAFETY: forwarded contract.
+                unsafe { $body(Self::parts(c), FmiFunction::$function, vr, nvr, value, |m, v, x| m.$name(v, x)) }
+            }
+        )*
+    };
+}
+
+/// Makes the exported typed get/set functions: the header check, then a
+/// jump into the block's entry of the same name.
+macro_rules! value_exports {
+    ($($name:ident: $value:ty;)*) => {
+        $(
+            /// # Safety
+            /// `c` as [`component`]; the arrays as [`get_array`] and [`set_array`].
+            #[inline]
+            pub unsafe fn $name(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: $value) -> fmi2Status {
+                // SAFETY: `c` is passed on under this function's own contract.
+                match unsafe { component(c) } {
+                    // SAFETY: forwarded contract.
+                    Some(k) => unsafe { (k.calls.$name)(k.c, vr, nvr, value) },
+                    None => ERROR,
+                }
+            }
+        )*
+    };
+}
+
 impl<M: Model + 'static> Component<M> {
     const CALLS: Calls = Calls {
         with_parts: Self::with_parts,
@@ -237,34 +271,14 @@ impl<M: Model + 'static> Component<M> {
         let _ = catch_unwind(AssertUnwindSafe(move || drop(component)));
     }
 
-    unsafe extern "C" fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
-        // SAFETY: forwarded contract.
-        unsafe { get_array(Self::parts(c), FmiFunction::GetReal, vr, nvr, value, |m, v, o| m.get_real(v, o)) }
-    }
-
-    unsafe extern "C" fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
-        // SAFETY: forwarded contract.
-        unsafe { get_array(Self::parts(c), FmiFunction::GetInteger, vr, nvr, value, |m, v, o| m.get_integer(v, o)) }
-    }
-
-    unsafe extern "C" fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
-        // SAFETY: forwarded contract.
-        unsafe { get_array(Self::parts(c), FmiFunction::GetBoolean, vr, nvr, value, |m, v, o| m.get_boolean(v, o)) }
-    }
-
-    unsafe extern "C" fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
-        // SAFETY: forwarded contract.
-        unsafe { set_array(Self::parts(c), FmiFunction::SetReal, vr, nvr, value, |m, v, x| m.set_real(v, x)) }
-    }
-
-    unsafe extern "C" fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
-        // SAFETY: forwarded contract.
-        unsafe { set_array(Self::parts(c), FmiFunction::SetInteger, vr, nvr, value, |m, v, x| m.set_integer(v, x)) }
-    }
-
-    unsafe extern "C" fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
-        // SAFETY: forwarded contract.
-        unsafe { set_array(Self::parts(c), FmiFunction::SetBoolean, vr, nvr, value, |m, v, x| m.set_boolean(v, x)) }
+    // The six typed get and set entries, alike but for the value type.
+    value_calls! {
+        get_real: get_array, GetReal, *mut fmi2Real;
+        get_integer: get_array, GetInteger, *mut fmi2Integer;
+        get_boolean: get_array, GetBoolean, *mut fmi2Boolean;
+        set_real: set_array, SetReal, *const fmi2Real;
+        set_integer: set_array, SetInteger, *const fmi2Integer;
+        set_boolean: set_array, SetBoolean, *const fmi2Boolean;
     }
 
     unsafe extern "C" fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real) -> fmi2Status {
@@ -701,35 +715,13 @@ unsafe fn set_array<M: Model, T>(
     })
 }
 
-/// # Safety
-/// `c` as [`component`]; the arrays as [`get_array`].
-#[inline]
-pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
-    match unsafe { component(c) } {
-        // SAFETY: forwarded contract.
-        Some(k) => unsafe { (k.calls.get_real)(k.c, vr, nvr, value) },
-        None => ERROR,
-    }
-}
-
-/// # Safety
-/// As [`get_array`].
-pub unsafe fn get_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
-    match unsafe { component(c) } {
-        // SAFETY: forwarded contract.
-        Some(k) => unsafe { (k.calls.get_integer)(k.c, vr, nvr, value) },
-        None => ERROR,
-    }
-}
-
-/// # Safety
-/// As [`get_array`].
-pub unsafe fn get_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    match unsafe { component(c) } {
-        // SAFETY: forwarded contract.
-        Some(k) => unsafe { (k.calls.get_boolean)(k.c, vr, nvr, value) },
-        None => ERROR,
-    }
+value_exports! {
+    get_real: *mut fmi2Real;
+    get_integer: *mut fmi2Integer;
+    get_boolean: *mut fmi2Boolean;
+    set_real: *const fmi2Real;
+    set_integer: *const fmi2Integer;
+    set_boolean: *const fmi2Boolean;
 }
 
 /// # Safety
@@ -750,37 +742,6 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
         }
         Ok(OK)
     })
-}
-
-/// # Safety
-/// As [`set_array`].
-#[inline]
-pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
-    match unsafe { component(c) } {
-        // SAFETY: forwarded contract.
-        Some(k) => unsafe { (k.calls.set_real)(k.c, vr, nvr, value) },
-        None => ERROR,
-    }
-}
-
-/// # Safety
-/// As [`set_array`].
-pub unsafe fn set_integer(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
-    match unsafe { component(c) } {
-        // SAFETY: forwarded contract.
-        Some(k) => unsafe { (k.calls.set_integer)(k.c, vr, nvr, value) },
-        None => ERROR,
-    }
-}
-
-/// # Safety
-/// As [`set_array`].
-pub unsafe fn set_boolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
-    match unsafe { component(c) } {
-        // SAFETY: forwarded contract.
-        Some(k) => unsafe { (k.calls.set_boolean)(k.c, vr, nvr, value) },
-        None => ERROR,
-    }
 }
 
 /// # Safety

@@ -4,11 +4,11 @@
 //! Per step, [`physics_run`] does what `Instance::do_step` does after its
 //! checks — `discrete_update`, the runtime's RK4 (`integrator::Rk4`, the
 //! same sub-steps and clamps), `derivatives` and `outputs` at the end time —
-//! with the inputs written straight into the struct's fields and the
-//! outputs read straight out of them (through the declaration's field
-//! accessors). There are no value-reference lookups, no type, range or
-//! finiteness checks, no state guard, no time-continuity check and no
-//! dynamic dispatch.
+//! and nothing else: the inputs (the same at every step) are written into
+//! the struct's fields once, before the timed loop, and the outputs read
+//! after it. There are no value-reference lookups, no type, range or
+//! finiteness checks, no state guard, no time-continuity check, no copies
+//! in or out and no dynamic dispatch.
 //!
 //! This needs the concrete type, which a `BlockEntry` does not carry: each
 //! block is one line of [`PHYSICS`]. A block without a line still gets
@@ -108,39 +108,36 @@ pub fn initialized<B: Block>(plan: &Plan, dir: &Path) -> Result<(B, B::Tables), 
 }
 
 /// The physics-only column for block `B`: one run of `steps` steps.
+///
+/// The plan's inputs are the same at every step, so they are written into
+/// the fields once, before the timed loop; the loop is the block's own work
+/// and nothing else, with `black_box` on the block after each step so the
+/// compiler can neither skip a step nor keep a field in a register across
+/// steps. The outputs are read after the loop. Moving values in and out is
+/// the FMI layer's job, and so is counted in the other columns only.
 pub fn physics_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
     let resources = plan.resources_dir();
     let (mut block, tables) = initialized::<B>(plan, &resources)?;
-    let setters: Vec<(Setter<B>, f64)> = plan
-        .input_vrs
-        .iter()
-        .zip(&plan.input_values)
-        .map(|(&vr, &x)| real_field::<B>(vr).map(|f| (f.1, x)))
-        .collect::<Result<_, _>>()?;
     let getters: Vec<Getter<B>> =
         plan.output_vrs.iter().map(|&vr| real_field::<B>(vr).map(|f| f.0)).collect::<Result<_, _>>()?;
     let info = describe::<B>()?;
     let mut rk4 = Rk4::new(info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect());
-    let mut out = vec![0.0; getters.len()];
     let h = plan.step;
     let mut log = NoLog;
     let started = Instant::now();
     for k in 0..steps {
         let t = plan.start + k as f64 * h;
-        for &(set, x) in &setters {
-            *set(&mut block) = black_box(x);
-        }
         block.discrete_update(t, &tables, &mut log).map_err(|e| e.to_string())?;
-        let max_step = block.max_internal_step().unwrap_or(h);
-        rk4.integrate(&mut block, &tables, t, h, max_step);
+        if !rk4.is_empty() {
+            let max_step = block.max_internal_step().unwrap_or(h);
+            rk4.integrate(&mut block, &tables, t, h, max_step);
+        }
         block.derivatives(t + h, &tables);
         block.outputs(t + h, &tables);
-        for (slot, get) in out.iter_mut().zip(&getters) {
-            *slot = *get(&block);
-        }
-        black_box(&mut out);
+        black_box(&mut block);
     }
     let ns = started.elapsed().as_nanos() as f64;
+    let out: Vec<f64> = getters.iter().map(|get| *get(&block)).collect();
     crate::check_finite(plan, &out)?;
     Ok(ns)
 }
