@@ -7,7 +7,7 @@
 #
 # Environment: BENCH_ROUNDS (3), BENCH_REPS per round (3), BENCH_TARGET_MS
 # per repetition (25), BENCH_FMPY_REPS (5), BENCH_RESULTS (a folder to keep
-# the raw JSON lines in). About 40 s for 19 FMUs on 2 cores, plus about 2 s
+# the raw JSON lines in). About 70 s for 19 FMUs on 2 cores, plus about 3 s
 # per further FMU.
 set -euo pipefail
 
