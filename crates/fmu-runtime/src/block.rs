@@ -91,6 +91,11 @@ impl Resources<'_> {
 
 /// A block: its variables (declared with [`crate::block_variables!`]) and
 /// its physics.
+///
+/// The methods read the inputs and parameters from the block's fields and
+/// write everything else; they never write an input or a parameter (the
+/// instance keeps the master's copy of those, and a debug build asserts
+/// that the fields still agree with it after every computation).
 pub trait Block: Variables + Clone + Send + 'static {
     /// The FMU identifier: `.fmu` file name, `modelIdentifier`, binary name.
     const IDENTIFIER: &'static str;
