@@ -170,10 +170,10 @@ impl Block for Battery {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Bat, V, Warnings, shipped_with};
+    use crate::testing::{Harness, Value, WarningCount, shipped_with};
     use fmu_runtime::Model;
 
-    type B = Bat<Battery>;
+    type B = Harness<Battery>;
 
     fn data() -> RintData {
         RintData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
@@ -198,7 +198,7 @@ mod tests {
     fn at_rest_the_terminal_voltage_is_the_string_ocv_from_the_table() {
         let d = data();
         for soc in [0.0, 0.12, 0.5, 0.93, 1.0] {
-            let mut b = B::init_reals(&[("socInitial", soc)]);
+            let mut b = B::init(&[("socInitial", soc)]);
             b.run(10.0, 1.0);
             assert_eq!(b.get("soc"), soc);
             assert_eq!(b.get("bus.voltage"), b.get("ocv"));
@@ -210,7 +210,7 @@ mod tests {
     #[test]
     fn coulomb_counting_is_exact_under_a_constant_current() {
         let i = 75.0;
-        let mut b = B::init_reals(&[("bus.current", i), ("socInitial", 0.9)]);
+        let mut b = B::init(&[("bus.current", i), ("socInitial", 0.9)]);
         let q = NP * cell::CAPACITY_C;
         for k in 1..=10 {
             b.run(60.0, 0.5);
@@ -224,7 +224,7 @@ mod tests {
     #[test]
     fn the_voltage_drop_is_i_times_the_scaled_resistance() {
         let d = data();
-        let mut b = B::init_reals(&[("socInitial", 0.4)]);
+        let mut b = B::init(&[("socInitial", 0.4)]);
         let rest = b.get("bus.voltage");
         b.set("bus.current", 120.0);
         let r = d.resistance.eval(0.4) * NS / NP;
@@ -232,7 +232,7 @@ mod tests {
         assert!((b.get("power.loss") - 120.0 * 120.0 * r).abs() < 1e-9);
         assert_eq!(b.get("resistance"), r);
         // Doubling the parallel paths halves the resistance and the drop.
-        let mut b2 = B::init(&[("socInitial", V::R(0.4)), ("cellsParallel", V::I(4)), ("bus.current", V::R(120.0))]);
+        let mut b2 = B::init_with(&[("socInitial", Value::Real(0.4)), ("cellsParallel", Value::Integer(4)), ("bus.current", Value::Real(120.0))]);
         assert!((b2.get("ocv") - b2.get("bus.voltage") - 60.0 * r).abs() < 1e-9);
     }
 
@@ -240,7 +240,7 @@ mod tests {
     fn terminal_energy_plus_losses_equals_the_drop_of_stored_energy() {
         // A discharge-charge profile; the SOC is linear in time on each leg,
         // so the sums below are integrals of piecewise-smooth functions.
-        let mut b = B::init_reals(&[("socInitial", 0.95)]);
+        let mut b = B::init(&[("socInitial", 0.95)]);
         let e0 = b.get("energy.stored");
         let (mut terminal, mut losses) = (0.0, 0.0);
         let h = 0.5;
@@ -263,8 +263,8 @@ mod tests {
 
     #[test]
     fn empty_holds_the_soc_at_zero_and_warns_once() {
-        let mut b = B::init_reals(&[("socInitial", 0.0105), ("bus.current", 100.0)]);
-        let mut log = Warnings::default();
+        let mut b = B::init(&[("socInitial", 0.0105), ("bus.current", 100.0)]);
+        let mut log = WarningCount::default();
         // 0.0105 * 180000 C / 100 A = 18.9 s to empty: said at the next communication point.
         for _ in 0..40 {
             b.step_logged(1.0, &mut log);
@@ -284,8 +284,8 @@ mod tests {
 
     #[test]
     fn full_holds_the_soc_at_one_and_warns_once() {
-        let mut b = B::init_reals(&[("socInitial", 0.999), ("bus.current", -50.0)]);
-        let mut log = Warnings::default();
+        let mut b = B::init(&[("socInitial", 0.999), ("bus.current", -50.0)]);
+        let mut log = WarningCount::default();
         for _ in 0..10 {
             b.step_logged(1.0, &mut log);
         }
@@ -297,25 +297,25 @@ mod tests {
 
     #[test]
     fn bad_parameters_and_files_are_refused_with_their_names() {
-        let e = B::init_err(&[("cellsSeries", V::I(-3))]);
+        let e = B::init_err_with(&[("cellsSeries", Value::Integer(-3))]);
         assert!(e.contains("cellsSeries") && e.contains("-3"), "{e}");
-        let e = B::init_err(&[("cellsParallel", V::I(0))]);
+        let e = B::init_err_with(&[("cellsParallel", Value::Integer(0))]);
         assert!(e.contains("cellsParallel"), "{e}");
-        let e = B::init_err(&[("capacity", V::R(0.0))]);
+        let e = B::init_err_with(&[("capacity", Value::Real(0.0))]);
         assert!(e.contains("\"capacity\" = 0 is invalid"), "{e}");
-        let e = B::init_err(&[("cellFile", V::S("no_such_cell.json"))]);
+        let e = B::init_err_with(&[("cellFile", Value::String("no_such_cell.json"))]);
         assert!(e.contains("no_such_cell.json") && e.contains("cannot be read"), "{e}");
         let bad = shipped_with("battery_soc_axis.json", "\"x\": [0.0, 0.05, 0.1, 0.2", "\"x\": [0.0, 0.05, 0.04, 0.2");
-        let e = B::init_err(&[("cellFile", V::S(bad.to_str().unwrap()))]);
+        let e = B::init_err_with(&[("cellFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"resistance.x\" is not strictly increasing"), "{e}");
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let e = b.instance.set_real(&[B::vr("bus.current")], &[f64::NAN]).unwrap_err().to_string();
         assert!(e.contains("bus.current") && e.contains("finite"), "{e}");
     }
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let d = Battery::DEFAULT_EXPERIMENT;
         b.run(d.stop_time - d.start_time, d.step_size);
         assert_eq!(b.get("soc"), cell::SOC_INITIAL);

@@ -179,10 +179,10 @@ impl Block for BatteryThermalR {
 mod tests {
     use super::*;
     use crate::battery::Battery;
-    use crate::testing::{Bat, V, Warnings, shipped_with};
+    use crate::testing::{Harness, Value, WarningCount, shipped_with};
     use fmu_runtime::Model;
 
-    type B = Bat<BatteryThermalR>;
+    type B = Harness<BatteryThermalR>;
 
     fn data() -> ThermalData {
         ThermalData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
@@ -207,7 +207,7 @@ mod tests {
     fn the_resistance_follows_the_table_over_temperature_and_soc() {
         let d = data();
         for (t_k, soc) in [(233.15, 0.5), (263.15, 0.15), (298.15, 0.8), (320.0, 0.02), (333.15, 1.0)] {
-            let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k)]);
+            let mut b = B::init(&[("socInitial", soc), ("temperature", t_k)]);
             let rest = b.get("bus.voltage");
             assert_eq!(rest, b.get("ocv"));
             assert!((rest - NS * d.ocv.eval(soc)).abs() < 1e-12);
@@ -217,7 +217,7 @@ mod tests {
             assert!((b.get("power.loss") - 1e4 * r).abs() < 1e-8);
         }
         // The table by hand: -40 degC, soc 0.5 is 11.48 mOhm per cell.
-        let mut b = B::init_reals(&[("socInitial", 0.5), ("temperature", 233.15)]);
+        let mut b = B::init(&[("socInitial", 0.5), ("temperature", 233.15)]);
         assert!((b.get("resistance") - 0.01148 * NS / NP).abs() < 1e-15);
         // Outside the axis the table is clamped (no extrapolation).
         b.set("temperature", 200.0);
@@ -226,8 +226,8 @@ mod tests {
 
     #[test]
     fn at_25_degc_it_is_the_generic_battery() {
-        let mut a = B::init_reals(&[("socInitial", 0.63), ("bus.current", 140.0)]);
-        let mut g = Bat::<Battery>::init_reals(&[("socInitial", 0.63), ("bus.current", 140.0)]);
+        let mut a = B::init(&[("socInitial", 0.63), ("bus.current", 140.0)]);
+        let mut g = Harness::<Battery>::init(&[("socInitial", 0.63), ("bus.current", 140.0)]);
         for _ in 0..30 {
             a.run(10.0, 1.0);
             g.run(10.0, 1.0);
@@ -239,7 +239,7 @@ mod tests {
     #[test]
     fn cold_raises_the_loss_as_the_table_says() {
         let loss = |t_k: f64| {
-            let mut b = B::init_reals(&[("socInitial", 0.5), ("temperature", t_k), ("bus.current", 150.0)]);
+            let mut b = B::init(&[("socInitial", 0.5), ("temperature", t_k), ("bus.current", 150.0)]);
             b.get("power.loss")
         };
         // 0 degC against 25 degC at soc 0.5: 2.793 / 1.40 (the file's Arrhenius factor, rounded).
@@ -249,7 +249,7 @@ mod tests {
     #[test]
     fn terminal_energy_plus_losses_equals_the_drop_of_stored_energy() {
         // A discharge with a temperature that changes: the balance holds at every R.
-        let mut b = B::init_reals(&[("socInitial", 0.9), ("bus.current", 120.0)]);
+        let mut b = B::init(&[("socInitial", 0.9), ("bus.current", 120.0)]);
         let e0 = b.get("energy.stored");
         let (mut terminal, mut losses) = (0.0, 0.0);
         let h = 0.5;
@@ -268,8 +268,8 @@ mod tests {
 
     #[test]
     fn empty_holds_the_soc_at_zero_and_warns_once() {
-        let mut b = B::init_reals(&[("socInitial", 0.001), ("bus.current", 200.0)]);
-        let mut log = Warnings::default();
+        let mut b = B::init(&[("socInitial", 0.001), ("bus.current", 200.0)]);
+        let mut log = WarningCount::default();
         for _ in 0..5 {
             b.step_logged(1.0, &mut log);
         }
@@ -281,21 +281,21 @@ mod tests {
 
     #[test]
     fn bad_parameters_and_files_are_refused_with_their_names() {
-        let e = B::init_err(&[("cellsSeries", V::I(-1))]);
+        let e = B::init_err_with(&[("cellsSeries", Value::Integer(-1))]);
         assert!(e.contains("cellsSeries"), "{e}");
-        let e = B::init_err(&[("cellFile", V::S("missing.json"))]);
+        let e = B::init_err_with(&[("cellFile", Value::String("missing.json"))]);
         assert!(e.contains("missing.json") && e.contains("cannot be read"), "{e}");
         let bad = shipped_with("thermal_soc_axis.json", "\"y\": [0.0, 0.05, 0.1, 0.2", "\"y\": [0.0, 0.05, 0.1, 0.1");
-        let e = B::init_err(&[("cellFile", V::S(bad.to_str().unwrap()))]);
+        let e = B::init_err_with(&[("cellFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"resistanceThermal.y\" is not strictly increasing"), "{e}");
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let e = b.instance.set_real(&[B::vr("temperature")], &[f64::NAN]).unwrap_err().to_string();
         assert!(e.contains("temperature") && e.contains("finite"), "{e}");
     }
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let d = BatteryThermalR::DEFAULT_EXPERIMENT;
         b.run(d.stop_time - d.start_time, d.step_size);
         assert_eq!(b.get("soc"), cell::SOC_INITIAL);

@@ -200,10 +200,10 @@ impl Block for PulseBattery {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Bat, V, Warnings, shipped_with};
+    use crate::testing::{Harness, Value, WarningCount, shipped_with};
     use fmu_runtime::Model;
 
-    type B = Bat<PulseBattery>;
+    type B = Harness<PulseBattery>;
 
     fn data() -> PulseData {
         PulseData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
@@ -226,7 +226,7 @@ mod tests {
     fn at_rest_the_terminal_voltage_is_the_string_ocv() {
         let d = data();
         for soc in [0.0, 0.33, 1.0] {
-            let mut b = B::init_reals(&[("socInitial", soc)]);
+            let mut b = B::init(&[("socInitial", soc)]);
             b.run(5.0, 0.1);
             assert_eq!(b.get("bus.voltage"), b.get("ocv"));
             assert!((b.get("ocv") - NS * d.ocv.eval(soc)).abs() < 1e-12);
@@ -239,7 +239,7 @@ mod tests {
         // A large capacity keeps the SOC (and so Re, Rt) still while the capacitor charges.
         let d = data();
         let (i, soc, t_k) = (100.0, 0.5, 298.15);
-        let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k), ("capacity", 1e15)]);
+        let mut b = B::init(&[("socInitial", soc), ("temperature", t_k), ("capacity", 1e15)]);
         let rest = b.get("bus.voltage");
         b.set("bus.current", i);
         let v0 = d.ocv.eval(soc);
@@ -261,7 +261,7 @@ mod tests {
 
     #[test]
     fn power_loss_is_the_joule_sum_and_energy_balances() {
-        let mut b = B::init_reals(&[("socInitial", 0.9), ("temperature", 268.15)]);
+        let mut b = B::init(&[("socInitial", 0.9), ("temperature", 268.15)]);
         let e0 = b.get("energy.stored");
         let (mut terminal, mut losses) = (0.0, 0.0);
         let h = 0.1;
@@ -287,8 +287,8 @@ mod tests {
 
     #[test]
     fn empty_holds_the_soc_at_zero_and_warns_once() {
-        let mut b = B::init_reals(&[("socInitial", 0.001), ("bus.current", 200.0)]);
-        let mut log = Warnings::default();
+        let mut b = B::init(&[("socInitial", 0.001), ("bus.current", 200.0)]);
+        let mut log = WarningCount::default();
         for _ in 0..20 {
             b.step_logged(0.1, &mut log);
         }
@@ -300,25 +300,25 @@ mod tests {
 
     #[test]
     fn bad_parameters_and_files_are_refused_with_their_names() {
-        let e = B::init_err(&[("cellsParallel", V::I(-2))]);
+        let e = B::init_err_with(&[("cellsParallel", Value::Integer(-2))]);
         assert!(e.contains("cellsParallel"), "{e}");
-        let e = B::init_err(&[("capacitance", V::R(0.0))]);
+        let e = B::init_err_with(&[("capacitance", Value::Real(0.0))]);
         assert!(e.contains("\"capacitance\" = 0 is invalid"), "{e}");
-        let e = B::init_err(&[("integrator.maxStep", V::R(10.0))]);
+        let e = B::init_err_with(&[("integrator.maxStep", Value::Real(10.0))]);
         assert!(e.contains("integrator.maxStep") && e.contains("RC time constant"), "{e}");
-        let e = B::init_err(&[("cellFile", V::S("gone.json"))]);
+        let e = B::init_err_with(&[("cellFile", Value::String("gone.json"))]);
         assert!(e.contains("gone.json") && e.contains("cannot be read"), "{e}");
         let bad = shipped_with("pulse_soc_axis.json", "\"x\": [0.0, 0.05, 0.1, 0.15", "\"x\": [0.0, 0.05, 0.1, 0.05");
-        let e = B::init_err(&[("cellFile", V::S(bad.to_str().unwrap()))]);
+        let e = B::init_err_with(&[("cellFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"ocv.x\" is not strictly increasing"), "{e}");
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let e = b.instance.set_real(&[B::vr("bus.current")], &[f64::NAN]).unwrap_err().to_string();
         assert!(e.contains("bus.current") && e.contains("finite"), "{e}");
     }
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let d = PulseBattery::DEFAULT_EXPERIMENT;
         b.run(d.stop_time - d.start_time, d.step_size);
         assert_eq!(b.get("soc"), cell::SOC_INITIAL);

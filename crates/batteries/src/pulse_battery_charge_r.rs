@@ -204,10 +204,10 @@ impl Block for PulseBatteryChargeR {
 mod tests {
     use super::*;
     use crate::pulse_battery::PulseBattery;
-    use crate::testing::{Bat, V, Warnings};
+    use crate::testing::{Harness, Value, WarningCount};
     use fmu_runtime::Model;
 
-    type B = Bat<PulseBatteryChargeR>;
+    type B = Harness<PulseBatteryChargeR>;
 
     fn data() -> PulseData {
         PulseData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
@@ -229,7 +229,7 @@ mod tests {
     fn a_current_step_sees_re_plus_rt_parallel_rc_then_relaxes_with_c_rt_plus_rc() {
         let d = data();
         let (i, soc, t_k) = (120.0, 0.45, 288.15);
-        let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k), ("capacity", 1e15)]);
+        let mut b = B::init(&[("socInitial", soc), ("temperature", t_k), ("capacity", 1e15)]);
         let rest = b.get("bus.voltage");
         assert_eq!(rest, b.get("ocv"));
         b.set("bus.current", i);
@@ -258,7 +258,7 @@ mod tests {
     fn the_time_constant_measured_from_the_response_is_c_times_rt_plus_rc() {
         // The drop approaches its end value exponentially: ln of the remaining
         // gap falls with slope -1 / tau. Measured between 5 s and 25 s.
-        let mut b = B::init_reals(&[("socInitial", 0.7), ("capacity", 1e15), ("bus.current", 200.0)]);
+        let mut b = B::init(&[("socInitial", 0.7), ("capacity", 1e15), ("bus.current", 200.0)]);
         let gap = |b: &mut B| {
             let (re, rt) = (b.get("resistance.series"), b.get("resistance.parallel"));
             (b.get("ocv") - b.get("bus.voltage")) - 200.0 * (re + rt)
@@ -275,8 +275,8 @@ mod tests {
     #[test]
     fn with_no_charge_resistor_it_is_the_pulse_battery() {
         let values = [("socInitial", 0.55), ("temperature", 278.15)];
-        let mut a = B::init_reals(&[values[0], values[1], ("chargeResistance", 0.0)]);
-        let mut p = Bat::<PulseBattery>::init_reals(&values);
+        let mut a = B::init(&[values[0], values[1], ("chargeResistance", 0.0)]);
+        let mut p = Harness::<PulseBattery>::init(&values);
         for (i, n) in [(250.0, 30), (-80.0, 50), (0.0, 40)] {
             a.set("bus.current", i);
             p.set("bus.current", i);
@@ -292,7 +292,7 @@ mod tests {
 
     #[test]
     fn power_loss_is_the_joule_sum_and_energy_balances() {
-        let mut b = B::init_reals(&[("socInitial", 0.85)]);
+        let mut b = B::init(&[("socInitial", 0.85)]);
         let e0 = b.get("energy.stored");
         let rc = pulse::CHARGE_RESISTANCE_OHM * NS / NP;
         let (mut terminal, mut losses) = (0.0, 0.0);
@@ -321,8 +321,8 @@ mod tests {
 
     #[test]
     fn full_holds_the_soc_at_one_and_warns_once() {
-        let mut b = B::init_reals(&[("socInitial", 0.9999), ("bus.current", -100.0)]);
-        let mut log = Warnings::default();
+        let mut b = B::init(&[("socInitial", 0.9999), ("bus.current", -100.0)]);
+        let mut log = WarningCount::default();
         for _ in 0..20 {
             b.step_logged(0.1, &mut log);
         }
@@ -337,15 +337,15 @@ mod tests {
         let mut i = B::fresh();
         let e = i.set_real(&[B::vr("chargeResistance")], &[-1e-3]).unwrap_err().to_string();
         assert!(e.contains("chargeResistance") && e.contains("outside its range"), "{e}");
-        let e = B::init_err(&[("cellsSeries", V::I(0))]);
+        let e = B::init_err_with(&[("cellsSeries", Value::Integer(0))]);
         assert!(e.contains("cellsSeries"), "{e}");
-        let e = B::init_err(&[("cellFile", V::S("nowhere.json"))]);
+        let e = B::init_err_with(&[("cellFile", Value::String("nowhere.json"))]);
         assert!(e.contains("nowhere.json"), "{e}");
     }
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let d = PulseBatteryChargeR::DEFAULT_EXPERIMENT;
         b.run(d.stop_time - d.start_time, d.step_size);
         assert_eq!(b.get("bus.voltage"), b.get("ocv"));

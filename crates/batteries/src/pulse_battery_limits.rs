@@ -290,10 +290,10 @@ impl Block for PulseBatteryLimits {
 mod tests {
     use super::*;
     use crate::pulse_battery_charge_r::PulseBatteryChargeR;
-    use crate::testing::{Bat, V, Warnings};
+    use crate::testing::{Harness, Value, WarningCount};
     use fmu_runtime::Model;
 
-    type B = Bat<PulseBatteryLimits>;
+    type B = Harness<PulseBatteryLimits>;
 
     const NS: f64 = cell::CELLS_SERIES as f64;
 
@@ -320,7 +320,7 @@ mod tests {
     fn the_discharge_limit_lands_the_voltage_exactly_on_its_minimum() {
         // Cold and low: the voltage limit binds long before the SOC limit.
         for (soc, t_k, h) in [(0.2, 253.15, 0.1), (0.12, 298.15, 0.1), (0.5, 233.15, 1.0), (0.07, 313.15, 0.02)] {
-            let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k), ("limits.horizon", h)]);
+            let mut b = B::init(&[("socInitial", soc), ("temperature", t_k), ("limits.horizon", h)]);
             // A pulse first, so that the capacitor is charged and the SOC has moved.
             b.set("bus.current", 150.0);
             b.run(3.0, h);
@@ -336,7 +336,7 @@ mod tests {
     #[test]
     fn the_charge_limit_lands_the_voltage_exactly_on_its_maximum() {
         for (soc, t_k, h) in [(0.9, 273.15, 0.1), (0.97, 298.15, 0.5), (0.6, 243.15, 0.1)] {
-            let mut b = B::init_reals(&[("socInitial", soc), ("temperature", t_k), ("limits.horizon", h)]);
+            let mut b = B::init(&[("socInitial", soc), ("temperature", t_k), ("limits.horizon", h)]);
             b.set("bus.current", -80.0);
             b.run(2.0, h);
             let (start, end, _) = apply(&mut b, false, h);
@@ -348,7 +348,7 @@ mod tests {
     #[test]
     fn the_soc_limits_land_the_soc_exactly_on_them() {
         let h = 0.1;
-        let mut b = B::init_reals(&[("socInitial", 0.50001), ("socMin", 0.5), ("socMax", 0.50002)]);
+        let mut b = B::init(&[("socInitial", 0.50001), ("socMin", 0.5), ("socMax", 0.50002)]);
         let (_, end, soc) = apply(&mut b, true, h);
         assert!((soc - 0.5).abs() < 1e-15, "{soc}");
         assert!(end > NS * 3.0);
@@ -365,7 +365,7 @@ mod tests {
         // voltage right after the current step at the minimum, and the
         // relaxing capacitor lifts it over the step.
         let h = 1.0;
-        let mut b = B::init_reals(&[("socInitial", 0.3), ("limits.horizon", h)]);
+        let mut b = B::init(&[("socInitial", 0.3), ("limits.horizon", h)]);
         b.set("bus.current", 1500.0);
         b.run(30.0, 0.1);
         b.set("bus.current", 0.0);
@@ -377,15 +377,15 @@ mod tests {
 
     #[test]
     fn at_empty_and_full_the_limits_are_zero() {
-        let mut b = B::init_reals(&[("socInitial", 0.0)]);
+        let mut b = B::init(&[("socInitial", 0.0)]);
         assert_eq!(b.get("current.maxDischarge"), 0.0);
         assert!(b.get("current.maxCharge") > 0.0);
-        let mut b = B::init_reals(&[("socInitial", 1.0)]);
+        let mut b = B::init(&[("socInitial", 1.0)]);
         assert_eq!(b.get("current.maxCharge"), 0.0);
         assert!(b.get("current.maxDischarge") > 0.0);
         // Run empty under a held current: the limit falls to 0 and stays there.
-        let mut b = B::init_reals(&[("socInitial", 0.001), ("bus.current", 300.0)]);
-        let mut log = Warnings::default();
+        let mut b = B::init(&[("socInitial", 0.001), ("bus.current", 300.0)]);
+        let mut log = WarningCount::default();
         for _ in 0..20 {
             b.step_logged(0.1, &mut log);
             assert!(b.get("current.maxDischarge") >= 0.0 && b.get("current.maxCharge") >= 0.0);
@@ -399,8 +399,8 @@ mod tests {
     #[test]
     fn the_circuit_is_the_charge_resistor_variant() {
         let values = [("socInitial", 0.4), ("temperature", 283.15)];
-        let mut a = B::init_reals(&values);
-        let mut c = Bat::<PulseBatteryChargeR>::init_reals(&values);
+        let mut a = B::init(&values);
+        let mut c = Harness::<PulseBatteryChargeR>::init(&values);
         for (i, n) in [(300.0, 40), (-120.0, 30)] {
             a.set("bus.current", i);
             c.set("bus.current", i);
@@ -416,9 +416,9 @@ mod tests {
 
     #[test]
     fn bad_windows_are_refused_with_their_names() {
-        let e = B::init_err(&[("cellVoltageMin", V::R(4.3))]);
+        let e = B::init_err_with(&[("cellVoltageMin", Value::Real(4.3))]);
         assert!(e.contains("\"cellVoltageMin\" = 4.3 is invalid: must be below cellVoltageMax"), "{e}");
-        let e = B::init_err(&[("socMin", V::R(0.6)), ("socMax", V::R(0.4))]);
+        let e = B::init_err_with(&[("socMin", Value::Real(0.6)), ("socMax", Value::Real(0.4))]);
         assert!(e.contains("\"socMin\" = 0.6"), "{e}");
         let mut i = B::fresh();
         let e = i.set_real(&[B::vr("limits.horizon")], &[0.0]).unwrap_err().to_string();
@@ -427,7 +427,7 @@ mod tests {
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut b = B::init(&[]);
+        let mut b = B::init_with(&[]);
         let d = PulseBatteryLimits::DEFAULT_EXPERIMENT;
         b.run(d.stop_time - d.start_time, d.step_size);
         assert_eq!(b.get("bus.voltage"), b.get("ocv"));

@@ -191,10 +191,10 @@ const NET_TORQUE: fmu_runtime::Equation = fmu_runtime::Equation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Engine, WarningCount};
+    use crate::testing::{Harness, WarningCount, init_map_err};
     use fmu_runtime::Model;
 
-    type E = Engine<EngineSpeedIn>;
+    type E = Harness<EngineSpeedIn>;
 
     fn rated_torque() -> f64 {
         map::RATED_POWER_W / map::RATED_SPEED_RAD_S
@@ -252,7 +252,7 @@ mod tests {
         let t_end = 2.0;
         e.run(t_end, 0.01);
         let used = 600.0 - e.get("fuel.mass");
-        let m = e.map();
+        let m = e.tables();
         let x = w / map::RATED_SPEED_RAD_S;
         let flow = |t: f64| {
             let theta = 1.0 - (-t / 0.3f64).exp();
@@ -356,23 +356,23 @@ mod tests {
 
     #[test]
     fn a_missing_or_malformed_map_names_the_file() {
-        let e = E::init_map_err("no_such_map.json");
+        let e = init_map_err::<EngineSpeedIn>("no_such_map.json");
         assert!(e.contains("no_such_map.json") && e.contains("cannot be read"), "{e}");
         let bad = crate::testing::temp_file("in_malformed.json", "{ \"torque\": { \"x\": [0, 1] ");
-        let e = E::init_map_err(bad.to_str().unwrap());
+        let e = init_map_err::<EngineSpeedIn>(bad.to_str().unwrap());
         assert!(e.contains("in_malformed.json") && e.contains("malformed"), "{e}");
         let shipped = map::MAP_RESOURCE.contents;
         let denormal = crate::testing::temp_file(
             "in_denormal.json",
             &shipped.replacen("      [0.0, 0.25, 0.5, 0.75, 1.0],", "      [0.0, 0.25, 0.5, 0.75, 0.9],", 1),
         );
-        let e = E::init_map_err(denormal.to_str().unwrap());
+        let e = init_map_err::<EngineSpeedIn>(denormal.to_str().unwrap());
         assert!(e.contains("in_denormal.json") && e.contains("(speed 1, throttle 1) is 0.9"), "{e}");
         let unsorted = crate::testing::temp_file(
             "in_unsorted.json",
             &shipped.replacen("\"y\": [0.0, 0.25, 0.5, 0.75, 1.0]", "\"y\": [0.0, 0.5, 0.25, 0.75, 1.0]", 1),
         );
-        let e = E::init_map_err(unsorted.to_str().unwrap());
+        let e = init_map_err::<EngineSpeedIn>(unsorted.to_str().unwrap());
         assert!(e.contains("in_unsorted.json") && e.contains("torque.y") && e.contains("not strictly increasing"), "{e}");
     }
 

@@ -234,10 +234,10 @@ impl Block for EngineSpeedOut {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Engine, WarningCount};
+    use crate::testing::{Harness, WarningCount, init_map_err};
     use fmu_runtime::Model;
 
-    type E = Engine<EngineSpeedOut>;
+    type E = Harness<EngineSpeedOut>;
 
     const C: f64 = 40.0;
     const B: f64 = 0.25;
@@ -299,7 +299,7 @@ mod tests {
                 ("shaft.torque", load),
             ]);
             e.run(20.0, 0.01);
-            let w_ss = steady_speed(e.map(), theta, load, 0.9 * map::RATED_SPEED_RAD_S, 1.15 * map::RATED_SPEED_RAD_S);
+            let w_ss = steady_speed(e.tables(), theta, load, 0.9 * map::RATED_SPEED_RAD_S, 1.15 * map::RATED_SPEED_RAD_S);
             let w = e.get("shaft.speed");
             assert!((w - w_ss).abs() < 1e-6 * w_ss, "theta {theta}, load {load}: {w} vs {w_ss}");
             let balance = e.get("torque") - (C + B * w) - load;
@@ -412,11 +412,11 @@ mod tests {
 
     #[test]
     fn a_missing_or_malformed_map_names_the_file() {
-        let e = E::init_map_err("missing_map.json");
+        let e = init_map_err::<EngineSpeedOut>("missing_map.json");
         assert!(e.contains("missing_map.json") && e.contains("cannot be read"), "{e}");
         let bad = crate::testing::temp_file("out_ragged.json", r#"{"torque": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [0]]},
             "sfc": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [0, 0]]}}"#);
-        let e = E::init_map_err(bad.to_str().unwrap());
+        let e = init_map_err::<EngineSpeedOut>(bad.to_str().unwrap());
         assert!(e.contains("out_ragged.json") && e.contains("row 1 of \"torque.z\""), "{e}");
     }
 

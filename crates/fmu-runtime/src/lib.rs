@@ -20,6 +20,7 @@ pub mod model_info;
 pub mod snapshot;
 pub mod state_machine;
 pub mod table;
+pub mod testing;
 pub mod units;
 pub mod variables;
 
