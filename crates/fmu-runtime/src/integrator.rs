@@ -13,7 +13,6 @@
 //! Integrator block.
 
 use crate::block::Block;
-use crate::variables::Field;
 
 /// Scratch space for RK4, allocated once per instance.
 pub struct Rk4 {
@@ -69,15 +68,9 @@ impl Rk4 {
 
     fn step<B: Block>(&mut self, block: &mut B, tables: &B::Tables, t: f64, h: f64) {
         let vars = B::VARIABLES;
-        let read = |block: &B, i: usize| match vars[i].field {
-            Field::Real(get, _) => *get(block),
-            _ => unreachable!("states are Real (checked by describe)"),
-        };
-        let write = |block: &mut B, i: usize, x: f64| {
-            if let Field::Real(_, get_mut) = vars[i].field {
-                *get_mut(block) = x;
-            }
-        };
+        // States and derivatives are Real (checked by describe).
+        let read = |block: &B, i: usize| block.real_field(i);
+        let write = |block: &mut B, i: usize, x: f64| block.set_real_field(i, x);
         for (j, &(s, _)) in self.states.iter().enumerate() {
             self.x0[j] = read(block, s);
         }

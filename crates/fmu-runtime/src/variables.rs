@@ -214,6 +214,12 @@ pub trait Variables: Sized + 'static {
     /// Writes `value` into the Real input or parameter with value reference
     /// `vr`; does nothing for any other variable. Made by the macro.
     fn set_settable_real(&mut self, vr: usize, value: f64);
+    /// The Real field with value reference `vr` (NaN for any other
+    /// variable): a jump table made by the macro, for the integrator.
+    fn real_field(&self, vr: usize) -> f64;
+    /// Writes the Real field with value reference `vr` (nothing for any
+    /// other variable), for the integrator.
+    fn set_real_field(&mut self, vr: usize, value: f64);
     /// Copies every other Real field (outputs, locals, calculated
     /// parameters) into `reals`, by value reference; true if all of them
     /// are finite.
@@ -264,6 +270,24 @@ macro_rules! __set_real {
         }
     };
     ($c:ident, $t:ident, $($rest:tt)*) => {};
+}
+
+/// One arm of `real_field` and `set_real_field`: every Real field.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __any_real {
+    (get f64, $b:ident . $f:ident if $i:ident == $vr:ident) => {
+        if $i == $vr {
+            return $b.$f;
+        }
+    };
+    (set f64, $b:ident . $f:ident = $x:ident if $i:ident == $vr:ident) => {
+        if $i == $vr {
+            $b.$f = $x;
+            return;
+        }
+    };
+    ($op:ident $t:ident, $($rest:tt)*) => {};
 }
 
 /// One line of `store_computed_reals`: every Real that is not set by the
@@ -380,6 +404,23 @@ macro_rules! block_variables {
                 let b = self;
                 let mut i = 0usize;
                 $( $crate::__set_real!($causality, $ty, b.$field = value if i == vr); i += 1; )*
+            }
+
+            #[inline(always)]
+            #[allow(unused_assignments, unused_variables, unused_mut)]
+            fn real_field(&self, vr: usize) -> f64 {
+                let b = self;
+                let mut i = 0usize;
+                $( $crate::__any_real!(get $ty, b.$field if i == vr); i += 1; )*
+                f64::NAN
+            }
+
+            #[inline(always)]
+            #[allow(unused_assignments, unused_variables, unused_mut)]
+            fn set_real_field(&mut self, vr: usize, value: f64) {
+                let b = self;
+                let mut i = 0usize;
+                $( $crate::__any_real!(set $ty, b.$field = value if i == vr); i += 1; )*
             }
 
             #[inline]
