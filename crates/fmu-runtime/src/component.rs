@@ -41,9 +41,9 @@ pub fn find_by_guid(blocks: &[BlockEntry], guid: &str) -> Option<BlockEntry> {
 /// stays `Fatal`.
 ///
 /// Generic over the model so that it runs inside the block's own code: the
-/// C boundary calls it with `M = dyn Model`, and the step-path methods of
-/// [`Model`] (`fmi2_set_real`, `fmi2_do_step`, ...) with the concrete
-/// instance, where reading the state is a field load, not a virtual call.
+/// step path of the C boundary (the block's `ffi::Calls`) calls it on the
+/// concrete `Instance<B>`, where reading the state is a field load, not a
+/// virtual call; every other call on `dyn Model`.
 #[inline(always)]
 pub fn dispatch<M: Model + ?Sized, R>(
     model: &mut M,

@@ -4,7 +4,7 @@
 //! every function of the FMI 2.0 common and Co-Simulation interfaces, each a
 //! one-line shim into a function here. Each of those:
 //! 1. turns the `fmi2Component` pointer back into a [`Component`] (checking
-//!    it is one of ours),
+//!    it is one of ours) and finds its block's table of calls, `Calls`,
 //! 2. runs inside `catch_unwind` (a panic becomes `fmi2Fatal`, logged),
 //! 3. goes through [`dispatch`] — the state table's one guard — into the
 //!    safe [`Model`] methods,

@@ -1,6 +1,8 @@
 //! One FMU instance of a block, in safe Rust: values, time, the step, and
-//! FMU states. The FFI module holds it as a `Box<dyn Model>`; Rust code
-//! (tests, benchmarks) can drive it directly with the same calls.
+//! FMU states. The FFI module holds it inside its component (the step path
+//! calls it as `Instance<B>`, every other call as `dyn Model`); Rust code
+//! (tests, benchmarks, `crate::testing`) can drive it directly with the
+//! same calls.
 //!
 //! The state machine's guard is not here: [`crate::component::dispatch`]
 //! checks the table before any of these methods runs, and moves the instance
@@ -179,8 +181,8 @@ impl<B: Block> Instance<B> {
         }
     }
 
-    /// Copies every Real the block computed back to the master's side;
-    /// true if all of them are finite.
+    /// Copies every Real the block computed into `reals`; true if all of
+    /// them are finite.
     #[inline]
     fn store_computed(&mut self) -> bool {
         #[cfg(debug_assertions)]
@@ -508,7 +510,7 @@ impl<B: Block> Model for Instance<B> {
         *self = Instance::new(dir).expect("the declaration was valid at instantiation");
     }
 
-    // Inlined into the boundary's step path (`ffi::Bound`).
+    // Inlined into the boundary's step path (the block's `ffi::Calls`).
     #[inline(always)]
     fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
         if vrs.len() != out.len() {
@@ -562,7 +564,7 @@ impl<B: Block> Model for Instance<B> {
 
     /// Every value is checked before any is written, so a refused call
     /// changes nothing.
-    // Inlined into the boundary's step path (`ffi::Bound`).
+    // Inlined into the boundary's step path (the block's `ffi::Calls`).
     #[inline(always)]
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         if vrs.len() != values.len() {
@@ -625,7 +627,7 @@ impl<B: Block> Model for Instance<B> {
         Ok(())
     }
 
-    // Inlined into the boundary's step path (`ffi::Bound`).
+    // Inlined into the boundary's step path (the block's `ffi::Calls`).
     #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), FmiError> {
         // Written so that NaN fails too (every comparison with NaN is false).

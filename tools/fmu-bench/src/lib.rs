@@ -225,8 +225,8 @@ pub fn initialized(entry: &BlockEntry, plan: &Plan) -> Result<Box<dyn Model>, St
 
 /// The three calls of one communication step from `t`, as the C harness
 /// makes them, on the safe side of the boundary. With `M = Instance<B>`
-/// this is the code `ffi.rs` runs behind one virtual call (its `Bound`
-/// methods); with `M = dyn Model` every call is dynamically dispatched.
+/// this is the code `ffi.rs` runs in the block's call table (`Calls`); with
+/// `M = dyn Model` every call is dynamically dispatched.
 #[inline]
 pub fn model_step<M: Model + ?Sized>(m: &mut M, plan: &Plan, t: f64, out: &mut [f64]) -> Result<(), String> {
     call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
