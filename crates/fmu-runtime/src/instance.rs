@@ -63,22 +63,16 @@ struct Accepted {
 impl Accepted {
     const NOTHING: Accepted = Accepted { lo: f64::INFINITY, hi: f64::NEG_INFINITY };
 
-    /// In Instantiated and InitializationMode (`while_stepping` false):
-    /// inputs and parameters; once stepping: inputs and tunable parameters
-    /// (FMI 2.0.4 section 4.2.4, the table of which variables may be set
-    /// in which state).
+    /// What a Real that is [`settable`] accepts: a parameter its declared
+    /// range, an input every finite value.
     fn of<B>(var: &Variable<B>, while_stepping: bool) -> Accepted {
         let spec = &var.spec;
-        let ty = var.field.var_type();
-        if ty != VarType::Real {
+        if var.field.var_type() != VarType::Real || !settable(var, while_stepping) {
             return Accepted::NOTHING;
         }
         match spec.causality {
-            Causality::Input => Accepted { lo: -f64::MAX, hi: f64::MAX },
-            Causality::Parameter if !while_stepping || spec.variability(ty) == Variability::Tunable => {
-                Accepted { lo: spec.min.max(-f64::MAX), hi: spec.max.min(f64::MAX) }
-            }
-            _ => Accepted::NOTHING,
+            Causality::Parameter => Accepted { lo: spec.min.max(-f64::MAX), hi: spec.max.min(f64::MAX) },
+            _ => Accepted { lo: -f64::MAX, hi: f64::MAX },
         }
     }
 
@@ -86,6 +80,25 @@ impl Accepted {
     fn accepts(&self, x: f64) -> bool {
         self.lo <= x && x <= self.hi
     }
+}
+
+/// Whether `var` may be set, before stepping (Instantiated and
+/// InitializationMode: inputs and parameters) or while stepping (inputs and
+/// tunable parameters): FMI 2.0.4 section 4.2.4, the table of which
+/// variables may be set in which state. The one encoding of that rule.
+fn settable<B>(var: &Variable<B>, while_stepping: bool) -> bool {
+    let spec = &var.spec;
+    match (spec.causality, spec.variability(var.field.var_type())) {
+        (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => true,
+        (Causality::Parameter, Variability::Fixed) => !while_stepping,
+        _ => false,
+    }
+}
+
+/// Whether `state` counts as stepping for [`settable`].
+#[inline(always)]
+fn stepping(state: ModelState) -> bool {
+    !matches!(state, ModelState::Instantiated | ModelState::InitializationMode)
 }
 
 /// A block's instance.
@@ -264,16 +277,7 @@ impl<B: Block> Instance<B> {
     #[inline]
     fn check_settable(&self, var: &Variable<B>) -> Result<(), FmiError> {
         let spec = &var.spec;
-        let variability = spec.variability(var.field.var_type());
-        let ok = match (spec.causality, variability, self.state) {
-            (Causality::Input, _, _) => true,
-            (Causality::Parameter, Variability::Tunable, _) => true,
-            (Causality::Parameter, Variability::Fixed, s) => {
-                matches!(s, ModelState::Instantiated | ModelState::InitializationMode)
-            }
-            _ => false,
-        };
-        if ok {
+        if settable(var, stepping(self.state)) {
             Ok(())
         } else {
             Err(ErrorKind::NotSettable {
@@ -570,10 +574,8 @@ impl<B: Block> Model for Instance<B> {
         if vrs.len() != values.len() {
             return Err(length_differs());
         }
-        let accepted = match self.state {
-            ModelState::Instantiated | ModelState::InitializationMode => &self.accepted_before_stepping,
-            _ => &self.accepted_while_stepping,
-        };
+        let accepted =
+            if stepping(self.state) { &self.accepted_while_stepping } else { &self.accepted_before_stepping };
         for (&vr, &x) in vrs.iter().zip(values) {
             match accepted.get(vr as usize) {
                 Some(a) if a.accepts(x) => {}
