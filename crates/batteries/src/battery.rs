@@ -149,9 +149,6 @@ impl Block for Battery {
         self.evaluate(data);
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn discrete_update(&mut self, time: f64, _: &RintData, log: &mut dyn Log) -> Result<(), BlockError> {
         cell::warn_at_limits(Self::IDENTIFIER, time, self.soc, &mut self.empty_warned, &mut self.full_warned, log);

@@ -158,9 +158,6 @@ impl Block for EngineSpeedIn {
         self.evaluate(engine_map);
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn discrete_update(&mut self, time: f64, _: &EngineMap, log: &mut dyn Log) -> Result<(), BlockError> {
         // Seed section 2: below epsilon of fuel the engine is shut off; say so once.

@@ -124,12 +124,6 @@ pub trait Block: Variables + Clone + Send + 'static {
     /// once, when initialization mode is left.
     fn initialize(&mut self, _tables: &Self::Tables) {}
 
-    /// The largest internal integration step (s), from the block's own
-    /// `integrator.maxStep` parameter; `None` for a block without states.
-    fn max_internal_step(&self) -> Option<f64> {
-        None
-    }
-
     /// Reacts to the inputs at a communication point, before the step's
     /// integration: triggers, on/off, resets. May change states.
     fn discrete_update(

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use crate::block::{Block, Log, Resources};
 use crate::error::{ErrorKind, FmiError};
-use crate::integrator::Rk4;
+use crate::integrator::{Rk4, max_step_vr};
 use crate::model_info::describe;
 use crate::snapshot::Snapshot;
 use crate::state_machine::ModelState;
@@ -132,6 +132,8 @@ pub struct Instance<B: Block> {
     integrator: Rk4,
     /// The latest end of a step that `stop_time` allows (+inf without one).
     step_end_limit: f64,
+    /// Where `integrator.maxStep` is in `reals`, if the block declares it.
+    max_step_vr: Option<usize>,
 }
 
 /// Relative tolerance on the communication point: the master's `t` may
@@ -173,6 +175,7 @@ impl<B: Block> Instance<B> {
             outputs_stale: true,
             integrator: Rk4::new(states),
             step_end_limit: f64::INFINITY,
+            max_step_vr: max_step_vr::<B>(),
         })
     }
 
@@ -655,7 +658,7 @@ impl<B: Block> Model for Instance<B> {
         let tables = self.tables.as_ref().expect("tables loaded above");
         self.block.discrete_update(t, tables, log)?;
         if !self.integrator.is_empty() {
-            let max_step = self.block.max_internal_step().unwrap_or(h);
+            let max_step = self.max_step_vr.map_or(h, |vr| self.reals[vr]);
             if Rk4::sub_steps(h, max_step) > MAX_SUB_STEPS {
                 return Err(too_many_sub_steps(h, max_step));
             }

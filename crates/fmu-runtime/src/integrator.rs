@@ -13,6 +13,18 @@
 //! Integrator block.
 
 use crate::block::Block;
+use crate::variables::VarType;
+
+/// The FMI name of the parameter that bounds the internal step. Every block
+/// with states declares it (ARCHITECTURE.md); without it a communication
+/// step is one RK4 step.
+pub const MAX_STEP_PARAMETER: &str = "integrator.maxStep";
+
+/// The value reference of block `B`'s Real [`MAX_STEP_PARAMETER`], if it
+/// declares one.
+pub fn max_step_vr<B: Block>() -> Option<usize> {
+    B::VARIABLES.iter().position(|v| v.spec.name == MAX_STEP_PARAMETER && v.field.var_type() == VarType::Real)
+}
 
 /// Scratch space for RK4, allocated once per instance.
 pub struct Rk4 {

@@ -67,9 +67,6 @@ impl Block for Lag {
         Ok(())
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn discrete_update(&mut self, _t: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
         if self.hold {

@@ -66,7 +66,7 @@ pub fn sub_steps(info: &ModelInfo, h: f64) -> u64 {
         return 0;
     }
     let max_step = info
-        .variable("integrator.maxStep")
+        .variable(fmu_runtime::integrator::MAX_STEP_PARAMETER)
         .and_then(|v| match v.start {
             Some(fmu_runtime::variables::Start::Real(x)) => Some(x),
             _ => None,

@@ -18,7 +18,7 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
-use fmu_runtime::integrator::Rk4;
+use fmu_runtime::integrator::{Rk4, max_step_vr};
 use fmu_runtime::variables::Field;
 use fmu_runtime::{Block, Instance, NoLog, Resources, describe};
 
@@ -30,8 +30,6 @@ pub struct PhysicsEntry {
     pub identifier: &'static str,
     /// One run of `steps` steps on a fresh block; the ns of its step loop.
     pub run: fn(&Plan, u64) -> Result<f64, String>,
-    /// The block's own `max_internal_step()` with its default parameters.
-    pub max_internal_step: fn() -> Option<f64>,
     /// The "runtime, no C ABI" column: one run through `Instance<B>`.
     pub runtime: fn(&Plan, u64) -> Result<f64, String>,
 }
@@ -40,7 +38,6 @@ pub const fn physics<B: Block>() -> PhysicsEntry {
     PhysicsEntry {
         identifier: B::IDENTIFIER,
         run: physics_run::<B>,
-        max_internal_step: default_max_step::<B>,
         runtime: runtime_run::<B>,
     }
 }
@@ -48,10 +45,6 @@ pub const fn physics<B: Block>() -> PhysicsEntry {
 fn runtime_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
     let mut instance = Instance::<B>::new(plan.resources_dir())?;
     crate::model_run_on(&mut instance, plan, steps)
-}
-
-fn default_max_step<B: Block>() -> Option<f64> {
-    B::from_start_values().max_internal_step()
 }
 
 /// Every block with a physics line. One line per block; a block of a
@@ -123,13 +116,14 @@ pub fn physics_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
     let info = describe::<B>()?;
     let mut rk4 = Rk4::new(info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect());
     let h = plan.step;
+    // A parameter: the same at every step, as in Instance::do_step.
+    let max_step = max_step_vr::<B>().map_or(h, |vr| block.real_field(vr));
     let mut log = NoLog;
     let started = Instant::now();
     for k in 0..steps {
         let t = plan.start + k as f64 * h;
         block.discrete_update(t, &tables, &mut log).map_err(|e| e.to_string())?;
         if !rk4.is_empty() {
-            let max_step = block.max_internal_step().unwrap_or(h);
             rk4.integrate(&mut block, &tables, t, h, max_step);
         }
         block.derivatives(t + h, &tables);

@@ -112,9 +112,6 @@ impl Block for Flywheel {
         self.evaluate();
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn derivatives(&mut self, _time: f64, _: &()) {
         self.evaluate();

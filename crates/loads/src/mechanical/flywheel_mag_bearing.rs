@@ -211,9 +211,6 @@ impl Block for FlywheelMagBearing {
         self.evaluate(losses);
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn derivatives(&mut self, _time: f64, losses: &BearingLosses) {
         self.evaluate(losses);

@@ -157,9 +157,6 @@ impl Block for FlywheelMagBearingReset {
         self.evaluate(losses);
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn discrete_update(&mut self, time: f64, _: &BearingLosses, log: &mut dyn Log) -> Result<(), BlockError> {
         if self.reset {

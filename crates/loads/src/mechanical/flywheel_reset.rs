@@ -118,9 +118,6 @@ impl Block for FlywheelReset {
         self.evaluate();
     }
 
-    fn max_internal_step(&self) -> Option<f64> {
-        Some(self.max_step_s)
-    }
 
     fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
         if self.reset {

@@ -9,8 +9,6 @@
 
 use std::process::ExitCode;
 
-use fmu_runtime::integrator::Rk4;
-
 use fmu_bench::{Job, Plan, find_block, json_line, model_run, physics, run_interleaved, sub_steps};
 
 const USAGE: &str = "usage: bench-direct --plan FILE [--target-ms MS] [--reps N]";
@@ -73,19 +71,6 @@ fn main() -> ExitCode {
         match physics::find(&plan.identifier) {
             Some(p) => {
                 jobs.push(Job::new(plan, "rust_model", subs, Box::new(move |n| (p.runtime)(plan, n))));
-                // The sub-step count read from the declaration must be the
-                // one the block's own max_internal_step() gives.
-                let own = match (p.max_internal_step)() {
-                    _ if info.states.is_empty() => 0,
-                    Some(m) if m > 0.0 && m.is_finite() => Rk4::sub_steps(plan.step, m.min(plan.step)),
-                    _ => 1,
-                };
-                if Some(own) != subs {
-                    eprintln!(
-                        "bench-direct: {}: {own} sub-steps by max_internal_step(), {subs:?} by integrator.maxStep",
-                        plan.identifier
-                    );
-                }
                 jobs.push(Job::new(plan, "physics", subs, Box::new(move |n| (p.run)(plan, n))));
             }
             None => {
