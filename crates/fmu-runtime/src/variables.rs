@@ -351,9 +351,59 @@ macro_rules! __causality {
 /// comment, which becomes the description, the initializer the start
 /// value. `#[depends(...)]` lists, by Rust field name, the inputs and states
 /// an output depends on; the names are checked at compile time.
+///
+/// A run of variables that several blocks share is declared once with
+/// [`crate::variable_group!`] and spliced in with `use group_name;` where
+/// it belongs in value-reference order (see that macro). The result is the
+/// same struct and table as if the group's fields were written out there.
 #[macro_export]
 macro_rules! block_variables {
+    // The declaration as written: fields and `use group;` lines, in
+    // value-reference order. Munched into one flat list of fields, then
+    // emitted by the `@emit` arm.
     (
+        $(#$struct_meta:tt)*
+        $vis:vis struct $name:ident { $($body:tt)* }
+    ) => {
+        $crate::block_variables! { @munch [[$(#$struct_meta)*] [$vis] $name] [] $($body)* , }
+    };
+
+    // All munched: emit the struct and its table.
+    (@munch [[$($struct_meta:tt)*] [$vis:vis] $name:ident] [$($fields:tt)*] $(,)*) => {
+        $crate::block_variables! { @emit $($struct_meta)* $vis struct $name { $($fields)* } }
+    };
+    // A stray comma (after a group, or the one the first arm adds).
+    (@munch $head:tt $fields:tt , $($rest:tt)*) => {
+        $crate::block_variables! { @munch $head $fields $($rest)* }
+    };
+    // A braced run of fields (a group's slot filled at its use site): flattened.
+    (@munch $head:tt $fields:tt { $($inner:tt)* } $($rest:tt)*) => {
+        $crate::block_variables! { @munch $head $fields $($inner)* $($rest)* }
+    };
+    // `use group;`: the group's macro splices its fields here and munches on.
+    (@munch $head:tt $fields:tt use $($group:ident)::+ ; $($rest:tt)*) => {
+        $($group)::+! { @splice $head $fields {} $($rest)* }
+    };
+    // `use group { slot: value, ... };`: the same, with the group's slots filled.
+    (@munch $head:tt $fields:tt use $($group:ident)::+ { $($slots:tt)* } ; $($rest:tt)*) => {
+        $($group)::+! { @splice $head $fields { $($slots)* } $($rest)* }
+    };
+    // One field, moved onto the flat list as written.
+    (@munch $head:tt [$($fields:tt)*]
+        #$causality:tt $(#$meta:tt)* $field:ident : $ty:ident = $start:expr , $($rest:tt)*
+    ) => {
+        $crate::block_variables! { @munch $head [$($fields)* #$causality $(#$meta)* $field: $ty = $start,] $($rest)* }
+    };
+    (@munch $head:tt $fields:tt $($rest:tt)*) => {
+        compile_error!(concat!(
+            "block_variables!: expected a field (`#[causality(...)] /// doc name: type = start,`) or \
+             `use group;` here: ",
+            stringify!($($rest)*)
+        ));
+    };
+
+    (
+        @emit
         $(#[$struct_meta:meta])*
         $vis:vis struct $name:ident {
             $(
@@ -440,5 +490,78 @@ macro_rules! block_variables {
             #[doc(hidden)]
             pub const __COUNT: usize = [$(stringify!($field)),*].len();
         }
+    };
+}
+
+/// Declares a group of variables once, for several blocks to splice into
+/// their [`crate::block_variables!`] declarations with `use name;`: a
+/// family's shared ports and parameters (a machine's constants in the
+/// machine and in each of its controllers, the bus port of every bus load).
+///
+/// ```ignore
+/// fmu_runtime::variable_group! {
+///     /// The string size of every battery.
+///     pub(crate) group string_size {
+///         #[parameter(name = "cellsSeries", min = 1.0)]
+///         /// Units in series
+///         cells_series: i32 = 100,
+///         #[parameter(name = "cellsParallel", min = 1.0)]
+///         /// Parallel paths
+///         cells_parallel: i32 = 2,
+///     }
+///     impl {
+///         /// Shared equations over the group's fields, added to every block
+///         /// that uses the group.
+///         pub(crate) fn cells(&self) -> i32 { self.cells_series * self.cells_parallel }
+///     }
+/// }
+///
+/// block_variables! {
+///     pub struct Battery {
+///         #[input(name = "bus.current", unit = "A")]
+///         /// Current drawn
+///         current_a: f64 = 0.0,
+///         use crate::cell::string_size;
+///         // ... the block's own fields
+///     }
+/// }
+/// ```
+///
+/// The fields are written as in `block_variables!` and become plain fields
+/// of each block's struct, at the place of the `use` line in
+/// value-reference order, so the XML, the GUID and the generated step-path
+/// code are exactly those of the same fields written out. A group may
+/// `use` other groups. Its optional `impl { ... }` holds the equations the
+/// family shares; they become methods of every block that uses the group,
+/// and may call methods the block itself defines. Paths inside a group are
+/// resolved where it is used: write them from the crate root (`crate::...`).
+///
+/// Slots, for what siblings say differently: `group name(slot, ...)` names
+/// them, the body writes `$slot` where a value goes (a description
+/// literal: `#[doc = $loss_doc]`; or a braced run of fields, spliced
+/// whole), and a block fills each one: `use name { slot: value, ... };`.
+#[macro_export]
+macro_rules! variable_group {
+    (
+        $(#[$doc:meta])*
+        $vis:vis group $name:ident $( ( $($slot:ident),* $(,)? ) )? { $($body:tt)* }
+        $( impl { $($methods:tt)* } )?
+    ) => {
+        $crate::variable_group! {
+            @define ($) [$(#[$doc])*] [$vis] $name [$($($slot)*)?] { $($body)* } [$($($methods)*)?]
+        }
+    };
+    // `$d` is a `$` token, so that the group's own macro can have metavariables.
+    (@define ($d:tt) [$($doc:tt)*] [$vis:vis] $name:ident [$($slot:ident)*] { $($body:tt)* } [$($methods:tt)*]) => {
+        $($doc)*
+        macro_rules! $name {
+            (@splice [$d attrs:tt $d vis:tt $d block:ident] $d fields:tt
+                { $($slot : $d $slot:tt),* $d(,)? } $d($d rest:tt)*) => {
+                impl $d block { $($methods)* }
+                $crate::block_variables! { @munch [$d attrs $d vis $d block] $d fields $($body)* , $d($d rest)* }
+            };
+        }
+        #[allow(unused_imports)]
+        $vis use $name;
     };
 }
