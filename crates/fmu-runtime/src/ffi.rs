@@ -915,78 +915,79 @@ pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior:
     }
 }
 
-/// Status information this FMU cannot give is answered with fmi2Discard
-/// (FMI 2.0 section 4.2.3).
-fn not_available(logger: &mut Logger, function: FmiFunction, kind: fmi2StatusKind) -> Result<fmi2Status, FmiError> {
-    logger.send(
-        DISCARD,
-        LogFilter::DISCARD,
-        &format!("{}: status kind {kind} is not available (no asynchronous steps)", function.name()),
-    );
-    Ok(DISCARD)
+/// The five status getters in one: `answer` gives the value of the kinds
+/// this FMU knows (for its value type), and every other kind is answered
+/// with fmi2Discard (FMI 2.0 section 4.2.3: status information that is not
+/// available; there are no asynchronous steps here).
+///
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`]; `value`, if not
+/// NULL, is writable.
+unsafe fn status_of_kind<T>(
+    c: fmi2Component,
+    function: FmiFunction,
+    kind: fmi2StatusKind,
+    value: *mut T,
+    answer: impl FnOnce(&dyn Model, fmi2StatusKind) -> Option<T>,
+) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, function, |m, logger, _| {
+        // SAFETY: `value`, if not NULL, is writable (this function's contract).
+        let value = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
+        if let Some(known) = answer(m, kind) {
+            *value = known;
+            return Ok(OK);
+        }
+        logger.send(
+            DISCARD,
+            LogFilter::DISCARD,
+            &format!("{}: status kind {kind} is not available (no asynchronous steps)", function.name()),
+        );
+        Ok(DISCARD)
+    })
 }
 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetStatus, |_, logger, _| {
-        // SAFETY: `value`, if not NULL, is writable.
-        let _ = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
-        not_available(logger, FmiFunction::GetStatus, kind)
-    })
+    // SAFETY: passed on under this function's own contract.
+    unsafe { status_of_kind(c, FmiFunction::GetStatus, kind, value, |_, _| None) }
 }
 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetRealStatus, |m, logger, _| {
-        // SAFETY: `value`, if not NULL, is writable.
-        let value = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
-        if kind == fmi2StatusKind_fmi2LastSuccessfulTime {
-            *value = m.last_successful_time();
-            return Ok(OK);
-        }
-        not_available(logger, FmiFunction::GetRealStatus, kind)
-    })
+    // SAFETY: passed on under this function's own contract.
+    unsafe {
+        status_of_kind(c, FmiFunction::GetRealStatus, kind, value, |m, kind| {
+            (kind == fmi2StatusKind_fmi2LastSuccessfulTime).then(|| m.last_successful_time())
+        })
+    }
 }
 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetIntegerStatus, |_, logger, _| {
-        // SAFETY: `value`, if not NULL, is writable.
-        let _ = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
-        not_available(logger, FmiFunction::GetIntegerStatus, kind)
-    })
+    // SAFETY: passed on under this function's own contract.
+    unsafe { status_of_kind(c, FmiFunction::GetIntegerStatus, kind, value, |_, _| None) }
 }
 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetBooleanStatus, |m, logger, _| {
-        // SAFETY: `value`, if not NULL, is writable.
-        let value = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
-        if kind == fmi2StatusKind_fmi2Terminated {
-            *value = m.terminated_by_model() as fmi2Boolean;
-            return Ok(OK);
-        }
-        not_available(logger, FmiFunction::GetBooleanStatus, kind)
-    })
+    // SAFETY: passed on under this function's own contract.
+    unsafe {
+        status_of_kind(c, FmiFunction::GetBooleanStatus, kind, value, |m, kind| {
+            (kind == fmi2StatusKind_fmi2Terminated).then(|| m.terminated_by_model() as fmi2Boolean)
+        })
+    }
 }
 
 /// # Safety
 /// `value` is a valid pointer.
 pub unsafe fn get_string_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
-    // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::GetStringStatus, |_, logger, _| {
-        // SAFETY: `value`, if not NULL, is writable.
-        let _ = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;
-        not_available(logger, FmiFunction::GetStringStatus, kind)
-    })
+    // SAFETY: passed on under this function's own contract.
+    unsafe { status_of_kind(c, FmiFunction::GetStringStatus, kind, value, |_, _| None) }
 }
 
 /// Exports a library's blocks as the FMI 2.0 C API, in the library's cdylib:
