@@ -1004,211 +1004,66 @@ macro_rules! export_fmi2 {
             use $crate::ffi;
             use $crate::state_machine::FmiFunction as F;
 
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char { ffi::get_types_platform() }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char { ffi::get_version() }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::set_debug_logging(c, on, n, cats) }
+            // One line a function: its name, the standard's typedef it must
+            // match, its arguments, and the call into `ffi` it forwards to.
+            $crate::__fmi2_exports! {
+                fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE () -> *const ::std::ffi::c_char = ffi::get_types_platform();
+                fmi2GetVersion: fmi2GetVersionTYPE () -> *const ::std::ffi::c_char = ffi::get_version();
+                fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE (c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status = ffi::set_debug_logging(c, on, n, cats);
+                fmi2Instantiate: fmi2InstantiateTYPE (name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component = ffi::instantiate($blocks, name, ty, guid, res, functions, visible, logging);
+                fmi2FreeInstance: fmi2FreeInstanceTYPE (c: fmi2Component) -> () = ffi::free_instance(c);
+                fmi2SetupExperiment: fmi2SetupExperimentTYPE (c: fmi2Component, td: fmi2Boolean, tol: fmi2Real, t0: fmi2Real, sd: fmi2Boolean, t1: fmi2Real) -> fmi2Status = ffi::setup_experiment(c, td, tol, t0, sd, t1);
+                fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE (c: fmi2Component) -> fmi2Status = ffi::enter_initialization_mode(c);
+                fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE (c: fmi2Component) -> fmi2Status = ffi::exit_initialization_mode(c);
+                fmi2Terminate: fmi2TerminateTYPE (c: fmi2Component) -> fmi2Status = ffi::terminate(c);
+                fmi2Reset: fmi2ResetTYPE (c: fmi2Component) -> fmi2Status = ffi::reset(c);
+                fmi2GetReal: fmi2GetRealTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status = ffi::get_real(c, vr, n, v);
+                fmi2GetInteger: fmi2GetIntegerTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status = ffi::get_integer(c, vr, n, v);
+                fmi2GetBoolean: fmi2GetBooleanTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status = ffi::get_boolean(c, vr, n, v);
+                fmi2GetString: fmi2GetStringTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status = ffi::get_string(c, vr, n, v);
+                fmi2SetReal: fmi2SetRealTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status = ffi::set_real(c, vr, n, v);
+                fmi2SetInteger: fmi2SetIntegerTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status = ffi::set_integer(c, vr, n, v);
+                fmi2SetBoolean: fmi2SetBooleanTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status = ffi::set_boolean(c, vr, n, v);
+                fmi2SetString: fmi2SetStringTYPE (c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status = ffi::set_string(c, vr, n, v);
+                fmi2GetFMUstate: fmi2GetFMUstateTYPE (c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status = ffi::get_fmu_state(c, s);
+                fmi2SetFMUstate: fmi2SetFMUstateTYPE (c: fmi2Component, s: fmi2FMUstate) -> fmi2Status = ffi::set_fmu_state(c, s);
+                fmi2FreeFMUstate: fmi2FreeFMUstateTYPE (c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status = ffi::free_fmu_state(c, s);
+                fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE (c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status = ffi::serialized_fmu_state_size(c, s, size);
+                fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE (c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status = ffi::serialize_fmu_state(c, s, b, size);
+                fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE (c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status = ffi::deserialize_fmu_state(c, b, size, s);
+                fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE (c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _k: *const fmi2ValueReference, _nk: usize, _dk: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status = ffi::unsupported(c, F::GetDirectionalDerivative, "providesDirectionalDerivative is false");
+                fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE (c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status = ffi::unsupported(c, F::SetRealInputDerivatives, "canInterpolateInputs is false: inputs are held over a step");
+                fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE (c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status = ffi::unsupported(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder is 0");
+                fmi2DoStep: fmi2DoStepTYPE (c: fmi2Component, t: fmi2Real, h: fmi2Real, nsp: fmi2Boolean) -> fmi2Status = ffi::do_step(c, t, h, nsp);
+                fmi2CancelStep: fmi2CancelStepTYPE (c: fmi2Component) -> fmi2Status = ffi::unsupported(c, F::CancelStep, "canRunAsynchronuously is false: no step is ever pending");
+                fmi2GetStatus: fmi2GetStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status = ffi::get_status(c, k, v);
+                fmi2GetRealStatus: fmi2GetRealStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status = ffi::get_real_status(c, k, v);
+                fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status = ffi::get_integer_status(c, k, v);
+                fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status = ffi::get_boolean_status(c, k, v);
+                fmi2GetStringStatus: fmi2GetStringStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status = ffi::get_string_status(c, k, v);
             }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String,
-                functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::instantiate($blocks, name, ty, guid, res, functions, visible, logging) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::free_instance(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: fmi2Real, t0: fmi2Real, sd: fmi2Boolean, t1: fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::setup_experiment(c, td, tol, t0, sd, t1) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::enter_initialization_mode(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::exit_initialization_mode(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::terminate(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::reset(c) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_real(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_integer(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_boolean(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_string(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::set_real(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::set_integer(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::set_boolean(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::set_string(c, vr, n, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_fmu_state(c, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::set_fmu_state(c, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::free_fmu_state(c, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::serialized_fmu_state_size(c, s, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::serialize_fmu_state(c, s, b, size) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::deserialize_fmu_state(c, b, size, s) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize,
-                _k: *const fmi2ValueReference, _nk: usize, _dk: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::unsupported(c, F::GetDirectionalDerivative, "providesDirectionalDerivative is false") }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize,
-                _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::unsupported(c, F::SetRealInputDerivatives, "canInterpolateInputs is false: inputs are held over a step") }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize,
-                _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::unsupported(c, F::GetRealOutputDerivatives, "maxOutputDerivativeOrder is 0") }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, nsp: fmi2Boolean) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::do_step(c, t, h, nsp) }
-            }
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::unsupported(c, F::CancelStep, "canRunAsynchronuously is false: no step is ever pending") }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_status(c, k, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_real_status(c, k, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_integer_status(c, k, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_boolean_status(c, k, v) }
-            }
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status {
-                // SAFETY: the master passes FMI 2.0 arguments.
-                unsafe { ffi::get_string_status(c, k, v) }
-            }
-
-            // Every export has the signature of the standard's typedef.
-            const _: fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
-            const _: fmi2GetVersionTYPE = Some(fmi2GetVersion);
-            const _: fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
-            const _: fmi2InstantiateTYPE = Some(fmi2Instantiate);
-            const _: fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
-            const _: fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
-            const _: fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
-            const _: fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
-            const _: fmi2TerminateTYPE = Some(fmi2Terminate);
-            const _: fmi2ResetTYPE = Some(fmi2Reset);
-            const _: fmi2GetRealTYPE = Some(fmi2GetReal);
-            const _: fmi2GetIntegerTYPE = Some(fmi2GetInteger);
-            const _: fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
-            const _: fmi2GetStringTYPE = Some(fmi2GetString);
-            const _: fmi2SetRealTYPE = Some(fmi2SetReal);
-            const _: fmi2SetIntegerTYPE = Some(fmi2SetInteger);
-            const _: fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
-            const _: fmi2SetStringTYPE = Some(fmi2SetString);
-            const _: fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
-            const _: fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
-            const _: fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
-            const _: fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
-            const _: fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
-            const _: fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
-            const _: fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
-            const _: fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
-            const _: fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
-            const _: fmi2DoStepTYPE = Some(fmi2DoStep);
-            const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
-            const _: fmi2GetStatusTYPE = Some(fmi2GetStatus);
-            const _: fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
-            const _: fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
-            const _: fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
-            const _: fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
         };
+    };
+}
+
+/// The shims of [`export_fmi2!`]: each an `extern "C"` function that only
+/// forwards its arguments, checked at compile time against the standard's
+/// typedef (`fmi2FunctionTypes.h`, through `fmi-sys`).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi2_exports {
+    ($( $name:ident : $typedef:ident ( $($arg:ident : $ty:ty),* ) -> $ret:ty = $call:expr ; )*) => {
+        $(
+            #[unsafe(no_mangle)]
+            #[allow(unused_unsafe)]
+            pub unsafe extern "C" fn $name($($arg: $ty),*) -> $ret {
+                // SAFETY: the master passes the arguments the standard's
+                // typedef of this function (checked below) describes, which
+                // is the contract of the `ffi` function called.
+                unsafe { $call }
+            }
+            const _: $typedef = Some($name);
+        )*
     };
 }
 
