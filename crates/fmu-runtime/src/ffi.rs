@@ -768,18 +768,28 @@ pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2S
         if state.is_null() {
             return Err(ErrorKind::NullPointer { argument: "FMUstate" }.into());
         }
-        let snapshot = m.snapshot();
-        // SAFETY: `state` is a valid pointer to an fmi2FMUstate slot.
-        let slot = unsafe { &mut *state };
-        // SAFETY: a non-NULL slot holds a SavedState from an earlier call
-        // (FMI 2.0: it is then overwritten); the magic refuses anything else.
-        match unsafe { (*slot as *mut SavedState).as_mut() } {
-            Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
-            Some(_) => return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into()),
-            None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
-        }
-        Ok(OK)
+        // SAFETY: `state` is a valid, non-NULL slot.
+        unsafe { store_state(state, m.snapshot()) }
     })
+}
+
+/// Writes `snapshot` into the master's slot: into the SavedState already
+/// there (FMI 2.0: a non-NULL slot holds a state from an earlier call, which
+/// is then overwritten), or a new one if the slot is NULL.
+///
+/// # Safety
+/// `state` is a valid pointer to an fmi2FMUstate slot.
+unsafe fn store_state(state: *mut fmi2FMUstate, snapshot: Snapshot) -> Result<fmi2Status, FmiError> {
+    // SAFETY: `state` is valid (this function's contract).
+    let slot = unsafe { &mut *state };
+    // SAFETY: a non-NULL slot holds one of our SavedStates or a foreign
+    // pointer; the magic refuses anything else.
+    match unsafe { (*slot as *mut SavedState).as_mut() } {
+        Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
+        Some(_) => return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into()),
+        None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
+    }
+    Ok(OK)
 }
 
 /// # Safety
@@ -884,15 +894,8 @@ pub unsafe fn deserialize_fmu_state(
         if state.is_null() {
             return Err(ErrorKind::NullPointer { argument: "FMUstate" }.into());
         }
-        // SAFETY: `state` is a valid slot; a non-NULL one is ours (checked).
-        let slot = unsafe { &mut *state };
-        // SAFETY: as in get_fmu_state.
-        match unsafe { (*slot as *mut SavedState).as_mut() } {
-            Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
-            Some(_) => return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into()),
-            None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
-        }
-        Ok(OK)
+        // SAFETY: `state` is a valid, non-NULL slot.
+        unsafe { store_state(state, snapshot) }
     })
 }
 
