@@ -4,10 +4,12 @@
 //! - [`mechanical`]: couplings (speed reducer, torque converter, automatic
 //!   transmission) and mechanical loads (bearings, windage, active
 //!   suspension, flywheels);
-//! - the electrical couplings and loads (converters, rectifier, inverters,
-//!   dump resistors, filter capacitor) come later as a sibling module
-//!   `electrical`, with their lines added to the same `BLOCKS` table.
+//! - [`electrical`]: power-electronic couplings between the DC bus and
+//!   machines or other buses (the controlled converter today; the DC-DC and
+//!   AC-AC converters, rectifier, inverters, dump resistors and filter
+//!   capacitor join it).
 
+pub mod electrical;
 pub mod mechanical;
 
 #[cfg(test)]
@@ -34,4 +36,6 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<flywheel_reset::FlywheelReset>(),
     entry::<flywheel_mag_bearing::FlywheelMagBearing>(),
     entry::<flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
+    // Electrical couplings (seed section 7).
+    entry::<electrical::controlled_converter::ControlledConverter>(),
 ];

@@ -52,6 +52,7 @@ fn runtime_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
 pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<engines::engine_speed_out::EngineSpeedOut>(),
     physics::<engines::engine_speed_in::EngineSpeedIn>(),
+    physics::<machines::pmsm_dq::PmsmDq>(),
     physics::<batteries::battery::Battery>(),
     physics::<batteries::battery_thermal_r::BatteryThermalR>(),
     physics::<batteries::pulse_battery::PulseBattery>(),
@@ -68,6 +69,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::mechanical::flywheel_reset::FlywheelReset>(),
     physics::<loads::mechanical::flywheel_mag_bearing::FlywheelMagBearing>(),
     physics::<loads::mechanical::flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
+    physics::<loads::electrical::controlled_converter::ControlledConverter>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 

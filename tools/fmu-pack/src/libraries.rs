@@ -27,6 +27,7 @@ impl Library {
 /// Every library, in catalogue order (shared/blocks.md).
 pub const LIBRARIES: &[Library] = &[
     Library { name: "engines", blocks: engines::BLOCKS, cdylib_package: "engines-fmu" },
+    Library { name: "machines", blocks: machines::BLOCKS, cdylib_package: "machines-fmu" },
     Library { name: "batteries", blocks: batteries::BLOCKS, cdylib_package: "batteries-fmu" },
     Library { name: "loads", blocks: loads::BLOCKS, cdylib_package: "loads-fmu" },
 ];

@@ -1,0 +1,8 @@
+//! The electrical half of the IMPACT Loads and Couplings library (seed
+//! section 7): power-electronic couplings between the DC bus and machines
+//! or other buses. One file per block; what several blocks (and the
+//! machine controllers of the machines library) share is written once in
+//! [`converter`].
+
+pub mod controlled_converter;
+pub mod converter;

@@ -1,0 +1,3 @@
+//! The machines library as FMI 2.0 Co-Simulation binaries. A block is
+//! added to `machines::BLOCKS`, never here.
+fmu_runtime::export_fmi2!(machines::BLOCKS);

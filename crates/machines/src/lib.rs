@@ -1,0 +1,26 @@
+//! IMPACT Machines library (seed section 3): electric machines and their
+//! controllers, physics only (the FMI binary is `machines-fmu`).
+//!
+//! - [`pm`]: the steady-state permanent-magnet machine, its constants
+//!   declared once (a variable group) for the machine and its four
+//!   stator-flux-orientation controllers, and their equations;
+//! - one file per block.
+//!
+//! Conventions (Krause, Wasynczuk and Sudhoff): the qd0 transformation with
+//! the 2/3 factor, so qd magnitudes are peak phase values; electrical power
+//! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
+//! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
+
+pub mod pm;
+pub mod pmsm_dq;
+
+#[cfg(test)]
+mod testing;
+
+use fmu_runtime::{BlockEntry, entry};
+
+/// Every block of the library, one line each.
+pub const BLOCKS: &[BlockEntry] = &[
+    // Steady-state electrical machines (seed section 3).
+    entry::<pmsm_dq::PmsmDq>(),
+];

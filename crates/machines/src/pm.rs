@@ -1,0 +1,541 @@
+//! The steady-state permanent-magnet synchronous machine in the rotor
+//! reference frame, written once for the machine (PmsmDq) and for the four
+//! stator-flux-orientation controllers that drive it, so that a controller
+//! with its defaults drives the machine with its defaults exactly.
+//!
+//! Sources: P. C. Krause, O. Wasynczuk, S. D. Sudhoff, "Analysis of
+//! Electric Machinery and Drive Systems", 2nd ed., IEEE Press/Wiley 2002,
+//! chapter 7 (permanent-magnet ac machine: vqs = rs iqs + wr lds,
+//! vds = rs ids - wr lqs, lqs = Lq iqs, lds = Ld ids + lm, torque
+//! Te = 3/2 (P/2)(lds iqs - lqs ids)) with the d/dt terms dropped (steady
+//! state), and section 3.3 (qd0 transformation with the 2/3 factor: qd
+//! magnitudes are peak phase values, power 3/2 (vqs iqs + vds ids)).
+
+use fmu_runtime::{BlockError, Equation};
+
+/// Default poles: 8 (4 pole pairs), so the notional motor's 3000 rpm base
+/// speed is 200 Hz electrical.
+pub const POLES: i32 = 8;
+/// Default stator resistance: 12 mOhm per phase (2.85 kW of copper loss, 1.9 %,
+/// at the rated 477 N.m).
+pub const STATOR_RESISTANCE_OHM: f64 = 0.012;
+/// Default d- and q-axis inductances: 0.4 mH (a surface-magnet machine, no saliency).
+pub const INDUCTANCE_H: f64 = 0.4e-3;
+/// Default magnet flux linkage lambda_m: 0.2 Wb peak.
+pub const MAGNET_FLUX_WB: f64 = 0.2;
+
+/// How the defaults follow from the notional traction motor's ratings (the
+/// documentation of every PM block shows it).
+pub const DERIVATION: &str = "Notional traction motor of the ~20 t vehicle: 150 kW, a 600 V bus, base speed \
+    3000 rpm, top speed 9000 rpm. 8 poles put the base speed at 200 Hz (we = 1256.6 rad/s). Rated torque \
+    150 kW / 314.16 rad/s = 477.5 N.m. lambda_m = 0.2 Wb gives a back EMF of we lambda_m = 251.3 V peak phase \
+    at base speed and, with id = 0, iq = T / (3/2 * 4 * lambda_m) = 397.9 A for the rated torque. The voltage \
+    limit of a 600 V bus at modulation 0.95 is vLimit = 0.95 * 600 / sqrt(3) = 329.1 V; Ld = Lq = 0.4 mH and \
+    rs = 12 mOhm give |vs| = sqrt((rs iq + we lambda_m)^2 + (we Lq iq)^2) = 325.0 V there, just inside the \
+    limit, so rated torque is held with id = 0 up to 3039 rpm. Above it flux weakening (id < 0) holds \
+    |vs| = vLimit; without a current limit the largest power it allows at high speed tends to \
+    3/2 lambda_m vLimit / Ld = 247 kW (rs neglected), so 150 kW is held to 9000 rpm (at 9000 rpm: \
+    T = 159.2 N.m, id = -330 A, iq = 133 A). Copper loss at rated torque: 3/2 rs iq^2 = 2.85 kW (efficiency 98.1 %).";
+
+fmu_runtime::variable_group! {
+    /// The constants of the PM machine, with the same names and defaults in
+    /// PmsmDq and in every controller written for it.
+    pub(crate) group pm_constants {
+        #[parameter(name = "poles", min = 2.0)]
+        /// Number of poles (even)
+        poles: i32 = crate::pm::POLES,
+        #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
+        /// Stator resistance per phase, rs
+        stator_resistance_ohm: f64 = crate::pm::STATOR_RESISTANCE_OHM,
+        #[parameter(name = "inductanceD", unit = "H", display_unit = "mH", min = 0.0)]
+        /// d-axis inductance Ld (leakage plus magnetizing)
+        inductance_d_h: f64 = crate::pm::INDUCTANCE_H,
+        #[parameter(name = "inductanceQ", unit = "H", display_unit = "mH", min = 0.0)]
+        /// q-axis inductance Lq (leakage plus magnetizing)
+        inductance_q_h: f64 = crate::pm::INDUCTANCE_H,
+        #[parameter(name = "magnetFlux", unit = "Wb", min = 0.0)]
+        /// Peak flux linkage of the magnets, lambda_m
+        magnet_flux_wb: f64 = crate::pm::MAGNET_FLUX_WB,
+    }
+    impl {
+        /// The constants as the equations use them (checked once, in validate).
+        #[inline]
+        pub(crate) fn pm(&self) -> crate::pm::PmMachine {
+            crate::pm::PmMachine {
+                pole_pairs: self.poles as f64 / 2.0,
+                rs_ohm: self.stator_resistance_ohm,
+                ld_h: self.inductance_d_h,
+                lq_h: self.inductance_q_h,
+                magnet_flux_wb: self.magnet_flux_wb,
+            }
+        }
+
+        /// The constants' checks, naming the parameter and its value.
+        pub(crate) fn check_pm(&self) -> Result<crate::pm::PmMachine, fmu_runtime::BlockError> {
+            crate::pm::PmMachine::check(
+                self.poles,
+                self.stator_resistance_ohm,
+                self.inductance_d_h,
+                self.inductance_q_h,
+                self.magnet_flux_wb,
+            )
+        }
+    }
+}
+
+/// The machine constants as the equations use them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PmMachine {
+    /// P/2.
+    pub pole_pairs: f64,
+    pub rs_ohm: f64,
+    pub ld_h: f64,
+    pub lq_h: f64,
+    /// lambda_m, peak flux linkage of the magnets (Wb).
+    pub magnet_flux_wb: f64,
+}
+
+/// A steady-state operating point in the rotor frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DqPoint {
+    pub iq_a: f64,
+    pub id_a: f64,
+    pub vq_v: f64,
+    pub vd_v: f64,
+}
+
+impl DqPoint {
+    /// |vs| = sqrt(vqs^2 + vds^2), the peak phase voltage.
+    #[inline]
+    pub fn voltage_magnitude_v(&self) -> f64 {
+        self.vq_v.hypot(self.vd_v)
+    }
+}
+
+/// What a flux-weakening controller commands.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluxWeakeningPoint {
+    pub point: DqPoint,
+    /// The torque the point gives: the command, or the largest the voltage limit allows.
+    pub torque_n_m: f64,
+    /// id was moved below idCommand to hold |vs| = vLimit.
+    pub flux_weakening: bool,
+    /// The command was beyond the voltage limit; the largest torque it allows was commanded.
+    pub torque_limited: bool,
+}
+
+/// Iterations of the golden-section searches: each shrinks the interval by
+/// 0.618, 64 of them to 4e-14 of its length.
+const GOLDEN_ITERATIONS: usize = 64;
+/// Largest number of Illinois iterations of a root search (it converges
+/// superlinearly; 100 bounds the cost of a step).
+const ILLINOIS_ITERATIONS: usize = 100;
+
+impl PmMachine {
+    /// Electrical speed of the rotor frame, we = P/2 * shaft speed.
+    #[inline]
+    pub fn electrical_speed(&self, shaft_speed_rad_s: f64) -> f64 {
+        self.pole_pairs * shaft_speed_rad_s
+    }
+
+    /// The steady-state voltage equations: (vqs, vds) from (iqs, ids).
+    #[inline]
+    pub fn voltages(&self, iq_a: f64, id_a: f64, omega_e: f64) -> DqPoint {
+        DqPoint {
+            iq_a,
+            id_a,
+            vq_v: self.rs_ohm * iq_a + omega_e * (self.ld_h * id_a + self.magnet_flux_wb),
+            vd_v: self.rs_ohm * id_a - omega_e * self.lq_h * iq_a,
+        }
+    }
+
+    /// The same equations solved for the currents (Cramer's rule on
+    /// [rs, we Ld; -we Lq, rs] [iq; id] = [vq - we lm; vd]; the determinant
+    /// rs^2 + we^2 Ld Lq is > 0 for rs > 0).
+    #[inline]
+    pub fn currents(&self, vq_v: f64, vd_v: f64, omega_e: f64) -> DqPoint {
+        let (rs, ld, lq) = (self.rs_ohm, self.ld_h, self.lq_h);
+        let behind_emf = vq_v - omega_e * self.magnet_flux_wb;
+        let det = rs * rs + omega_e * omega_e * ld * lq;
+        DqPoint {
+            iq_a: (rs * behind_emf - omega_e * ld * vd_v) / det,
+            id_a: (rs * vd_v + omega_e * lq * behind_emf) / det,
+            vq_v,
+            vd_v,
+        }
+    }
+
+    /// dTe/diqs at a given ids: 3/2 (P/2) (lm + (Ld - Lq) ids).
+    #[inline]
+    pub fn torque_per_iq(&self, id_a: f64) -> f64 {
+        1.5 * self.pole_pairs * (self.magnet_flux_wb + (self.ld_h - self.lq_h) * id_a)
+    }
+
+    /// Te = 3/2 (P/2) (lds iqs - lqs ids) = 3/2 (P/2) (lm iqs + (Ld - Lq) ids iqs).
+    #[inline]
+    pub fn torque(&self, iq_a: f64, id_a: f64) -> f64 {
+        self.torque_per_iq(id_a) * iq_a
+    }
+
+    /// Stator copper loss 3/2 rs (iqs^2 + ids^2).
+    #[inline]
+    pub fn copper_loss(&self, iq_a: f64, id_a: f64) -> f64 {
+        1.5 * self.rs_ohm * (iq_a * iq_a + id_a * id_a)
+    }
+
+    /// Stator flux orientation: ids held at `id_a`, iqs for the torque.
+    #[inline]
+    pub fn sfo(&self, torque_n_m: f64, id_a: f64, omega_e: f64) -> DqPoint {
+        self.voltages(torque_n_m / self.torque_per_iq(id_a), id_a, omega_e)
+    }
+
+    /// The torque whose SFO point at ids = `id_a` takes the machine power
+    /// `power_w`: the root of A T^2 + wm T + C0 = P (A = 3/2 rs / k^2,
+    /// C0 = 3/2 rs ids^2, k = dTe/diqs) on the motoring branch (through
+    /// T = P / wm), written in the cancellation-free form
+    /// T = 2 (P - C0) / (wm + sign(wm) sqrt(wm^2 + 4 A (P - C0))).
+    /// Below the least power the machine can take at this speed (the most
+    /// it can give back), that least power's torque, and `false`.
+    pub fn sfo_torque_for_power(&self, power_w: f64, id_a: f64, shaft_speed_rad_s: f64) -> (f64, bool) {
+        let k = self.torque_per_iq(id_a);
+        let a = 1.5 * self.rs_ohm / (k * k);
+        let excess = power_w - self.copper_loss(0.0, id_a);
+        let w = shaft_speed_rad_s;
+        let disc = w * w + 4.0 * a * excess;
+        if disc < 0.0 {
+            // The vertex of the parabola: dP/dT = 0 at T = -wm / (2 A).
+            return (-w / (2.0 * a), false);
+        }
+        let sign = if w < 0.0 { -1.0 } else { 1.0 };
+        let den = w + sign * disc.sqrt();
+        (if den == 0.0 { 0.0 } else { 2.0 * excess / den }, true)
+    }
+
+    /// |vs|^2 - vLimit^2 at the SFO point for `torque_n_m` with ids = `id_a`.
+    #[inline]
+    fn voltage_excess(&self, torque_n_m: f64, id_a: f64, omega_e: f64, v_limit: f64) -> f64 {
+        let p = self.sfo(torque_n_m, id_a, omega_e);
+        p.vq_v * p.vq_v + p.vd_v * p.vd_v - v_limit * v_limit
+    }
+
+    /// The lowest ids a flux-weakening controller goes to: -lm / Ld, where
+    /// the d-axis flux Ld ids + lm is cancelled.
+    #[inline]
+    pub fn id_floor(&self) -> f64 {
+        -self.magnet_flux_wb / self.ld_h
+    }
+
+    /// At ids = `id_a`, the iqs of the torque `sign` (+1 motoring, -1
+    /// generating) that puts |vs| on vLimit: the larger (smaller) root of
+    /// (rs^2 + c^2) iq^2 + 2 (rs a - b c) iq + a^2 + b^2 - vLimit^2 = 0 with
+    /// a = we (Ld ids + lm), b = rs ids, c = we Lq; None if the voltage circle
+    /// is out of reach at this ids.
+    fn iq_on_voltage_limit(&self, id_a: f64, omega_e: f64, v_limit: f64, sign: f64) -> Option<f64> {
+        let a = omega_e * (self.ld_h * id_a + self.magnet_flux_wb);
+        let b = self.rs_ohm * id_a;
+        let c = omega_e * self.lq_h;
+        let qa = self.rs_ohm * self.rs_ohm + c * c;
+        let qb = self.rs_ohm * a - b * c;
+        let qc = a * a + b * b - v_limit * v_limit;
+        let disc = qb * qb - qa * qc;
+        (disc >= 0.0).then(|| (-qb + sign * disc.sqrt()) / qa)
+    }
+
+    /// The largest torque of sign `sign` the voltage limit allows at this
+    /// speed (no current limit): max over ids in [-lm/Ld, `id_max`] of
+    /// sign * dTe/diqs(ids) * iq_on_voltage_limit(ids), by golden section.
+    pub fn torque_limit(&self, id_max: f64, omega_e: f64, v_limit: f64, sign: f64) -> (f64, DqPoint) {
+        let torque_at = |id: f64| match self.iq_on_voltage_limit(id, omega_e, v_limit, sign) {
+            Some(iq) if sign * iq > 0.0 => sign * self.torque(iq, id),
+            _ => 0.0,
+        };
+        let id = golden_max(torque_at, self.id_floor().min(id_max), id_max);
+        let iq = self.iq_on_voltage_limit(id, omega_e, v_limit, sign).filter(|iq| sign * iq > 0.0).unwrap_or(0.0);
+        (self.torque(iq, id), self.voltages(iq, id, omega_e))
+    }
+
+    /// Stator flux orientation with flux weakening: ids = `id_command` while
+    /// |vs| <= vLimit there; above, the ids in [-lm/Ld, id_command] nearest
+    /// id_command with |vs| = vLimit (iqs giving the torque); beyond what
+    /// the voltage limit allows, its largest torque of the command's sign.
+    /// Bounded work: one golden-section search and one Illinois root search.
+    pub fn flux_weakening(&self, torque_n_m: f64, id_command: f64, omega_e: f64, v_limit: f64) -> FluxWeakeningPoint {
+        let held = self.sfo(torque_n_m, id_command, omega_e);
+        if held.voltage_magnitude_v() <= v_limit {
+            return FluxWeakeningPoint { point: held, torque_n_m, flux_weakening: false, torque_limited: false };
+        }
+        let excess = |id: f64| self.voltage_excess(torque_n_m, id, omega_e, v_limit);
+        let floor = self.id_floor().min(id_command);
+        // The ids of least |vs| for this torque (for a non-salient machine
+        // -we^2 L lm / (we^2 L^2 + rs^2), just above -lm / L).
+        let id_least = golden_max(|id| -excess(id), floor, id_command);
+        if excess(id_least) <= 0.0 {
+            let id = illinois(excess, id_least, id_command);
+            return FluxWeakeningPoint {
+                point: self.sfo(torque_n_m, id, omega_e),
+                torque_n_m,
+                flux_weakening: true,
+                torque_limited: false,
+            };
+        }
+        let sign = if torque_n_m < 0.0 { -1.0 } else { 1.0 };
+        let (torque, point) = self.torque_limit(id_command, omega_e, v_limit, sign);
+        FluxWeakeningPoint { point, torque_n_m: torque, flux_weakening: true, torque_limited: true }
+    }
+
+    /// Machine power of the flux-weakening point for `torque_n_m`.
+    fn fw_power(&self, torque_n_m: f64, id_command: f64, shaft_speed_rad_s: f64, v_limit: f64) -> f64 {
+        let f = self.flux_weakening(torque_n_m, id_command, self.electrical_speed(shaft_speed_rad_s), v_limit);
+        f.torque_n_m * shaft_speed_rad_s + self.copper_loss(f.point.iq_a, f.point.id_a)
+    }
+
+    /// The torque whose flux-weakening point takes the machine power
+    /// `power_w`, on the motoring branch, and whether it is reachable:
+    /// P(T) = T wm + copper loss is convex in T with its least value (the
+    /// most power the machine can give back) at T_e of the generating sign;
+    /// the root lies between T = 0 and the voltage limit's torque on the
+    /// side of the power's sign. Bounded: a golden-section search for T_e
+    /// when generating, then one Illinois search.
+    pub fn fw_torque_for_power(&self, power_w: f64, id_command: f64, shaft_speed_rad_s: f64, v_limit: f64) -> (f64, bool) {
+        let w = shaft_speed_rad_s;
+        let omega_e = self.electrical_speed(w);
+        let residual = |t: f64| self.fw_power(t, id_command, w, v_limit) - power_w;
+        // The motoring side is the torque of the speed's sign.
+        let motoring = if w < 0.0 { -1.0 } else { 1.0 };
+        let at_rest = residual(0.0);
+        if at_rest <= 0.0 {
+            // More power than at zero torque: between 0 and the limit on the motoring side.
+            let (t_max, _) = self.torque_limit(id_command, omega_e, v_limit, motoring);
+            if residual(t_max) < 0.0 {
+                return (t_max, false);
+            }
+            return (illinois(residual, 0.0, t_max), true);
+        }
+        // Less power than at zero torque: the machine gives back power.
+        let (t_min, _) = self.torque_limit(id_command, omega_e, v_limit, -motoring);
+        let t_e = golden_max(|t| -residual(t), t_min.min(0.0), t_min.max(0.0));
+        if residual(t_e) > 0.0 {
+            return (t_e, false);
+        }
+        (illinois(residual, t_e, 0.0), true)
+    }
+
+    /// The constants a machine needs: poles >= 2 and even, rs, Ld, Lq, lm > 0.
+    pub fn check(poles: i32, rs_ohm: f64, ld_h: f64, lq_h: f64, magnet_flux_wb: f64) -> Result<PmMachine, BlockError> {
+        if poles < 2 || poles % 2 != 0 {
+            return Err(BlockError::InvalidParameter {
+                name: "poles",
+                value: poles as f64,
+                reason: "must be an even number >= 2 (the poles come in north-south pairs)",
+            });
+        }
+        for (name, value) in [
+            ("statorResistance", rs_ohm),
+            ("inductanceD", ld_h),
+            ("inductanceQ", lq_h),
+            ("magnetFlux", magnet_flux_wb),
+        ] {
+            if !(value > 0.0) {
+                return Err(BlockError::InvalidParameter {
+                    name,
+                    value,
+                    reason: "must be > 0 (the steady-state equations need a resistance, both inductances and the magnets)",
+                });
+            }
+        }
+        Ok(PmMachine { pole_pairs: poles as f64 / 2.0, rs_ohm, ld_h, lq_h, magnet_flux_wb })
+    }
+
+    /// A held ids the torque equation can use: lm + (Ld - Lq) ids > 0 (else
+    /// no iqs gives a positive torque).
+    pub fn check_id_command(&self, id_a: f64) -> Result<(), BlockError> {
+        if self.torque_per_iq(id_a) > 0.0 && id_a >= self.id_floor() {
+            Ok(())
+        } else {
+            Err(BlockError::InvalidParameter {
+                name: "idCommand",
+                value: id_a,
+                reason: "must keep the d-axis flux Ld ids + lambda_m >= 0 and lambda_m + (Ld - Lq) ids > 0",
+            })
+        }
+    }
+}
+
+/// The argument of the largest `f` on [lo, hi], `f` unimodal there: golden
+/// section (J. Kiefer, Proc. AMS 4 (1953) 502-506), a fixed number of steps.
+pub(crate) fn golden_max(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    const INV_PHI: f64 = 0.618_033_988_749_894_8;
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..GOLDEN_ITERATIONS {
+        if fc >= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INV_PHI * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INV_PHI * (b - a);
+            fd = f(d);
+        }
+    }
+    // The ends too: the largest value may sit on the boundary.
+    let mid = 0.5 * (a + b);
+    [(lo, f(lo)), (hi, f(hi)), (mid, f(mid))].into_iter().fold((mid, f64::NEG_INFINITY), |best, x| {
+        if x.1 > best.1 { x } else { best }
+    }).0
+}
+
+/// A root of `f` between `a` and `b`, where f(a) and f(b) differ in sign
+/// (or one is 0): the Illinois variant of regula falsi (M. Dowell and
+/// P. Jarratt, BIT 11 (1971) 168-174), to the last bits of the bracket.
+pub(crate) fn illinois(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let (mut a, mut b) = (a, b);
+    let (mut fa, mut fb) = (f(a), f(b));
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let mut side = 0;
+    for _ in 0..ILLINOIS_ITERATIONS {
+        let c = (a * fb - b * fa) / (fb - fa);
+        let fc = f(c);
+        if fc == 0.0 || (b - a).abs() <= 4.0 * f64::EPSILON * c.abs().max(1e-300) {
+            return c;
+        }
+        if (fc > 0.0) == (fb > 0.0) {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    (a * fb - b * fa) / (fb - fa)
+}
+
+pub const EQ_FRAME: Equation = Equation {
+    text: "qd0 transformation with the 2/3 factor (qd magnitudes are peak phase values), rotor reference frame \
+           (q axis leading the magnet's d axis); we = poles/2 * shaft.speed; motor convention",
+    source: "Krause, Wasynczuk, Sudhoff, Analysis of Electric Machinery and Drive Systems, 2nd ed. (2002), \
+             sections 3.3 and 7.2",
+};
+pub const EQ_VOLTAGES: Equation = Equation {
+    text: "vqs = rs iqs + we (Ld ids + lambda_m); vds = rs ids - we Lq iqs (steady state: d/dt = 0)",
+    source: "Krause, Wasynczuk, Sudhoff 2002, section 7.2 (voltage equations of the PM ac machine in the rotor \
+             frame) with the flux derivatives dropped",
+};
+pub const EQ_TORQUE: Equation = Equation {
+    text: "Te = 3/2 (poles/2) (lambda_ds iqs - lambda_qs ids) = 3/2 (poles/2) (lambda_m iqs + (Ld - Lq) ids iqs)",
+    source: "Krause, Wasynczuk, Sudhoff 2002, section 7.2",
+};
+pub const EQ_POWER: Equation = Equation {
+    text: "power.electric = 3/2 (vqs iqs + vds ids) = Te shaft.speed + power.loss, power.loss = 3/2 rs (iqs^2 + ids^2)",
+    source: "Krause, Wasynczuk, Sudhoff 2002, section 3.3 (power in qd0 variables); the balance follows from the \
+             voltage equations",
+};
+pub const EQ_SFO: Equation = Equation {
+    text: "ids.command = idCommand; iqs.command = torque / (3/2 (poles/2) (lambda_m + (Ld - Lq) idCommand)); \
+           (vqs, vds).command from the steady-state voltage equations at we = poles/2 * shaft.speed",
+    source: "seed section 3 (stator flux orientation torque vector control, \"brushless DC\" control: one stator \
+             current component held, the other varied for the torque); Krause, Wasynczuk, Sudhoff 2002, \
+             section 7.2 and chapter 15 (brushless dc drives)",
+};
+pub const EQ_FLUX_WEAKENING: Equation = Equation {
+    text: "vLimit = modulationMax * bus.voltage / sqrt(3); while |vs| at ids = idCommand exceeds vLimit: the ids in \
+           [-lambda_m/Ld, idCommand] nearest idCommand with |vs| = vLimit, iqs for the torque (golden-section search \
+           for the ids of least |vs|, then an Illinois root search, both bounded); if even the least |vs| exceeds \
+           vLimit, the largest torque on the voltage circle (rs^2 + c^2) iq^2 + 2 (rs a - b c) iq + a^2 + b^2 = \
+           vLimit^2 (a = we (Ld ids + lambda_m), b = rs ids, c = we Lq) is commanded and torque.limited is set",
+    source: "seed section 3 (flux weakening: above the speed where the back EMF reaches its limit, ids goes negative \
+             to hold it); Krause, Wasynczuk, Sudhoff 2002, section 15.8 (the voltage limit of the inverter-fed PM \
+             machine); Kiefer (1953) golden section; Dowell and Jarratt, BIT 11 (1971) 168-174",
+};
+pub const EQ_DC_CURRENT: Equation = Equation {
+    text: "P_dc = bus.voltage * busCurrent.command; machine power P = converterEfficiency * P_dc (P_dc > 0) or \
+           P_dc / converterEfficiency; torque.equivalent = the torque whose controlled point takes P: \
+           P = Te shaft.speed + 3/2 rs (iqs^2 + ids^2), on the motoring branch; beyond what the machine can take or \
+           give at this speed, the nearest it can, and current.limited is set",
+    source: "seed section 3 (the equivalent torque command from the DC current command, the machine equations and \
+             the power balance across the controlled converter); seed section 7 (Controlled Converter)",
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn motor() -> PmMachine {
+        PmMachine::check(POLES, STATOR_RESISTANCE_OHM, INDUCTANCE_H, INDUCTANCE_H, MAGNET_FLUX_WB).unwrap()
+    }
+
+    #[test]
+    fn currents_invert_voltages_and_the_power_balances() {
+        let m = PmMachine { pole_pairs: 3.0, rs_ohm: 0.05, ld_h: 1.1e-3, lq_h: 2.3e-3, magnet_flux_wb: 0.13 };
+        for (iq, id, we) in [(120.0, -40.0, 900.0), (-60.0, 10.0, -300.0), (5.0, 0.0, 0.0)] {
+            let v = m.voltages(iq, id, we);
+            let i = m.currents(v.vq_v, v.vd_v, we);
+            assert!((i.iq_a - iq).abs() < 1e-9 && (i.id_a - id).abs() < 1e-9, "{i:?}");
+            let p = 1.5 * (v.vq_v * iq + v.vd_v * id);
+            let balance = m.torque(iq, id) * we / m.pole_pairs + m.copper_loss(iq, id);
+            assert!((p - balance).abs() <= 1e-9 * p.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn the_default_motor_holds_its_rating_as_derived() {
+        let m = motor();
+        let vlim = 0.95 * 600.0 / 3f64.sqrt();
+        let base = 3000.0 * std::f64::consts::PI / 30.0;
+        let t = 150e3 / base;
+        let p = m.sfo(t, 0.0, m.electrical_speed(base));
+        assert!((p.iq_a - 397.887).abs() < 1e-3);
+        assert!(p.voltage_magnitude_v() < vlim && p.voltage_magnitude_v() > 0.98 * vlim);
+        // Rated power at top speed, through flux weakening.
+        let top = 3.0 * base;
+        let f = m.flux_weakening(150e3 / top, 0.0, m.electrical_speed(top), vlim);
+        assert!(f.flux_weakening && !f.torque_limited, "{f:?}");
+        assert!((f.point.voltage_magnitude_v() - vlim).abs() < 1e-9 * vlim);
+        assert!((m.torque(f.point.iq_a, f.point.id_a) - 150e3 / top).abs() < 1e-9);
+        assert!((f.point.id_a + 330.0).abs() < 1.0 && (f.point.iq_a - 133.0).abs() < 1.0, "{f:?}");
+    }
+
+    #[test]
+    fn the_sfo_power_root_is_the_power() {
+        let m = motor();
+        for (p, w) in [(1.2e5, 400.0), (-8e4, 600.0), (3e3, 0.0), (-5e4, -300.0)] {
+            let (t, ok) = m.sfo_torque_for_power(p, -20.0, w);
+            assert!(ok);
+            // The SFO point's power, 3/2 (vq iq + vd id).
+            let point = m.sfo(t, -20.0, m.electrical_speed(w));
+            let power = 1.5 * (point.vq_v * point.iq_a + point.vd_v * point.id_a);
+            assert!((power - p).abs() < 1e-9 * p.abs());
+        }
+        // More than the machine can give back at 10 rad/s: the vertex.
+        let (t, ok) = m.sfo_torque_for_power(-1e6, 0.0, 10.0);
+        assert!(!ok && t < 0.0);
+    }
+
+    #[test]
+    fn golden_and_illinois_find_what_they_promise() {
+        let x = golden_max(|x| -(x - 0.3) * (x - 0.3), -2.0, 5.0);
+        assert!((x - 0.3).abs() < 1e-7);
+        assert_eq!(golden_max(|x| x, 0.0, 1.0), 1.0);
+        let r = illinois(|x| x * x * x - 2.0, 0.0, 3.0);
+        assert!((r - 2f64.cbrt()).abs() < 1e-14);
+    }
+}
