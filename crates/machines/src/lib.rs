@@ -12,8 +12,15 @@
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
 pub mod pm;
+pub mod pm_sfo_dc_current;
+pub mod pm_sfo_dc_current_fw;
+pub mod pm_sfo_torque;
+pub mod pm_sfo_torque_fw;
 pub mod pmsm_dq;
+pub mod sfo;
 
+#[cfg(test)]
+mod chain;
 #[cfg(test)]
 mod testing;
 
@@ -23,4 +30,9 @@ use fmu_runtime::{BlockEntry, entry};
 pub const BLOCKS: &[BlockEntry] = &[
     // Steady-state electrical machines (seed section 3).
     entry::<pmsm_dq::PmsmDq>(),
+    // Steady-state electrical controllers (seed section 3).
+    entry::<pm_sfo_torque::PmSfoTorque>(),
+    entry::<pm_sfo_torque_fw::PmSfoTorqueFw>(),
+    entry::<pm_sfo_dc_current::PmSfoDcCurrent>(),
+    entry::<pm_sfo_dc_current_fw::PmSfoDcCurrentFw>(),
 ];

@@ -124,6 +124,9 @@ pub struct FluxWeakeningPoint {
     pub torque_limited: bool,
 }
 
+/// Relative margin below vLimit of a flux-weakened point (see [`PmMachine::flux_weakening`]).
+pub const VOLTAGE_MARGIN: f64 = 1e-12;
+
 /// Iterations of the golden-section searches: each shrinks the interval by
 /// 0.618, 64 of them to 4e-14 of its length.
 const GOLDEN_ITERATIONS: usize = 64;
@@ -264,6 +267,10 @@ impl PmMachine {
         if held.voltage_magnitude_v() <= v_limit {
             return FluxWeakeningPoint { point: held, torque_n_m, flux_weakening: false, torque_limited: false };
         }
+        // The point is put a relative 1e-12 inside the limit, so that the
+        // converter, which compares |vs| with the same limit, never sees it
+        // beyond by a rounding error.
+        let v_limit = v_limit * (1.0 - VOLTAGE_MARGIN);
         let excess = |id: f64| self.voltage_excess(torque_n_m, id, omega_e, v_limit);
         let floor = self.id_floor().min(id_command);
         // The ids of least |vs| for this torque (for a non-salient machine

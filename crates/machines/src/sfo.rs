@@ -1,0 +1,149 @@
+//! What the four stator-flux-orientation controllers of the PM machine
+//! share: their parameters (the machine's constants, `idCommand`), their
+//! command outputs and flags, and the writing of a controlled point onto
+//! them. The equations are [`crate::pm`]'s; the DC-current variants invert
+//! the converter balance of `loads::electrical::converter`.
+
+fmu_runtime::variable_group! {
+    /// The machine's constants (the same names and defaults as PmsmDq's) and
+    /// the held d-axis current.
+    pub(crate) group sfo_parameters {
+        use crate::pm::pm_constants;
+        #[parameter(name = "idCommand", unit = "A")]
+        /// d-axis stator current held below the flux-weakening region (0: "brushless DC" control)
+        id_command_a: f64 = 0.0,
+    }
+    impl {
+        /// The constants and idCommand checked, naming the parameter at fault.
+        pub(crate) fn check_sfo(&self) -> Result<crate::pm::PmMachine, fmu_runtime::BlockError> {
+            let machine = self.check_pm()?;
+            machine.check_id_command(self.id_command_a)?;
+            Ok(machine)
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The commands for the Controlled Converter and the machine; `inputs`
+    /// is the list of inputs they depend on.
+    pub(crate) group sfo_commands(inputs) {
+        #[output(name = "vqs.command", unit = "V")]
+        #[depends $inputs]
+        /// q-axis stator voltage command (peak phase, rotor frame), to the Controlled Converter
+        vqs_command_v: f64 = 0.0,
+        #[output(name = "vds.command", unit = "V")]
+        #[depends $inputs]
+        /// d-axis stator voltage command
+        vds_command_v: f64 = 0.0,
+        #[output(name = "iqs.command", unit = "A")]
+        #[depends $inputs]
+        /// q-axis stator current the voltage commands drive (the torque-producing component)
+        iqs_command_a: f64 = 0.0,
+        #[output(name = "ids.command", unit = "A")]
+        #[depends $inputs]
+        /// d-axis stator current the voltage commands drive (the flux-producing component)
+        ids_command_a: f64 = 0.0,
+        #[output(name = "omegaE", unit = "rad/s")]
+        #[depends(shaft_speed_rad_s)]
+        /// Electrical frequency of the commands, poles/2 * shaft.speed
+        omega_e_rad_s: f64 = 0.0,
+    }
+    impl {
+        /// The controlled point onto the command outputs.
+        #[inline]
+        pub(crate) fn command(&mut self, point: crate::pm::DqPoint, omega_e: f64) {
+            self.vqs_command_v = point.vq_v;
+            self.vds_command_v = point.vd_v;
+            self.iqs_command_a = point.iq_a;
+            self.ids_command_a = point.id_a;
+            self.omega_e_rad_s = omega_e;
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The flags of the flux-weakening controllers.
+    pub(crate) group flux_weakening_flags(inputs) {
+        #[output(name = "fluxWeakening")]
+        #[depends $inputs]
+        /// True while ids is below idCommand to hold |vs| at the voltage limit
+        flux_weakening: bool = false,
+        #[output(name = "torque.limited")]
+        #[depends $inputs]
+        /// True while the torque asked for is beyond the voltage limit: the largest torque it allows is commanded
+        torque_limited: bool = false,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The DC-current controllers' command, bus voltage and outputs.
+    pub(crate) group dc_current_ports {
+        #[input(name = "busCurrent.command", unit = "A")]
+        /// DC current to draw from the bus through the Controlled Converter (negative: feed the bus)
+        bus_current_command_a: f64 = 0.0,
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
+        /// Measured mechanical shaft speed
+        shaft_speed_rad_s: f64 = 0.0,
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
+        /// DC bus voltage, from the block that holds it
+        bus_voltage_v: f64 = 600.0,
+    }
+    impl {
+        /// The machine-side power that draws the commanded DC current through
+        /// the converter: the inverse of its balance.
+        #[inline]
+        pub(crate) fn commanded_machine_power_w(&self) -> f64 {
+            loads::electrical::converter::machine_power_w(
+                self.bus_voltage_v.max(0.0) * self.bus_current_command_a,
+                self.converter_efficiency,
+            )
+        }
+
+        /// Whether the command can be met at all: with no bus voltage no
+        /// current flows.
+        #[inline]
+        pub(crate) fn bus_can_carry(&self) -> bool {
+            self.bus_voltage_v > 0.0 || self.bus_current_command_a == 0.0
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The converter efficiency the DC-current controllers invert (the same
+    /// default as the Controlled Converter's `efficiency`).
+    pub(crate) group converter_efficiency {
+        #[parameter(name = "converterEfficiency", unit = "1", min = 0.0, max = 1.0)]
+        /// Efficiency of the Controlled Converter between the bus and the machine
+        converter_efficiency: f64 = loads::electrical::converter::EFFICIENCY,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The DC-current controllers' outputs beyond the commands.
+    pub(crate) group dc_current_outputs {
+        #[output(name = "torque.equivalent", unit = "N.m")]
+        #[depends(bus_current_command_a, shaft_speed_rad_s, bus_voltage_v)]
+        /// Torque whose controlled point draws the commanded DC current
+        torque_equivalent_n_m: f64 = 0.0,
+        #[output(name = "current.limited")]
+        #[depends(bus_current_command_a, shaft_speed_rad_s, bus_voltage_v)]
+        /// True while the DC current asked for cannot be drawn at this speed and bus voltage: the nearest that can is
+        current_limited: bool = false,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The voltage limit's modulation (the same default as the Controlled Converter's).
+    pub(crate) group modulation_max {
+        #[parameter(name = "modulationMax", unit = "1", min = 0.0, max = 1.0)]
+        /// Largest modulation as a fraction of space-vector PWM's linear range: vLimit = modulationMax * bus.voltage / sqrt(3)
+        modulation_max: f64 = loads::electrical::converter::MODULATION_MAX,
+    }
+    impl {
+        /// vLimit at the present bus voltage.
+        #[inline]
+        pub(crate) fn voltage_limit_v(&self) -> f64 {
+            loads::electrical::converter::voltage_limit_v(self.modulation_max, self.bus_voltage_v)
+        }
+    }
+}
