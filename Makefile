@@ -1,5 +1,5 @@
 # The two commands that do everything on a fresh machine:
-#   make demo   installs what it needs, builds every FMU into dist/, runs the engine scenario into out/
+#   make demo   installs what it needs, builds every FMU into dist/, runs the engine scenario and the PM efficiency map into out/
 #   make test   installs what it needs and runs every test (Rust and Python)
 # and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make bench, make fuzz, make clean.
 
@@ -21,6 +21,7 @@ xml: deps
 
 demo: fmus
 	$(PY) tools/demo/engine_scenario.py --out out
+	$(PY) tools/demo/pm_efficiency_map.py --out out
 
 test-rust: deps
 	cargo test --workspace --release
