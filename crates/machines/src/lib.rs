@@ -11,6 +11,8 @@
 //! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
+pub mod induction;
+pub mod induction_dq;
 pub mod pm;
 pub mod pm_sfo_dc_current;
 pub mod pm_sfo_dc_current_fw;
@@ -30,6 +32,7 @@ use fmu_runtime::{BlockEntry, entry};
 pub const BLOCKS: &[BlockEntry] = &[
     // Steady-state electrical machines (seed section 3).
     entry::<pmsm_dq::PmsmDq>(),
+    entry::<induction_dq::InductionDq>(),
     // Steady-state electrical controllers (seed section 3).
     entry::<pm_sfo_torque::PmSfoTorque>(),
     entry::<pm_sfo_torque_fw::PmSfoTorqueFw>(),

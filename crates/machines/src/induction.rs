@@ -1,0 +1,610 @@
+//! The steady-state induction machine in the synchronously rotating
+//! reference frame, written once for the machine (InductionDq) and for the
+//! four controllers that drive it (rotor flux orientation and global
+//! maximum torque per ampere, each commanded by torque or by DC current),
+//! so that a controller with its defaults drives the machine with its
+//! defaults exactly.
+//!
+//! Sources: P. C. Krause, O. Wasynczuk, S. D. Sudhoff, "Analysis of
+//! Electric Machinery and Drive Systems" (IEEE Press/Wiley), the chapter
+//! "Symmetrical Induction Machine" (chapter 4 of the 2nd ed., 2002;
+//! chapter 6 of the 3rd ed., 2013): the voltage equations in an arbitrary
+//! frame at the synchronous speed, vqs = rs iqs + we lds + p lqs,
+//! vds = rs ids - we lqs + p lds, v'qr = r'r i'qr + (we - wr) l'dr + p l'qr,
+//! v'dr = r'r i'dr - (we - wr) l'qr + p l'dr, with lqs = Ls iqs + Lm i'qr,
+//! l'qr = L'r i'qr + Lm iqs (and d alike), Ls = Lls + Lm, L'r = L'lr + Lm,
+//! the rotor short-circuited (v'r = 0) and p = d/dt = 0 (steady state);
+//! torque Te = 3/2 (P/2) Lm (iqs i'dr - ids i'qr); the qd0 transformation
+//! with the 2/3 factor (qd magnitudes are peak phase values, power
+//! 3/2 (vqs iqs + vds ids)). The chapter "Induction Motor Drives" (14 of the
+//! 2nd ed., 13 of the 3rd): rotor field orientation (l'qr = 0) and constant
+//! slip current control, whose torque per ampere is greatest at the slip
+//! frequency r'r / L'r with linear magnetics; O. Wasynczuk, S. D. Sudhoff,
+//! K. A. Corzine, J. L. Tichenor, P. C. Krause, I. G. Hansen, L. M. Taylor,
+//! "A maximum torque per ampere control strategy for induction motor
+//! drives", IEEE Trans. Energy Conversion 13(2), 1998, 163-169 (the
+//! global maximum torque per ampere over all slip frequencies). Rotor
+//! quantities are referred to the stator (the primes are dropped below).
+
+use fmu_runtime::{BlockError, Equation};
+use nalgebra::{Matrix4, Vector4};
+
+/// Default poles: 4 (2 pole pairs), so the notional motor's 3000 rpm base
+/// speed is 100 Hz electrical plus the slip.
+pub const POLES: i32 = 4;
+/// Default stator resistance: 10 mOhm per phase.
+pub const STATOR_RESISTANCE_OHM: f64 = 0.010;
+/// Default rotor resistance referred to the stator: 12 mOhm per phase.
+pub const ROTOR_RESISTANCE_OHM: f64 = 0.012;
+/// Default stator leakage inductance: 0.1 mH.
+pub const STATOR_LEAKAGE_INDUCTANCE_H: f64 = 0.1e-3;
+/// Default rotor leakage inductance referred to the stator: 0.1 mH.
+pub const ROTOR_LEAKAGE_INDUCTANCE_H: f64 = 0.1e-3;
+/// Default magnetizing inductance: 3 mH.
+pub const MAGNETIZING_INDUCTANCE_H: f64 = 3.0e-3;
+/// Default rotor flux of rotor flux orientation, the rated flux: 0.45 Wb
+/// peak (ids = 150 A).
+pub const ROTOR_FLUX_WB: f64 = 0.45;
+
+/// How the defaults follow from the notional traction motor's ratings (the
+/// documentation of every induction block shows it).
+pub const DERIVATION: &str = "Notional traction motor of the ~20 t vehicle: 150 kW, a 600 V bus (vLimit = 0.95 * \
+    600 / sqrt(3) = 329.1 V peak phase), base speed 3000 rpm. 4 poles put the base speed at 100 Hz (wr = 628.3 \
+    rad/s electrical). Rated torque 150 kW / 314.16 rad/s = 477.5 N.m. Magnetizing inductance Lm = 3 mH and a \
+    rated rotor flux of 0.45 Wb peak take ids = 0.45 / Lm = 150 A; leakages Lls = Llr = 0.1 mH (3.3 % of Lm each, \
+    total leakage factor sigma = 1 - Lm^2 / (Ls Lr) = 0.063). Rotor flux orientation at the rated flux: \
+    Te = 3/2 (P/2) (Lm/Lr) lambda_r iqs gives iqs = 365.5 A for the rated torque (|is| = 395 A peak, 279 A rms); \
+    the rotor resistance rr = 12 mOhm sets the slip frequency ws = rr Lm iqs / (Lr lambda_r) = 9.43 rad/s \
+    (1.5 % slip) and a rotor copper loss 3/2 rr iqr^2 = 2.2 kW; rs = 10 mOhm a stator copper loss of 2.3 kW \
+    (efficiency 97 %). At base speed the stator voltage is vqs = rs iqs + we Ls ids = 300.2 V, \
+    vds = rs ids - we (Ls - Lm^2/Lr) iqs = -44.4 V, |vs| = 303.5 V: inside vLimit, so rated torque is held to about \
+    3200 rpm at the rated flux. The global maximum torque per ampere point of the rated torque takes \
+    ids = iqs = 234 A (|is| = 331 A peak, 16 % less than at the rated flux) and thus more flux (0.70 Wb), so with these \
+    linear magnetics it meets vLimit at rated torque near 2100 rpm; at part load it takes less flux and current.";
+
+fmu_runtime::variable_group! {
+    /// The constants of the induction machine, with the same names and
+    /// defaults in InductionDq and in every controller written for it.
+    pub(crate) group im_constants {
+        #[parameter(name = "poles", min = 2.0)]
+        /// Number of poles (even)
+        poles: i32 = crate::induction::POLES,
+        #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
+        /// Stator resistance per phase, rs
+        stator_resistance_ohm: f64 = crate::induction::STATOR_RESISTANCE_OHM,
+        #[parameter(name = "rotorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
+        /// Rotor resistance per phase referred to the stator, r'r
+        rotor_resistance_ohm: f64 = crate::induction::ROTOR_RESISTANCE_OHM,
+        #[parameter(name = "statorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
+        /// Stator leakage inductance, Lls
+        stator_leakage_inductance_h: f64 = crate::induction::STATOR_LEAKAGE_INDUCTANCE_H,
+        #[parameter(name = "rotorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
+        /// Rotor leakage inductance referred to the stator, L'lr
+        rotor_leakage_inductance_h: f64 = crate::induction::ROTOR_LEAKAGE_INDUCTANCE_H,
+        #[parameter(name = "magnetizingInductance", unit = "H", display_unit = "mH", min = 0.0)]
+        /// Magnetizing inductance, Lm (Ls = Lls + Lm, L'r = L'lr + Lm)
+        magnetizing_inductance_h: f64 = crate::induction::MAGNETIZING_INDUCTANCE_H,
+    }
+    impl {
+        /// The constants as the equations use them (checked once, in validate).
+        #[inline]
+        pub(crate) fn im(&self) -> crate::induction::ImMachine {
+            crate::induction::ImMachine {
+                pole_pairs: self.poles as f64 / 2.0,
+                rs_ohm: self.stator_resistance_ohm,
+                rr_ohm: self.rotor_resistance_ohm,
+                lls_h: self.stator_leakage_inductance_h,
+                llr_h: self.rotor_leakage_inductance_h,
+                lm_h: self.magnetizing_inductance_h,
+            }
+        }
+
+        /// The constants' checks, naming the parameter and its value.
+        pub(crate) fn check_im(&self) -> Result<crate::induction::ImMachine, fmu_runtime::BlockError> {
+            crate::induction::ImMachine::check(
+                self.poles,
+                self.stator_resistance_ohm,
+                self.rotor_resistance_ohm,
+                self.stator_leakage_inductance_h,
+                self.rotor_leakage_inductance_h,
+                self.magnetizing_inductance_h,
+            )
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The commanded torque and the measured shaft speed of the torque controllers.
+    pub(crate) group torque_command {
+        #[input(name = "torque.command", unit = "N.m")]
+        /// Commanded electromagnetic torque (positive motoring)
+        torque_command_n_m: f64 = 0.0,
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
+        /// Measured mechanical shaft speed
+        shaft_speed_rad_s: f64 = 0.0,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The commands every induction-machine controller gives the converter
+    /// and the machine; `depends` names the inputs they follow.
+    pub(crate) group controller_outputs(depends) {
+        #[output(name = "vqs.command", unit = "V")]
+        #[depends $depends]
+        /// q-axis stator voltage command (peak phase, synchronous frame, d axis on the rotor flux)
+        vqs_command_v: f64 = 0.0,
+        #[output(name = "vds.command", unit = "V")]
+        #[depends $depends]
+        /// d-axis stator voltage command
+        vds_command_v: f64 = 0.0,
+        #[output(name = "omegaE", unit = "rad/s")]
+        #[depends $depends]
+        /// Electrical speed of the synchronous frame, poles/2 * shaft.speed + slip frequency
+        omega_e_rad_s: f64 = 0.0,
+        #[output(name = "iqs.command", unit = "A")]
+        #[depends $depends]
+        /// q-axis (torque-producing) stator current the commands give
+        iqs_command_a: f64 = 0.0,
+        #[output(name = "ids.command", unit = "A")]
+        #[depends $depends]
+        /// d-axis (flux-producing) stator current the commands give
+        ids_command_a: f64 = 0.0,
+    }
+    impl {
+        /// Writes a controlled point to the command outputs.
+        #[inline]
+        pub(crate) fn set_commands(&mut self, point: &crate::induction::ControlPoint) {
+            self.vqs_command_v = point.vq_v;
+            self.vds_command_v = point.vd_v;
+            self.omega_e_rad_s = point.omega_e;
+            self.iqs_command_a = point.currents.iqs_a;
+            self.ids_command_a = point.currents.ids_a;
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The rotor flux that rotor flux orientation holds.
+    pub(crate) group rotor_flux {
+        #[parameter(name = "rotorFlux", unit = "Wb", min = 0.0)]
+        /// Rotor flux linkage held by rotor flux orientation, lambda_dr* (peak; lambda_qr = 0)
+        rotor_flux_wb: f64 = crate::induction::ROTOR_FLUX_WB,
+    }
+}
+
+/// The machine constants as the equations use them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImMachine {
+    /// P/2.
+    pub pole_pairs: f64,
+    pub rs_ohm: f64,
+    /// r'r, referred to the stator.
+    pub rr_ohm: f64,
+    pub lls_h: f64,
+    pub llr_h: f64,
+    pub lm_h: f64,
+}
+
+/// The four currents of a steady-state point (peak phase, rotor referred
+/// to the stator), in the synchronous frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImCurrents {
+    pub iqs_a: f64,
+    pub ids_a: f64,
+    pub iqr_a: f64,
+    pub idr_a: f64,
+}
+
+/// What a controller commands: the currents it aims at, the stator
+/// voltages that give them, and the frame's electrical speed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlPoint {
+    pub currents: ImCurrents,
+    pub vq_v: f64,
+    pub vd_v: f64,
+    pub omega_e: f64,
+}
+
+/// A DC-current controller's equivalent torque and whether the command was limited.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Equivalent {
+    pub torque_n_m: f64,
+    pub limited: bool,
+}
+
+impl ImMachine {
+    /// Ls = Lls + Lm.
+    #[inline]
+    pub fn ls_h(&self) -> f64 {
+        self.lls_h + self.lm_h
+    }
+
+    /// L'r = L'lr + Lm.
+    #[inline]
+    pub fn lr_h(&self) -> f64 {
+        self.llr_h + self.lm_h
+    }
+
+    /// Electrical speed of the rotor, wr = P/2 * shaft speed.
+    #[inline]
+    pub fn electrical_speed(&self, shaft_speed_rad_s: f64) -> f64 {
+        self.pole_pairs * shaft_speed_rad_s
+    }
+
+    /// The stator flux linkages (lambda_qs, lambda_ds).
+    #[inline]
+    pub fn stator_flux(&self, c: &ImCurrents) -> (f64, f64) {
+        (self.ls_h() * c.iqs_a + self.lm_h * c.iqr_a, self.ls_h() * c.ids_a + self.lm_h * c.idr_a)
+    }
+
+    /// The rotor flux linkages (lambda_qr, lambda_dr).
+    #[inline]
+    pub fn rotor_flux(&self, c: &ImCurrents) -> (f64, f64) {
+        (self.lr_h() * c.iqr_a + self.lm_h * c.iqs_a, self.lr_h() * c.idr_a + self.lm_h * c.ids_a)
+    }
+
+    /// The stator voltage equations at steady state: (vqs, vds) =
+    /// (rs iqs + we lambda_ds, rs ids - we lambda_qs).
+    #[inline]
+    pub fn stator_voltages(&self, c: &ImCurrents, omega_e: f64) -> (f64, f64) {
+        let (lqs, lds) = self.stator_flux(c);
+        (self.rs_ohm * c.iqs_a + omega_e * lds, self.rs_ohm * c.ids_a - omega_e * lqs)
+    }
+
+    /// The four steady-state voltage equations as one linear system
+    /// A [iqs, ids, iqr, idr] = [vqs, vds, 0, 0], with ws = we - wr:
+    ///
+    /// ```text
+    /// [ rs       we Ls   0        we Lm ]
+    /// [ -we Ls   rs      -we Lm   0     ]
+    /// [ 0        ws Lm   rr       ws Lr ]
+    /// [ -ws Lm   0       -ws Lr   rr    ]
+    /// ```
+    ///
+    /// Its determinant is |(rs + j we Ls)(rr + j ws Lr) + we ws Lm^2|^2,
+    /// > 0 for rs, rr > 0 and Ls Lr > Lm^2 (the constants `check` admits).
+    #[inline]
+    pub fn system(&self, omega_e: f64, omega_r: f64) -> Matrix4<f64> {
+        let (rs, rr, ls, lr, lm) = (self.rs_ohm, self.rr_ohm, self.ls_h(), self.lr_h(), self.lm_h);
+        let ws = omega_e - omega_r;
+        #[rustfmt::skip]
+        let a = Matrix4::new(
+            rs,          omega_e * ls, 0.0,           omega_e * lm,
+            -omega_e * ls, rs,         -omega_e * lm, 0.0,
+            0.0,         ws * lm,      rr,            ws * lr,
+            -ws * lm,    0.0,          -ws * lr,      rr,
+        );
+        a
+    }
+
+    /// The currents from the stator voltages, the frame's speed `omega_e`
+    /// and the rotor's electrical speed `omega_r`: the linear system of
+    /// [`ImMachine::system`] solved by LU with partial pivoting (nalgebra,
+    /// on the stack), and one step of iterative refinement (the residual
+    /// solved again with the same factors), so that the voltage equations
+    /// hold to the last bits.
+    #[inline]
+    pub fn currents(&self, vq_v: f64, vd_v: f64, omega_e: f64, omega_r: f64) -> ImCurrents {
+        let a = self.system(omega_e, omega_r);
+        let b = Vector4::new(vq_v, vd_v, 0.0, 0.0);
+        let lu = a.lu();
+        let Some(mut x) = lu.solve(&b) else {
+            return ImCurrents::default();
+        };
+        if let Some(dx) = lu.solve(&(b - a * x)) {
+            x += dx;
+        }
+        ImCurrents { iqs_a: x[0], ids_a: x[1], iqr_a: x[2], idr_a: x[3] }
+    }
+
+    /// Te = 3/2 (P/2) Lm (iqs i'dr - ids i'qr) (= 3/2 (P/2)(lambda_ds iqs - lambda_qs ids)).
+    #[inline]
+    pub fn torque(&self, c: &ImCurrents) -> f64 {
+        1.5 * self.pole_pairs * self.lm_h * (c.iqs_a * c.idr_a - c.ids_a * c.iqr_a)
+    }
+
+    /// Stator and rotor copper loss, 3/2 rs (iqs^2 + ids^2) + 3/2 r'r (i'qr^2 + i'dr^2).
+    #[inline]
+    pub fn copper_loss(&self, c: &ImCurrents) -> f64 {
+        1.5 * self.rs_ohm * (c.iqs_a * c.iqs_a + c.ids_a * c.ids_a)
+            + 1.5 * self.rr_ohm * (c.iqr_a * c.iqr_a + c.idr_a * c.idr_a)
+    }
+
+    /// dTe/diqs at rotor flux orientation: 3/2 (P/2) (Lm / Lr) per weber of rotor flux.
+    #[inline]
+    fn rfo_torque_per_iq_wb(&self) -> f64 {
+        1.5 * self.pole_pairs * self.lm_h / self.lr_h()
+    }
+
+    /// The controlled point of rotor flux orientation, d axis on the rotor
+    /// flux (lambda_qr = 0, lambda_dr = `rotor_flux_wb`): from the rotor
+    /// equations at steady state, i'dr = 0, ids = lambda_dr / Lm,
+    /// i'qr = -(Lm/Lr) iqs, iqs = Te / (3/2 (P/2)(Lm/Lr) lambda_dr), slip
+    /// frequency ws = rr Lm iqs / (Lr lambda_dr), we = wr + ws; then
+    /// vqs = rs iqs + we Ls ids, vds = rs ids - we (Ls - Lm^2/Lr) iqs.
+    #[inline]
+    pub fn rfo(&self, torque_n_m: f64, rotor_flux_wb: f64, omega_r: f64) -> ControlPoint {
+        let iqs = torque_n_m / (self.rfo_torque_per_iq_wb() * rotor_flux_wb);
+        let ids = rotor_flux_wb / self.lm_h;
+        let slip_frequency = self.rr_ohm * self.lm_h * iqs / (self.lr_h() * rotor_flux_wb);
+        self.oriented(iqs, ids, omega_r + slip_frequency)
+    }
+
+    /// A point with i'dr = 0 and lambda_qr = 0 (d axis on the rotor flux),
+    /// at stator currents (iqs, ids) and frame speed `omega_e`.
+    #[inline]
+    fn oriented(&self, iqs: f64, ids: f64, omega_e: f64) -> ControlPoint {
+        let currents = ImCurrents { iqs_a: iqs, ids_a: ids, iqr_a: -self.lm_h / self.lr_h() * iqs, idr_a: 0.0 };
+        let (vq_v, vd_v) = self.stator_voltages(&currents, omega_e);
+        ControlPoint { currents, vq_v, vd_v, omega_e }
+    }
+
+    /// 3/2 (P/2) Lm^2 / Lr: at any slip frequency ws, Te = that constant
+    /// times |is|^2 (ws Lr/rr) / (1 + (ws Lr/rr)^2), so Te / |is|^2 is
+    /// greatest, half that constant, at ws = +-rr/Lr (ids = |iqs| in the
+    /// rotor flux frame).
+    #[inline]
+    fn gmta_torque_per_a2(&self) -> f64 {
+        1.5 * self.pole_pairs * self.lm_h * self.lm_h / self.lr_h()
+    }
+
+    /// The controlled point of the global maximum torque per ampere: the
+    /// least |is| for the torque over all slip frequencies. With constant
+    /// Lm the optimum is closed form (no iteration): ws = sign(Te) rr/Lr,
+    /// ids = |iqs| = sqrt(|Te| / (3/2 (P/2) Lm^2/Lr)), in the rotor flux
+    /// frame (so the same voltage equations as rotor flux orientation at
+    /// lambda_dr = Lm ids).
+    #[inline]
+    pub fn gmta(&self, torque_n_m: f64, omega_r: f64) -> ControlPoint {
+        let magnitude = (torque_n_m.abs() / self.gmta_torque_per_a2()).sqrt();
+        let iqs = magnitude.copysign(torque_n_m);
+        let slip_frequency = if torque_n_m == 0.0 { 0.0 } else { (self.rr_ohm / self.lr_h()).copysign(torque_n_m) };
+        self.oriented(iqs, magnitude, omega_r + slip_frequency)
+    }
+
+    /// The torque whose rotor-flux-oriented point takes the machine power
+    /// `power_w`: P(T) = T wm + A T^2 + C0, with
+    /// A = 3/2 (rs + rr (Lm/Lr)^2) / k^2, k = 3/2 (P/2)(Lm/Lr) lambda_dr,
+    /// C0 = 3/2 rs ids^2 (the magnetizing current's loss); its root on the
+    /// motoring branch (through T = P / wm), in the cancellation-free form
+    /// T = 2 (P - C0) / (wm + sign(wm) sqrt(wm^2 + 4 A (P - C0))). Below the
+    /// least power the machine takes at this speed (the most it gives back,
+    /// at T = -wm / (2A)), that torque, limited.
+    pub fn rfo_torque_for_power(&self, power_w: f64, rotor_flux_wb: f64, shaft_speed_rad_s: f64) -> Equivalent {
+        let k = self.rfo_torque_per_iq_wb() * rotor_flux_wb;
+        let lm_lr = self.lm_h / self.lr_h();
+        let a = 1.5 * (self.rs_ohm + self.rr_ohm * lm_lr * lm_lr) / (k * k);
+        let ids = rotor_flux_wb / self.lm_h;
+        let excess = power_w - 1.5 * self.rs_ohm * ids * ids;
+        let w = shaft_speed_rad_s;
+        let disc = w * w + 4.0 * a * excess;
+        if disc < 0.0 {
+            return Equivalent { torque_n_m: -w / (2.0 * a), limited: true };
+        }
+        let den = w + disc.sqrt().copysign(if w < 0.0 { -1.0 } else { 1.0 });
+        Equivalent { torque_n_m: if den == 0.0 { 0.0 } else { 2.0 * excess / den }, limited: false }
+    }
+
+    /// The torque whose GMTA point takes the machine power `power_w`:
+    /// P(T) = T wm + B |T|, B = (3 rs + 3/2 rr (Lm/Lr)^2) / (3/2 (P/2) Lm^2/Lr)
+    /// (the loss of |is|^2 = 2 |T| / that constant, i'qr = -(Lm/Lr) iqs),
+    /// piecewise linear and convex: on the motoring branch (the torque of
+    /// the power's sign times the speed's) T = P / (wm + sign(T) B). Power
+    /// back to the bus needs |wm| > B; otherwise the least power is 0, at
+    /// T = 0, limited.
+    pub fn gmta_torque_for_power(&self, power_w: f64, shaft_speed_rad_s: f64) -> Equivalent {
+        let lm_lr = self.lm_h / self.lr_h();
+        let b = (3.0 * self.rs_ohm + 1.5 * self.rr_ohm * lm_lr * lm_lr) / self.gmta_torque_per_a2();
+        let w = shaft_speed_rad_s;
+        // The motoring direction is the speed's (forward at rest).
+        let motoring = if w < 0.0 { -1.0 } else { 1.0 };
+        // Power in: torque of the motoring sign; power out: against it.
+        let sign = if power_w >= 0.0 { motoring } else { -motoring };
+        if power_w == 0.0 {
+            return Equivalent { torque_n_m: 0.0, limited: false };
+        }
+        let torque = power_w / (w + sign * b);
+        if !(torque * sign > 0.0) {
+            // No torque of that sign gives power back at this speed.
+            return Equivalent { torque_n_m: 0.0, limited: true };
+        }
+        Equivalent { torque_n_m: torque, limited: false }
+    }
+
+    /// The constants a machine needs: poles >= 2 and even, resistances and
+    /// inductances > 0.
+    pub fn check(
+        poles: i32,
+        rs_ohm: f64,
+        rr_ohm: f64,
+        lls_h: f64,
+        llr_h: f64,
+        lm_h: f64,
+    ) -> Result<ImMachine, BlockError> {
+        if poles < 2 || poles % 2 != 0 {
+            return Err(BlockError::InvalidParameter {
+                name: "poles",
+                value: poles as f64,
+                reason: "must be an even number >= 2 (the poles come in north-south pairs)",
+            });
+        }
+        for (name, value) in [
+            ("statorResistance", rs_ohm),
+            ("rotorResistance", rr_ohm),
+            ("statorLeakageInductance", lls_h),
+            ("rotorLeakageInductance", llr_h),
+            ("magnetizingInductance", lm_h),
+        ] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(BlockError::InvalidParameter {
+                    name,
+                    value,
+                    reason: "must be finite and > 0 (the steady-state equations need both resistances, both \
+                             leakages and the magnetizing inductance)",
+                });
+            }
+        }
+        Ok(ImMachine { pole_pairs: poles as f64 / 2.0, rs_ohm, rr_ohm, lls_h, llr_h, lm_h })
+    }
+}
+
+/// A rotor flux rotor flux orientation can hold: finite and > 0.
+pub fn check_rotor_flux(rotor_flux_wb: f64) -> Result<(), BlockError> {
+    if rotor_flux_wb > 0.0 && rotor_flux_wb.is_finite() {
+        Ok(())
+    } else {
+        Err(BlockError::InvalidParameter {
+            name: "rotorFlux",
+            value: rotor_flux_wb,
+            reason: "must be finite and > 0 (rotor flux orientation holds a flux to make torque with)",
+        })
+    }
+}
+
+/// Slip s = (we - wr) / we; 0 at we = 0 (DC in the stator: undefined).
+#[inline]
+pub fn slip(omega_e: f64, omega_r: f64) -> f64 {
+    if omega_e == 0.0 { 0.0 } else { (omega_e - omega_r) / omega_e }
+}
+
+pub const EQ_FRAME: Equation = Equation {
+    text: "qd0 transformation with the 2/3 factor (qd magnitudes are peak phase values), synchronously rotating \
+           frame at omegaE; rotor quantities referred to the stator; wr = poles/2 * shaft.speed (electrical rotor \
+           speed); slip = (omegaE - wr) / omegaE (0 at omegaE = 0); motor convention",
+    source: "Krause, Wasynczuk, Sudhoff, Analysis of Electric Machinery and Drive Systems, 2nd ed. (2002), \
+             chapter 3 (reference-frame theory) and chapter 4 (symmetrical induction machine; chapter 6 of the \
+             3rd ed., 2013)",
+};
+pub const EQ_VOLTAGES: Equation = Equation {
+    text: "vqs = rs iqs + omegaE lambda_ds; vds = rs ids - omegaE lambda_qs; \
+           0 = rr iqr + (omegaE - wr) lambda_dr; 0 = rr idr - (omegaE - wr) lambda_qr; \
+           lambda_qs = Ls iqs + Lm iqr, lambda_ds = Ls ids + Lm idr, lambda_qr = Lr iqr + Lm iqs, \
+           lambda_dr = Lr idr + Lm ids, Ls = statorLeakageInductance + Lm, Lr = rotorLeakageInductance + Lm \
+           (steady state: d/dt = 0; squirrel cage: rotor voltages 0); solved for (iqs, ids, iqr, idr) as one \
+           4x4 linear system, LU with partial pivoting and one step of iterative refinement",
+    source: "Krause, Wasynczuk, Sudhoff 2002, chapter 4 (voltage and flux-linkage equations of the symmetrical \
+             induction machine in the arbitrary reference frame, at the synchronous speed) with the flux \
+             derivatives dropped; G. H. Golub, C. F. Van Loan, Matrix Computations, 3rd ed. (1996), sections 3.4 \
+             and 3.5.3 (Gaussian elimination with partial pivoting, iterative improvement)",
+};
+pub const EQ_TORQUE: Equation = Equation {
+    text: "Te = 3/2 (poles/2) (lambda_ds iqs - lambda_qs ids) = 3/2 (poles/2) Lm (iqs idr - ids iqr)",
+    source: "Krause, Wasynczuk, Sudhoff 2002, chapter 4 (torque in arbitrary-reference-frame variables)",
+};
+pub const EQ_POWER: Equation = Equation {
+    text: "power.electric = 3/2 (vqs iqs + vds ids) = Te shaft.speed + power.loss, \
+           power.loss = 3/2 rs (iqs^2 + ids^2) + 3/2 rr (iqr^2 + idr^2)",
+    source: "Krause, Wasynczuk, Sudhoff 2002, section 3.3 (power in qd0 variables); the balance follows from the \
+             four voltage equations (the rotor's copper loss is the slip frequency times the air-gap torque term)",
+};
+pub const EQ_RFO: Equation = Equation {
+    text: "d axis on the rotor flux: lambda_qr = 0, lambda_dr = rotorFlux; steady state gives idr = 0, \
+           ids = rotorFlux / Lm, iqr = -(Lm/Lr) iqs, iqs = Te / (3/2 (poles/2) (Lm/Lr) rotorFlux), slip frequency \
+           ws = rr Lm iqs / (Lr rotorFlux), omegaE = poles/2 shaft.speed + ws; vqs = rs iqs + omegaE Ls ids, \
+           vds = rs ids - omegaE (Ls - Lm^2/Lr) iqs",
+    source: "seed section 3 (rotor flux orientation, constant rotor flux control, also known as vector current \
+             control); Krause, Wasynczuk, Sudhoff 2002, chapter 14 (induction motor drives: indirect rotor \
+             field-oriented control; chapter 13 of the 3rd ed.)",
+};
+pub const EQ_GMTA: Equation = Equation {
+    text: "at any slip frequency ws and stator current magnitude |is|: Te = 3/2 (poles/2) (Lm^2/Lr) |is|^2 x / (1 + x^2), \
+           x = ws Lr / rr; the least |is| for Te over all ws is at x = sign(Te) (ws = sign(Te) rr/Lr), \
+           where ids = |iqs| = sqrt(|Te| / (3/2 (poles/2) Lm^2/Lr)) in the rotor flux frame (lambda_dr = Lm ids, \
+           idr = 0, iqr = -(Lm/Lr) iqs); omegaE = poles/2 shaft.speed + ws, voltages as for rotor flux orientation. \
+           Closed form: no iteration on the step path",
+    source: "seed section 3 and its reference [4]: O. Wasynczuk, S. D. Sudhoff, K. A. Corzine, J. L. Tichenor, \
+             P. C. Krause, I. G. Hansen, L. M. Taylor, A maximum torque per ampere control strategy for induction \
+             motor drives, IEEE Trans. Energy Conversion 13(2) (1998) 163-169 (here with linear magnetics, where \
+             the global optimum is the slip of Krause, Wasynczuk, Sudhoff 2002, chapter 14, constant slip current \
+             control: greatest torque per ampere at ws = rr / Lr)",
+};
+pub const EQ_DC_CURRENT: Equation = Equation {
+    text: "P_dc = bus.voltage * busCurrent.command; machine power P = converterEfficiency * P_dc (P_dc > 0) or \
+           P_dc / converterEfficiency (the exact inverse of the Controlled Converter's balance); \
+           torque.equivalent = the torque whose controlled point takes P = Te shaft.speed + power.loss, on the \
+           motoring branch: rotor flux orientation P = T wm + A T^2 + C0 (a quadratic, A = 3/2 (rs + rr (Lm/Lr)^2) / \
+           (3/2 (poles/2) (Lm/Lr) rotorFlux)^2, C0 = 3/2 rs (rotorFlux/Lm)^2), GMTA P = T wm + B |T| (piecewise \
+           linear, B = (3 rs + 3/2 rr (Lm/Lr)^2) / (3/2 (poles/2) Lm^2/Lr)), both closed form; beyond what the \
+           machine can give back at this speed the nearest it can, and at bus.voltage <= 0 torque 0, with \
+           current.limited set",
+    source: "seed section 3 (the equivalent torque command from the DC current command, the machine equations and \
+             the power balance across the controlled converter); seed section 7 (Controlled Converter)",
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use loads::electrical::converter;
+
+    fn motor() -> ImMachine {
+        ImMachine::check(
+            POLES,
+            STATOR_RESISTANCE_OHM,
+            ROTOR_RESISTANCE_OHM,
+            STATOR_LEAKAGE_INDUCTANCE_H,
+            ROTOR_LEAKAGE_INDUCTANCE_H,
+            MAGNETIZING_INDUCTANCE_H,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_default_motor_holds_its_rating_as_derived() {
+        let m = motor();
+        let vlim = converter::voltage_limit_v(converter::MODULATION_MAX, 600.0);
+        let base = 3000.0 * std::f64::consts::PI / 30.0;
+        let t = 150e3 / base;
+        let p = m.rfo(t, ROTOR_FLUX_WB, m.electrical_speed(base));
+        assert!((p.currents.iqs_a - 365.5).abs() < 0.05 && (p.currents.ids_a - 150.0).abs() < 1e-9, "{p:?}");
+        assert!((p.omega_e - m.electrical_speed(base) - 9.43).abs() < 0.005, "{p:?}");
+        assert!((p.vq_v - 300.2).abs() < 0.05 && (p.vd_v + 44.4).abs() < 0.05, "{p:?}");
+        let vs = p.vq_v.hypot(p.vd_v);
+        assert!(vs < vlim && (vs - 303.5).abs() < 0.05, "{vs}");
+        let loss = m.copper_loss(&p.currents);
+        assert!((loss - 4.5e3).abs() < 0.1e3, "{loss}");
+        assert!(t * base / (t * base + loss) > 0.97);
+        let g = m.gmta(t, m.electrical_speed(base));
+        let is = g.currents.iqs_a.hypot(g.currents.ids_a);
+        assert!((g.currents.ids_a - 234.1).abs() < 0.1 && (is - 331.1).abs() < 0.1, "{g:?}");
+        assert!((m.torque(&g.currents) - t).abs() < 1e-9 * t);
+    }
+
+    #[test]
+    fn the_controlled_points_solve_the_machine_equations() {
+        let m = motor();
+        for (t, wr) in [(477.5, 628.3), (-300.0, 900.0), (40.0, 0.0), (-10.0, -200.0)] {
+            for p in [m.rfo(t, 0.3, wr), m.gmta(t, wr)] {
+                let c = m.currents(p.vq_v, p.vd_v, p.omega_e, wr);
+                let e = &p.currents;
+                let tol = 1e-9 * e.iqs_a.hypot(e.ids_a);
+                assert!((c.iqs_a - e.iqs_a).abs() < tol && (c.ids_a - e.ids_a).abs() < tol, "{c:?} {e:?}");
+                assert!((c.iqr_a - e.iqr_a).abs() < tol && c.idr_a.abs() < tol, "{c:?} {e:?}");
+                assert!((m.torque(&c) - t).abs() < 1e-9 * t.abs());
+                // The rotor flux is on the d axis.
+                let (lqr, _) = m.rotor_flux(&c);
+                assert!(lqr.abs() < m.lm_h * tol, "{lqr}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_power_roots_give_the_power() {
+        let m = motor();
+        for (p, w) in [(1.2e5, 400.0), (-8e4, 600.0), (3e3, 0.0), (-5e4, -300.0), (6e4, -150.0)] {
+            let e = m.rfo_torque_for_power(p, 0.4, w);
+            assert!(!e.limited);
+            let point = m.rfo(e.torque_n_m, 0.4, m.electrical_speed(w));
+            let power = 1.5 * (point.vq_v * point.currents.iqs_a + point.vd_v * point.currents.ids_a);
+            assert!((power - p).abs() < 1e-9 * p.abs(), "{power} {p}");
+            let e = m.gmta_torque_for_power(p, w);
+            assert!(!e.limited);
+            let point = m.gmta(e.torque_n_m, m.electrical_speed(w));
+            let power = 1.5 * (point.vq_v * point.currents.iqs_a + point.vd_v * point.currents.ids_a);
+            assert!((power - p).abs() < 1e-9 * p.abs(), "{power} {p}");
+        }
+        // Power back at standstill is out of reach: the nearest point, flagged.
+        let e = m.rfo_torque_for_power(-1e5, 0.4, 1.0);
+        assert!(e.limited && e.torque_n_m.is_finite() && e.torque_n_m < 0.0);
+        assert_eq!(m.gmta_torque_for_power(-1e5, 1e-3), Equivalent { torque_n_m: 0.0, limited: true });
+    }
+}
