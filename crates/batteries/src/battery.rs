@@ -1,111 +1,41 @@
 //! Generic Battery (IMPACT Toolbox v3.00, seed section 4, figure 10): the
 //! open-circuit voltage V0(SOC) behind a resistance R(SOC), unit data scaled
 //! to a string, SOC by coulomb counting; the current drawn from the battery
-//! in, the terminal voltage out. Shared physics in [`crate::cell`] and
-//! [`crate::circuit`].
+//! in, the terminal voltage out. Shared physics and variables in
+//! [`crate::cell`], [`crate::rint`] and [`crate::circuit`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
+use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
 
-use crate::cell::{self, RintData, StringSize};
-use crate::circuit;
+use crate::cell::{self, RintData};
+use crate::rint;
 
 block_variables! {
     /// V0(SOC) behind R(SOC), scaled to a string.
     pub struct Battery {
-        #[input(name = "bus.current", unit = "A")]
-        /// Current drawn from the battery: positive discharging, negative charging
-        current_a: f64 = 0.0,
-
-        #[parameter(name = "cellsSeries", min = 1.0, max = cell::MAX_CELLS)]
-        /// Units (cells or modules) in series in each parallel path
-        cells_series: i32 = cell::CELLS_SERIES,
-        #[parameter(name = "cellsParallel", min = 1.0, max = cell::MAX_CELLS)]
-        /// Parallel paths of cellsSeries units each
-        cells_parallel: i32 = cell::CELLS_PARALLEL,
-        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
-        /// Charge capacity of one unit (the string holds cellsParallel times this)
-        capacity_c: f64 = cell::CAPACITY_C,
-        #[parameter(name = "socInitial", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
-        /// State of charge at the start
-        soc_initial: f64 = cell::SOC_INITIAL,
-        #[parameter(name = "cellFile")]
-        /// Unit data: tables ocv (V over SOC) and resistance (Ohm over SOC); JSON, relative names are in the FMU's resources/
-        cell_file: String = cell::DEFAULT_CELL_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
-        /// Largest internal RK4 step (coulomb counting at a held current is exact for any step)
-        max_step_s: f64 = 1.0,
-
-        #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
-        #[depends(current_a, soc)]
-        /// Terminal voltage of the string
-        voltage_v: f64 = 0.0,
-        #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
-        #[depends(soc)]
-        /// State of charge (a continuous state, held in [0, 1])
-        soc: f64 = cell::SOC_INITIAL,
-        #[output(name = "ocv", unit = "V", display_unit = "kV")]
-        #[depends(soc)]
-        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
-        ocv_v: f64 = 0.0,
-        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
-        #[depends(current_a, soc)]
-        /// Power dissipated in the string resistance
-        power_loss_w: f64 = 0.0,
-        #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
-        #[depends(soc)]
-        /// Energy stored above empty: the integral of the string OCV over the charge held
-        energy_j: f64 = 0.0,
-        #[output(name = "empty")]
-        #[depends(soc)]
-        /// True at soc = 0: no more discharge
-        empty: bool = false,
-        #[output(name = "full")]
-        #[depends(soc)]
-        /// True at soc = 1: no more charge
-        full: bool = false,
-
-        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
-        /// Rate of change of the state of charge
-        der_soc: f64 = 0.0,
-        #[local(name = "resistance", unit = "Ohm", display_unit = "mOhm")]
-        /// String resistance R(soc) * cellsSeries / cellsParallel
-        resistance_ohm: f64 = 0.0,
-        #[local(name = "soc.emptyWarned")]
-        /// True once the empty warning has been sent (re-armed above soc 0.01)
-        empty_warned: bool = false,
-        #[local(name = "soc.fullWarned")]
-        /// True once the full warning has been sent (re-armed below soc 0.99)
-        full_warned: bool = false,
+        // bus.current
+        use crate::cell::bus_current;
+        // cellsSeries, cellsParallel, capacity, socInitial, cellFile, integrator.maxStep
+        use crate::rint::parameters {
+            cell_file_doc: "Unit data: tables ocv (V over SOC) and resistance (Ohm over SOC); JSON, relative names are in the FMU's resources/",
+        };
+        // bus.voltage, soc, ocv, power.loss, energy.stored, empty, full;
+        // der(soc), resistance, soc.emptyWarned, soc.fullWarned
+        use crate::rint::variables {
+            voltage_depends: (current_a, soc),
+            resistance_doc: "String resistance R(soc) * cellsSeries / cellsParallel",
+        };
     }
 }
 
 impl Battery {
-    fn string(&self) -> StringSize {
-        StringSize::new(self.cells_series, self.cells_parallel, self.capacity_c)
-    }
-
-    /// Every algebraic variable and the derivative from the state and the
-    /// input; allocation-free. Equations in [`crate::cell`] and
-    /// [`crate::circuit`], with their sources.
-    fn evaluate(&mut self, data: &RintData) {
-        let s = self.string();
-        self.ocv_v = s.voltage(data.ocv.eval(self.soc));
-        self.resistance_ohm = s.resistance(data.resistance.eval(self.soc));
-        let p = circuit::rint(self.ocv_v, self.resistance_ohm, self.current_a);
-        self.voltage_v = p.voltage_v;
-        self.power_loss_w = p.loss_w;
-        self.energy_j = s.stored_energy(&data.ocv, self.soc);
-        self.empty = cell::is_empty(self.soc);
-        self.full = cell::is_full(self.soc);
-        self.der_soc = s.soc_derivative(self.soc, self.current_a);
+    /// R(soc) of one unit, from the table "resistance" (the rest of the
+    /// circuit is [`crate::rint`]'s).
+    fn unit_resistance_ohm(&self, data: &RintData) -> f64 {
+        data.resistance.eval(self.soc)
     }
 }
 
-pub(crate) const EQ_RINT: Equation = Equation {
-    text: "bus.voltage = ocv - R_string * bus.current; power.loss = R_string * bus.current^2",
-    source: "seed figure 10 (V0(SOC) behind R(SOC)); Kirchhoff's voltage law; Joule's law",
-};
 const EQ_R: Equation = Equation {
     text: "R_string = R(soc) * cellsSeries / cellsParallel, R(soc) from the table \"resistance\" of cellFile",
     source: "seed figure 10 (R a function of SOC); Kirchhoff's laws for the string",
@@ -124,61 +54,24 @@ impl Block for Battery {
             the current the bus draws from it (bus.current, positive discharging) and answers with the \
             terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
             empty or full is said once as a warning and shown on the outputs empty and full.",
-        equations: &[cell::EQ_STRING, cell::EQ_OCV, EQ_R, EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS],
+        equations: &[cell::EQ_STRING, cell::EQ_OCV, EQ_R, rint::EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS],
         default_data: crate::__default_data!(),
         limitations: crate::__limitations!(),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
-    const RESOURCES: &'static [Resource] = &[cell::CELL_RESOURCE];
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rint::DEFAULT_EXPERIMENT;
 
-    type Tables = RintData;
-
-    fn load_tables(&self, resources: &Resources<'_>) -> Result<RintData, BlockError> {
-        RintData::load(resources, &self.cell_file)
-    }
-
-    fn validate(&self, _: &RintData) -> Result<(), BlockError> {
-        cell::validate_common(self.capacity_c)
-    }
-
-    fn initialize(&mut self, data: &RintData) {
-        self.soc = self.soc_initial;
-        self.empty_warned = false;
-        self.full_warned = false;
-        self.evaluate(data);
-    }
-
-
-    fn discrete_update(&mut self, time: f64, _: &RintData, log: &mut dyn Log) -> Result<(), BlockError> {
-        cell::warn_at_limits(Self::IDENTIFIER, time, self.soc, &mut self.empty_warned, &mut self.full_warned, log);
-        Ok(())
-    }
-
-    fn derivatives(&mut self, _time: f64, data: &RintData) {
-        self.evaluate(data);
-    }
-
-    fn outputs(&mut self, _time: f64, data: &RintData) {
-        self.evaluate(data);
-    }
+    // Tables from cellFile, the start at socInitial, the empty and full
+    // warnings, derivatives and outputs from rint's evaluate.
+    cell::battery_steps!(RintData);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Harness, Value, WarningCount, shipped_with};
+    use crate::testing::{Harness, NP, NS, Value, WarningCount, shipped_with};
     use fmu_runtime::Model;
 
     type B = Harness<Battery>;
-
-    fn data() -> RintData {
-        RintData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
-            .unwrap()
-    }
-
-    const NS: f64 = cell::CELLS_SERIES as f64;
-    const NP: f64 = cell::CELLS_PARALLEL as f64;
 
     #[test]
     fn the_declaration_is_valid() {
@@ -193,7 +86,7 @@ mod tests {
 
     #[test]
     fn at_rest_the_terminal_voltage_is_the_string_ocv_from_the_table() {
-        let d = data();
+        let d = RintData::shipped();
         for soc in [0.0, 0.12, 0.5, 0.93, 1.0] {
             let mut b = B::init(&[("socInitial", soc)]);
             b.run(10.0, 1.0);
@@ -220,7 +113,7 @@ mod tests {
 
     #[test]
     fn the_voltage_drop_is_i_times_the_scaled_resistance() {
-        let d = data();
+        let d = RintData::shipped();
         let mut b = B::init(&[("socInitial", 0.4)]);
         let rest = b.get("bus.voltage");
         b.set("bus.current", 120.0);
@@ -316,6 +209,6 @@ mod tests {
         let d = Battery::DEFAULT_EXPERIMENT;
         b.run(d.stop_time - d.start_time, d.step_size);
         assert_eq!(b.get("soc"), cell::SOC_INITIAL);
-        assert!((b.get("bus.voltage") - NS * data().ocv.eval(0.8)).abs() < 1e-12);
+        assert!((b.get("bus.voltage") - NS * RintData::shipped().ocv.eval(0.8)).abs() < 1e-12);
     }
 }

@@ -2,7 +2,9 @@
 //! for all five batteries: the cell data file and its checks, the
 //! open-circuit voltage V0(SOC) and the energy stored under it, the scaling
 //! of unit data to a string of `cellsSeries` x `cellsParallel` units, the
-//! coulomb counting of SOC, and what happens at empty and full.
+//! coulomb counting of SOC, and what happens at empty and full; the
+//! variables every battery declares, as groups (`variable_group!`), and the
+//! `impl Block` methods they all have (`battery_steps!`).
 //! The circuit algebra (figures 10 to 12 of the seed) is in [`crate::circuit`].
 //!
 //! Sources:
@@ -59,7 +61,7 @@ pub const REARM_SOC: f64 = 0.01;
 /// (`ocv` always); the others may be absent. Keys not listed are ignored
 /// (a `description`).
 #[derive(Deserialize)]
-struct CellFile {
+pub struct CellFile {
     /// V0 (V) over SOC (1).
     ocv: Option<Table1D>,
     /// R (Ohm) over SOC (1): the generic battery.
@@ -190,50 +192,58 @@ fn read(path: &Path) -> Result<(CellFile, Ocv), BlockError> {
     Ok((file, Ocv::new(ocv)))
 }
 
-impl RintData {
-    /// Reads the `ocv` and `resistance` tables of the file named by `cellFile`.
-    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
-        Self::load_path(&resources.resolve(cell_file))
-    }
+/// The resistance tables one block reads from the cell file, checked:
+/// R(SOC), R(T, SOC), or the pulse models' Re and Rt.
+pub trait Resistances: Sized {
+    /// Takes this block's tables out of the file read from `path`.
+    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError>;
+}
 
-    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
-        let (file, ocv) = read(path)?;
+/// Battery: `resistance`.
+impl Resistances for Table1D {
+    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError> {
         let r = required(path, file.resistance, "resistance", "Battery")?;
         table::in_file(path, r.check("resistance"))?;
         check_positive(path, "resistance.y", &r.y)?;
-        Ok(CellData { file: path.to_path_buf(), ocv, resistance: r })
+        Ok(r)
     }
 }
 
-impl ThermalData {
-    /// Reads the `ocv` and `resistanceThermal` tables.
-    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
-        Self::load_path(&resources.resolve(cell_file))
-    }
-
-    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
-        let (file, ocv) = read(path)?;
+/// BatteryThermalR: `resistanceThermal`.
+impl Resistances for Table2D {
+    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError> {
         let r = required(path, file.resistance_thermal, "resistanceThermal", "BatteryThermalR")?;
         check_2d(path, "resistanceThermal", &r, true)?;
-        Ok(CellData { file: path.to_path_buf(), ocv, resistance: r })
+        Ok(r)
     }
 }
 
-impl PulseData {
-    /// Reads the `ocv`, `re` and `rt` tables.
-    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
-        Self::load_path(&resources.resolve(cell_file))
-    }
-
-    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
-        let (file, ocv) = read(path)?;
+/// The pulse batteries: `re` and `rt`.
+impl Resistances for PulseResistances {
+    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError> {
         let re = required(path, file.re, "re", "the pulse batteries")?;
         let rt = required(path, file.rt, "rt", "the pulse batteries")?;
         check_2d(path, "re", &re, true)?;
         check_2d(path, "rt", &rt, true)?;
-        Ok(CellData { file: path.to_path_buf(), ocv, resistance: PulseResistances { re, rt } })
+        Ok(PulseResistances { re, rt })
+    }
+}
+
+impl<R: Resistances> CellData<R> {
+    /// Reads the `ocv` table and the block's resistance tables of the file
+    /// named by `cellFile`.
+    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
+        Self::load_path(&resources.resolve(cell_file))
     }
 
+    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
+        let (file, ocv) = read(path)?;
+        let resistance = R::take(path, file)?;
+        Ok(CellData { file: path.to_path_buf(), ocv, resistance })
+    }
+}
+
+impl PulseData {
     /// The smallest Rt anywhere in the table (Ohm): it sets the fastest time
     /// constant C (Rt + Rc) of the RC branch, for the step-size check.
     pub fn min_rt(&self) -> f64 {
@@ -377,6 +387,210 @@ pub fn validate_common(capacity_c: f64) -> Result<(), BlockError> {
 /// on the negative real axis down to z = -2.785 (Hairer & Wanner, "Solving
 /// Ordinary Differential Equations II", section IV.2); 2 leaves a margin.
 pub const RK4_STABILITY_LIMIT: f64 = 2.0;
+
+// The variables every battery declares, as groups its declaration splices in
+// with `use crate::cell::name;` (the families' groups in [`crate::rint`] and
+// [`crate::pulse`] fill their slots), and the equations over them.
+
+fmu_runtime::variable_group! {
+    /// The bus port's input: the current the bus draws from the battery.
+    pub(crate) group bus_current {
+        #[input(name = "bus.current", unit = "A")]
+        /// Current drawn from the battery: positive discharging, negative charging
+        current_a: f64 = 0.0,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The cell temperature the resistance tables are read at
+    /// (`temperature_doc` names the tables).
+    pub(crate) group temperature(temperature_doc) {
+        #[input(name = "temperature", unit = "K", display_unit = "degC",
+                min = crate::cell::TEMPERATURE_MIN_K, max = crate::cell::TEMPERATURE_MAX_K)]
+        #[doc = $temperature_doc]
+        temperature_k: f64 = crate::cell::TEMPERATURE_K,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The string's size and the SOC it starts at (`soc_initial_doc` says
+    /// what else starts with it).
+    pub(crate) group string_size(soc_initial_doc) {
+        #[parameter(name = "cellsSeries", min = 1.0, max = crate::cell::MAX_CELLS)]
+        /// Units (cells or modules) in series in each parallel path
+        cells_series: i32 = crate::cell::CELLS_SERIES,
+        #[parameter(name = "cellsParallel", min = 1.0, max = crate::cell::MAX_CELLS)]
+        /// Parallel paths of cellsSeries units each
+        cells_parallel: i32 = crate::cell::CELLS_PARALLEL,
+        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
+        /// Charge capacity of one unit (the string holds cellsParallel times this)
+        capacity_c: f64 = crate::cell::CAPACITY_C,
+        #[parameter(name = "socInitial", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        #[doc = $soc_initial_doc]
+        soc_initial: f64 = crate::cell::SOC_INITIAL,
+    }
+    impl {
+        /// The string of the parameters ([`crate::cell::StringSize`]).
+        fn string_size(&self) -> crate::cell::StringSize {
+            crate::cell::StringSize::new(self.cells_series, self.cells_parallel, self.capacity_c)
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The unit data file (`cell_file_doc` names the tables the block reads)
+    /// and the largest internal step (its default `max_step` and what bounds
+    /// it, `max_step_doc`).
+    pub(crate) group file_and_step(cell_file_doc, max_step, max_step_doc) {
+        #[parameter(name = "cellFile")]
+        #[doc = $cell_file_doc]
+        cell_file: String = crate::cell::DEFAULT_CELL_FILE,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        #[doc = $max_step_doc]
+        max_step_s: f64 = $max_step,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The terminal and the charge held: what the voltage and the loss
+    /// depend on (`voltage_depends`), where the loss is dissipated
+    /// (`loss_doc`), and what the stored energy counts (`energy_depends`,
+    /// `energy_doc`) are the family's.
+    pub(crate) group terminal(voltage_depends, loss_doc, energy_depends, energy_doc) {
+        #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
+        #[depends $voltage_depends]
+        /// Terminal voltage of the string
+        voltage_v: f64 = 0.0,
+        #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
+        #[depends(soc)]
+        /// State of charge (a continuous state, held in [0, 1])
+        soc: f64 = crate::cell::SOC_INITIAL,
+        #[output(name = "ocv", unit = "V", display_unit = "kV")]
+        #[depends(soc)]
+        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
+        ocv_v: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends $voltage_depends]
+        #[doc = $loss_doc]
+        power_loss_w: f64 = 0.0,
+        #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
+        #[depends $energy_depends]
+        #[doc = $energy_doc]
+        energy_j: f64 = 0.0,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The seed's empty and full, as outputs.
+    pub(crate) group empty_full {
+        #[output(name = "empty")]
+        #[depends(soc)]
+        /// True at soc = 0: no more discharge
+        empty: bool = false,
+        #[output(name = "full")]
+        #[depends(soc)]
+        /// True at soc = 1: no more charge
+        full: bool = false,
+    }
+    impl {
+        /// empty and full from the SOC ([`crate::cell::is_empty`], [`crate::cell::is_full`]).
+        fn set_empty_full(&mut self) {
+            self.empty = crate::cell::is_empty(self.soc);
+            self.full = crate::cell::is_full(self.soc);
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The derivative of the SOC (coulomb counting, [`crate::cell::StringSize::soc_derivative`]).
+    pub(crate) group soc_rate {
+        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
+        /// Rate of change of the state of charge
+        der_soc: f64 = 0.0,
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// Whether the empty and full warnings have been sent: block variables,
+    /// so that they travel with the FMU state.
+    pub(crate) group warnings {
+        #[local(name = "soc.emptyWarned")]
+        /// True once the empty warning has been sent (re-armed above soc 0.01)
+        empty_warned: bool = false,
+        #[local(name = "soc.fullWarned")]
+        /// True once the full warning has been sent (re-armed below soc 0.99)
+        full_warned: bool = false,
+    }
+    impl {
+        /// The SOC at socInitial, both warnings armed.
+        fn start_soc(&mut self) {
+            self.soc = self.soc_initial;
+            self.empty_warned = false;
+            self.full_warned = false;
+        }
+
+        /// Says empty or full once ([`crate::cell::warn_at_limits`]).
+        fn warn_at_limits(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
+            crate::cell::warn_at_limits(
+                <Self as fmu_runtime::Block>::IDENTIFIER,
+                time,
+                self.soc,
+                &mut self.empty_warned,
+                &mut self.full_warned,
+                log,
+            );
+        }
+    }
+}
+
+/// The `impl Block` methods every battery has, written once: `type Tables`
+/// and the shipped cell file; the tables read from `cellFile`; the start at
+/// socInitial (`start`, of the family's group); the empty and full
+/// warnings; derivatives and outputs from the family's `evaluate`. Inside
+/// a block's `impl Block`: `crate::cell::battery_steps!(RintData);`, or
+/// with the block's own `validate` and `outputs` bodies named:
+/// `battery_steps!(PulseData; validate = check_window, outputs = evaluate_with_limits);`.
+macro_rules! battery_steps {
+    ($tables:ty) => {
+        crate::cell::battery_steps!($tables; validate = check, outputs = evaluate);
+    };
+    ($tables:ty; validate = $validate:ident, outputs = $outputs:ident) => {
+        const RESOURCES: &'static [fmu_runtime::Resource] = &[crate::cell::CELL_RESOURCE];
+
+        type Tables = $tables;
+
+        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<$tables, fmu_runtime::BlockError> {
+            <$tables>::load(resources, &self.cell_file)
+        }
+
+        fn validate(&self, data: &$tables) -> Result<(), fmu_runtime::BlockError> {
+            self.$validate(data)
+        }
+
+        fn initialize(&mut self, data: &$tables) {
+            self.start(data);
+        }
+
+        fn discrete_update(
+            &mut self,
+            time: f64,
+            _: &$tables,
+            log: &mut dyn fmu_runtime::Log,
+        ) -> Result<(), fmu_runtime::BlockError> {
+            self.warn_at_limits(time, log);
+            Ok(())
+        }
+
+        fn derivatives(&mut self, _time: f64, data: &$tables) {
+            self.evaluate(data);
+        }
+
+        fn outputs(&mut self, _time: f64, data: &$tables) {
+            self.$outputs(data);
+        }
+    };
+}
+pub(crate) use battery_steps;
 
 // Documentation equations shared by the blocks.
 

@@ -3,7 +3,10 @@
 //! FMI binary is `batteries-fmu`). The physics they share is written once,
 //! in [`cell`] (unit data, string scaling, SOC, stored energy, empty/full)
 //! and [`circuit`] (the circuits of the seed's figures 10 to 12, the
-//! current limits).
+//! current limits); the variables they share are declared once, as groups,
+//! in [`cell`] (every battery), [`rint`] (figure 10: Battery,
+//! BatteryThermalR) and [`pulse`] (figures 11 and 12: the pulse batteries),
+//! with the equations over them.
 
 pub mod battery;
 pub mod battery_thermal_r;
@@ -13,6 +16,7 @@ pub mod pulse;
 pub mod pulse_battery;
 pub mod pulse_battery_charge_r;
 pub mod pulse_battery_limits;
+pub mod rint;
 
 #[cfg(test)]
 mod testing;

@@ -1,9 +1,11 @@
 //! What the three pulse batteries (seed figures 11 and 12) share: the
 //! string's elements looked up at the present temperature and SOC, the
-//! whole operating point from the two states, and the parameter checks.
-//! Equations in [`crate::cell`] and [`crate::circuit`].
+//! whole operating point from the two states, and the parameter checks;
+//! their variables, declared once as groups (over those of [`crate::cell`]),
+//! with the equations over them. Equations in [`crate::cell`] and
+//! [`crate::circuit`].
 
-use fmu_runtime::{BlockError, Equation};
+use fmu_runtime::{BlockError, DefaultExperiment, Equation};
 
 use crate::cell::{self, PulseData, StringSize};
 use crate::circuit::{RcBranch, RcPoint};
@@ -16,6 +18,166 @@ pub const CHARGE_RESISTANCE_OHM: f64 = 0.25e-3;
 /// Default largest internal step: 0.1 s, under 1/40 of the fastest time
 /// constant of the shipped data (C Rt_min = 20 kF x 0.2189 mOhm = 4.4 s).
 pub const MAX_STEP_S: f64 = 0.1;
+
+pub const DEFAULT_EXPERIMENT: DefaultExperiment =
+    DefaultExperiment { start_time: 0.0, stop_time: 120.0, step_size: 0.1 };
+
+/// The limitations of a pulse battery: one RC pair, then the block's own
+/// (if it has any), then those of every battery (`crate::__limitations!`).
+macro_rules! limitations {
+    ($($own:literal)?) => {
+        concat!(
+            "One RC pair: one time constant of relaxation. The elements follow the temperature and V0 at \
+             once; the capacitor starts uncharged (at rest). ",
+            $($own,)?
+            crate::__limitations!()
+        )
+    };
+}
+pub(crate) use limitations;
+
+// The variables the pulse batteries declare, as groups (over those of
+// [`crate::cell`]), and the equations over them.
+
+fmu_runtime::variable_group! {
+    /// The current the bus draws, and the cell temperature the Re and Rt
+    /// tables are read at.
+    pub(crate) group inputs {
+        use crate::cell::bus_current;
+        use crate::cell::temperature {
+            temperature_doc: "Cell temperature (the resistance tables are clamped outside their temperature axis)",
+        };
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The string, the SOC it starts at, and the unit capacitance.
+    pub(crate) group string {
+        use crate::cell::string_size {
+            soc_initial_doc: "State of charge at the start (the capacitor starts uncharged, at rest)",
+        };
+        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
+        /// Capacitance C of one unit, parallel to Rt
+        capacitance_f: f64 = crate::pulse::CAPACITANCE_F,
+    }
+    impl {
+        /// The string and its capacitor branch; the unit charge resistor is
+        /// the block's (`unit_charge_resistance_ohm`: 0 for figure 11).
+        fn pulse_string(&self) -> crate::pulse::PulseString {
+            crate::pulse::PulseString {
+                size: self.string_size(),
+                capacitance_f: self.capacitance_f,
+                charge_resistance_ohm: self.unit_charge_resistance_ohm(),
+            }
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The charge resistor of figure 12, in series with the capacitor.
+    pub(crate) group charge_resistor {
+        #[parameter(name = "chargeResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
+        /// Resistance Rc of one unit in series with its capacitor
+        charge_resistance_ohm: f64 = crate::pulse::CHARGE_RESISTANCE_OHM,
+    }
+    impl {
+        /// The unit charge resistor Rc (Ohm), for [`crate::pulse::PulseString`].
+        fn unit_charge_resistance_ohm(&self) -> f64 {
+            self.charge_resistance_ohm
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The unit data file (OCV, Re and Rt tables) and the internal step.
+    pub(crate) group data {
+        use crate::cell::file_and_step {
+            cell_file_doc: "Unit data: tables ocv (V over SOC), re and rt (Ohm over temperature and V0); JSON, relative names are in the FMU's resources/",
+            max_step: (crate::pulse::MAX_STEP_S),
+            max_step_doc: "Largest internal RK4 step (checked against the fastest RC time constant of the data)",
+        };
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The outputs and locals of figures 11 and 12: `loss_doc` names the
+    /// resistors, `more_outputs` are the block's own outputs (spliced
+    /// before empty and full), `time_constant_doc` says what tau is.
+    pub(crate) group variables(loss_doc, more_outputs, time_constant_doc) {
+        use crate::cell::terminal {
+            voltage_depends: (current_a, temperature_k, soc, rc_charge_c),
+            loss_doc: $loss_doc,
+            energy_depends: (soc, rc_charge_c),
+            energy_doc: "Energy stored above empty: the integral of the string OCV over the charge held, plus the capacitor's energy",
+        };
+        #[output(name = "rc.voltage", unit = "V")]
+        #[depends(rc_charge_c)]
+        /// Voltage of the string's capacitor, positive after discharging
+        vc_v: f64 = 0.0,
+        $more_outputs
+        use crate::cell::empty_full;
+
+        #[local(name = "rc.charge", unit = "C")]
+        /// Charge on the string's capacitor, C_string * rc.voltage (a continuous state)
+        rc_charge_c: f64 = 0.0,
+        use crate::cell::soc_rate;
+        #[local(name = "der(rc.charge)", unit = "A", derivative_of = "rc.charge")]
+        /// Capacitor current
+        der_rc_charge_a: f64 = 0.0,
+        #[local(name = "resistance.series", unit = "Ohm", display_unit = "mOhm")]
+        /// String series resistance Re
+        re_ohm: f64 = 0.0,
+        #[local(name = "resistance.parallel", unit = "Ohm", display_unit = "mOhm")]
+        /// String resistance Rt parallel to the capacitor
+        rt_ohm: f64 = 0.0,
+        #[local(name = "rc.timeConstant", unit = "s")]
+        #[doc = $time_constant_doc]
+        time_constant_s: f64 = 0.0,
+        use crate::cell::warnings;
+    }
+    impl {
+        /// Every algebraic variable and both derivatives from the states and
+        /// the inputs; allocation-free ([`crate::pulse::PulseString::evaluate`]).
+        fn evaluate(&mut self, data: &crate::cell::PulseData) {
+            let p = self.pulse_string().evaluate(data, self.temperature_k, self.soc, self.rc_charge_c, self.current_a);
+            self.ocv_v = p.ocv_v;
+            self.vc_v = p.vc_v;
+            self.voltage_v = p.circuit.voltage_v;
+            self.power_loss_w = p.circuit.loss_w;
+            self.energy_j = p.energy_j;
+            self.re_ohm = p.branch.re_ohm;
+            self.rt_ohm = p.branch.rt_ohm;
+            self.time_constant_s = p.branch.time_constant_s();
+            self.set_empty_full();
+            self.der_soc = p.der_soc;
+            self.der_rc_charge_a = p.circuit.capacitor_current_a;
+        }
+
+        /// The checks a min/max cannot say ([`crate::pulse::PulseString::validate`]).
+        fn check(&self, data: &crate::cell::PulseData) -> Result<(), fmu_runtime::BlockError> {
+            self.pulse_string().validate(data, self.max_step_s)
+        }
+
+        /// The SOC at socInitial and the capacitor uncharged (at rest).
+        fn start(&mut self, data: &crate::cell::PulseData) {
+            self.start_soc();
+            self.rc_charge_c = 0.0;
+            self.evaluate(data);
+        }
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The variables of figure 12 (Rc in series with the capacitor), with
+    /// the block's own outputs (`more_outputs`).
+    pub(crate) group figure_12_variables(more_outputs) {
+        use crate::pulse::variables {
+            loss_doc: "Power dissipated in Re, Rt and Rc",
+            more_outputs: $more_outputs,
+            time_constant_doc: "Time constant C (Rt + Rc) of the RC branch at the present temperature and SOC",
+        };
+    }
+}
 
 /// The parameters that size the string and its capacitor branch.
 #[derive(Clone, Copy, Debug)]
@@ -68,8 +230,10 @@ impl PulseString {
     }
 
     /// Everything at the states `soc` and `rc_charge_c` (the capacitor's
-    /// charge, q = C_string vC) and the inputs; allocation-free.
-    #[inline]
+    /// charge, q = C_string vC) and the inputs; allocation-free. Always
+    /// inlined into the block's `evaluate`: the step path's body, which must
+    /// not depend on how the compiler happens to group modules.
+    #[inline(always)]
     pub fn evaluate(&self, data: &PulseData, temperature_k: f64, soc: f64, rc_charge_c: f64, current_a: f64) -> PulsePoint {
         let (ocv_v, branch) = self.at(data, temperature_k, soc);
         let c_f = branch.c_f;
@@ -141,11 +305,6 @@ pub const EQ_PULSE_ENERGY: Equation = Equation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::Path;
-
-    fn data() -> PulseData {
-        PulseData::load_path(&Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE)).unwrap()
-    }
 
     fn string(rc: f64) -> PulseString {
         PulseString {
@@ -157,7 +316,7 @@ mod tests {
 
     #[test]
     fn the_elements_come_from_the_tables_at_v0_and_scale_to_the_string() {
-        let d = data();
+        let d = PulseData::shipped();
         let (ocv, b) = string(CHARGE_RESISTANCE_OHM).at(&d, 298.15, 0.5);
         assert!((ocv - 168.0 * 3.715).abs() < 1e-9);
         assert!((b.re_ohm - 0.00077 * 84.0).abs() < 1e-15);
@@ -170,7 +329,7 @@ mod tests {
 
     #[test]
     fn the_stored_energy_adds_the_capacitor() {
-        let d = data();
+        let d = PulseData::shipped();
         let s = string(0.0);
         let p = s.evaluate(&d, 298.15, 0.5, 100.0, 0.0);
         let c = s.capacitance_f();
@@ -181,7 +340,7 @@ mod tests {
 
     #[test]
     fn the_step_and_the_capacitance_are_checked() {
-        let d = data();
+        let d = PulseData::shipped();
         string(0.0).validate(&d, MAX_STEP_S).unwrap();
         let e = string(0.0).validate(&d, 9.0).unwrap_err().to_string();
         assert!(e.contains("integrator.maxStep") && e.contains("RC time constant"), "{e}");

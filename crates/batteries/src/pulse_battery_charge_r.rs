@@ -1,136 +1,29 @@
 //! Pulse Battery with Charge Resistor (IMPACT Toolbox v3.00, seed section 4,
 //! figure 12): the pulse battery of figure 11 with a resistor Rc in series
 //! with the capacitor, so that a current step sees Re + Rt Rc / (Rt + Rc)
-//! at once and the RC branch relaxes with C (Rt + Rc). Shared physics in
-//! [`crate::cell`], [`crate::circuit`] and [`crate::pulse`].
+//! at once and the RC branch relaxes with C (Rt + Rc). Shared physics and
+//! variables in [`crate::cell`], [`crate::circuit`] and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log, Resource, Resources};
+use fmu_runtime::{Block, DefaultExperiment, Documentation};
 
-use crate::cell::{self, PulseData, StringSize};
-use crate::pulse::{self, PulseString};
+use crate::cell::{self, PulseData};
+use crate::pulse;
 
 block_variables! {
     /// V0(SOC), Re in series, C in series with Rc, parallel to Rt (figure 12), scaled to a string.
     pub struct PulseBatteryChargeR {
-        #[input(name = "bus.current", unit = "A")]
-        /// Current drawn from the battery: positive discharging, negative charging
-        current_a: f64 = 0.0,
-        #[input(name = "temperature", unit = "K", display_unit = "degC",
-                min = cell::TEMPERATURE_MIN_K, max = cell::TEMPERATURE_MAX_K)]
-        /// Cell temperature (the resistance tables are clamped outside their temperature axis)
-        temperature_k: f64 = cell::TEMPERATURE_K,
-
-        #[parameter(name = "cellsSeries", min = 1.0, max = cell::MAX_CELLS)]
-        /// Units (cells or modules) in series in each parallel path
-        cells_series: i32 = cell::CELLS_SERIES,
-        #[parameter(name = "cellsParallel", min = 1.0, max = cell::MAX_CELLS)]
-        /// Parallel paths of cellsSeries units each
-        cells_parallel: i32 = cell::CELLS_PARALLEL,
-        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
-        /// Charge capacity of one unit (the string holds cellsParallel times this)
-        capacity_c: f64 = cell::CAPACITY_C,
-        #[parameter(name = "socInitial", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
-        /// State of charge at the start (the capacitor starts uncharged, at rest)
-        soc_initial: f64 = cell::SOC_INITIAL,
-        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
-        /// Capacitance C of one unit, parallel to Rt
-        capacitance_f: f64 = pulse::CAPACITANCE_F,
-        #[parameter(name = "chargeResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
-        /// Resistance Rc of one unit in series with its capacitor
-        charge_resistance_ohm: f64 = pulse::CHARGE_RESISTANCE_OHM,
-        #[parameter(name = "cellFile")]
-        /// Unit data: tables ocv (V over SOC), re and rt (Ohm over temperature and V0); JSON, relative names are in the FMU's resources/
-        cell_file: String = cell::DEFAULT_CELL_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
-        /// Largest internal RK4 step (checked against the fastest RC time constant of the data)
-        max_step_s: f64 = pulse::MAX_STEP_S,
-
-        #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
-        #[depends(current_a, temperature_k, soc, rc_charge_c)]
-        /// Terminal voltage of the string
-        voltage_v: f64 = 0.0,
-        #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
-        #[depends(soc)]
-        /// State of charge (a continuous state, held in [0, 1])
-        soc: f64 = cell::SOC_INITIAL,
-        #[output(name = "ocv", unit = "V", display_unit = "kV")]
-        #[depends(soc)]
-        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
-        ocv_v: f64 = 0.0,
-        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
-        #[depends(current_a, temperature_k, soc, rc_charge_c)]
-        /// Power dissipated in Re, Rt and Rc
-        power_loss_w: f64 = 0.0,
-        #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
-        #[depends(soc, rc_charge_c)]
-        /// Energy stored above empty: the integral of the string OCV over the charge held, plus the capacitor's energy
-        energy_j: f64 = 0.0,
-        #[output(name = "rc.voltage", unit = "V")]
-        #[depends(rc_charge_c)]
-        /// Voltage of the string's capacitor, positive after discharging
-        vc_v: f64 = 0.0,
-        #[output(name = "empty")]
-        #[depends(soc)]
-        /// True at soc = 0: no more discharge
-        empty: bool = false,
-        #[output(name = "full")]
-        #[depends(soc)]
-        /// True at soc = 1: no more charge
-        full: bool = false,
-
-        #[local(name = "rc.charge", unit = "C")]
-        /// Charge on the string's capacitor, C_string * rc.voltage (a continuous state)
-        rc_charge_c: f64 = 0.0,
-        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
-        /// Rate of change of the state of charge
-        der_soc: f64 = 0.0,
-        #[local(name = "der(rc.charge)", unit = "A", derivative_of = "rc.charge")]
-        /// Capacitor current
-        der_rc_charge_a: f64 = 0.0,
-        #[local(name = "resistance.series", unit = "Ohm", display_unit = "mOhm")]
-        /// String series resistance Re
-        re_ohm: f64 = 0.0,
-        #[local(name = "resistance.parallel", unit = "Ohm", display_unit = "mOhm")]
-        /// String resistance Rt parallel to the capacitor
-        rt_ohm: f64 = 0.0,
-        #[local(name = "rc.timeConstant", unit = "s")]
-        /// Time constant C (Rt + Rc) of the RC branch at the present temperature and SOC
-        time_constant_s: f64 = 0.0,
-        #[local(name = "soc.emptyWarned")]
-        /// True once the empty warning has been sent (re-armed above soc 0.01)
-        empty_warned: bool = false,
-        #[local(name = "soc.fullWarned")]
-        /// True once the full warning has been sent (re-armed below soc 0.99)
-        full_warned: bool = false,
-    }
-}
-
-impl PulseBatteryChargeR {
-    fn string(&self) -> PulseString {
-        PulseString {
-            size: StringSize::new(self.cells_series, self.cells_parallel, self.capacity_c),
-            capacitance_f: self.capacitance_f,
-            charge_resistance_ohm: self.charge_resistance_ohm,
-        }
-    }
-
-    /// Every algebraic variable and both derivatives from the states and
-    /// the inputs; allocation-free.
-    fn evaluate(&mut self, data: &PulseData) {
-        let p = self.string().evaluate(data, self.temperature_k, self.soc, self.rc_charge_c, self.current_a);
-        self.ocv_v = p.ocv_v;
-        self.vc_v = p.vc_v;
-        self.voltage_v = p.circuit.voltage_v;
-        self.power_loss_w = p.circuit.loss_w;
-        self.energy_j = p.energy_j;
-        self.re_ohm = p.branch.re_ohm;
-        self.rt_ohm = p.branch.rt_ohm;
-        self.time_constant_s = p.branch.time_constant_s();
-        self.empty = cell::is_empty(self.soc);
-        self.full = cell::is_full(self.soc);
-        self.der_soc = p.der_soc;
-        self.der_rc_charge_a = p.circuit.capacitor_current_a;
+        // bus.current, temperature
+        use crate::pulse::inputs;
+        // cellsSeries, cellsParallel, capacity, socInitial, capacitance
+        use crate::pulse::string;
+        // chargeResistance
+        use crate::pulse::charge_resistor;
+        // cellFile, integrator.maxStep
+        use crate::pulse::data;
+        // bus.voltage, soc, ocv, power.loss, energy.stored, rc.voltage, empty, full; rc.charge, der(soc),
+        // der(rc.charge), resistance.series, resistance.parallel, rc.timeConstant, soc.emptyWarned, soc.fullWarned
+        use crate::pulse::figure_12_variables { more_outputs: {} };
     }
 }
 
@@ -154,65 +47,23 @@ impl Block for PulseBatteryChargeR {
         equations: &[cell::EQ_STRING, cell::EQ_OCV, pulse::EQ_ELEMENTS, pulse::EQ_FIGURE_12, cell::EQ_SOC,
             pulse::EQ_PULSE_ENERGY, cell::EQ_LIMITS],
         default_data: crate::__default_data!(),
-        limitations: concat!(
-            "One RC pair: one time constant of relaxation. The elements follow the temperature and V0 at \
-             once; the capacitor starts uncharged (at rest). ",
-            crate::__limitations!()
-        ),
+        limitations: pulse::limitations!(),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 120.0, step_size: 0.1 };
-    const RESOURCES: &'static [Resource] = &[cell::CELL_RESOURCE];
+    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
 
-    type Tables = PulseData;
-
-    fn load_tables(&self, resources: &Resources<'_>) -> Result<PulseData, BlockError> {
-        PulseData::load(resources, &self.cell_file)
-    }
-
-    fn validate(&self, data: &PulseData) -> Result<(), BlockError> {
-        self.string().validate(data, self.max_step_s)
-    }
-
-    fn initialize(&mut self, data: &PulseData) {
-        self.soc = self.soc_initial;
-        self.rc_charge_c = 0.0;
-        self.empty_warned = false;
-        self.full_warned = false;
-        self.evaluate(data);
-    }
-
-
-    fn discrete_update(&mut self, time: f64, _: &PulseData, log: &mut dyn Log) -> Result<(), BlockError> {
-        cell::warn_at_limits(Self::IDENTIFIER, time, self.soc, &mut self.empty_warned, &mut self.full_warned, log);
-        Ok(())
-    }
-
-    fn derivatives(&mut self, _time: f64, data: &PulseData) {
-        self.evaluate(data);
-    }
-
-    fn outputs(&mut self, _time: f64, data: &PulseData) {
-        self.evaluate(data);
-    }
+    // Tables from cellFile, the start at socInitial at rest, the empty and
+    // full warnings, derivatives and outputs from pulse's evaluate.
+    cell::battery_steps!(PulseData);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::pulse_battery::PulseBattery;
-    use crate::testing::{Harness, Value, WarningCount};
+    use crate::testing::{Harness, NP, NS, Value, WarningCount};
     use fmu_runtime::Model;
 
     type B = Harness<PulseBatteryChargeR>;
-
-    fn data() -> PulseData {
-        PulseData::load_path(&std::path::Path::new(crate::testing::RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE))
-            .unwrap()
-    }
-
-    const NS: f64 = cell::CELLS_SERIES as f64;
-    const NP: f64 = cell::CELLS_PARALLEL as f64;
 
     #[test]
     fn the_declaration_is_valid() {
@@ -224,7 +75,7 @@ mod tests {
 
     #[test]
     fn a_current_step_sees_re_plus_rt_parallel_rc_then_relaxes_with_c_rt_plus_rc() {
-        let d = data();
+        let d = PulseData::shipped();
         let (i, soc, t_k) = (120.0, 0.45, 288.15);
         let mut b = B::init(&[("socInitial", soc), ("temperature", t_k), ("capacity", 1e15)]);
         let rest = b.get("bus.voltage");

@@ -1,0 +1,73 @@
+//! What the two batteries of the seed's figure 10 (Battery, BatteryThermalR)
+//! share: V0(SOC) behind one resistance, their parameters and variables
+//! declared once as groups, and the equations over them. Each block looks
+//! up its own unit resistance (`unit_resistance_ohm`: R(SOC), or R(T, SOC)).
+//! Equations in [`crate::cell`] and [`crate::circuit`].
+
+use fmu_runtime::{DefaultExperiment, Equation};
+
+pub const DEFAULT_EXPERIMENT: DefaultExperiment =
+    DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
+
+pub const EQ_RINT: Equation = Equation {
+    text: "bus.voltage = ocv - R_string * bus.current; power.loss = R_string * bus.current^2",
+    source: "seed figure 10 (V0(SOC) behind R(SOC)); Kirchhoff's voltage law; Joule's law",
+};
+
+fmu_runtime::variable_group! {
+    /// The string, the SOC it starts at, the unit data file
+    /// (`cell_file_doc` names its tables) and the internal step.
+    pub(crate) group parameters(cell_file_doc) {
+        use crate::cell::string_size { soc_initial_doc: "State of charge at the start" };
+        use crate::cell::file_and_step {
+            cell_file_doc: $cell_file_doc,
+            max_step: 1.0,
+            max_step_doc: "Largest internal RK4 step (coulomb counting at a held current is exact for any step)",
+        };
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The outputs and locals of figure 10: the voltage and the loss depend
+    /// on `voltage_depends`; `resistance_doc` says what R is over.
+    pub(crate) group variables(voltage_depends, resistance_doc) {
+        use crate::cell::terminal {
+            voltage_depends: $voltage_depends,
+            loss_doc: "Power dissipated in the string resistance",
+            energy_depends: (soc),
+            energy_doc: "Energy stored above empty: the integral of the string OCV over the charge held",
+        };
+        use crate::cell::empty_full;
+        use crate::cell::soc_rate;
+        #[local(name = "resistance", unit = "Ohm", display_unit = "mOhm")]
+        #[doc = $resistance_doc]
+        resistance_ohm: f64 = 0.0,
+        use crate::cell::warnings;
+    }
+    impl {
+        /// Every algebraic variable and the derivative from the state and the
+        /// input; allocation-free. Equations in [`crate::cell`] and
+        /// [`crate::circuit`], with their sources.
+        fn evaluate(&mut self, data: &<Self as fmu_runtime::Block>::Tables) {
+            let s = self.string_size();
+            self.ocv_v = s.voltage(data.ocv.eval(self.soc));
+            self.resistance_ohm = s.resistance(self.unit_resistance_ohm(data));
+            let p = crate::circuit::rint(self.ocv_v, self.resistance_ohm, self.current_a);
+            self.voltage_v = p.voltage_v;
+            self.power_loss_w = p.loss_w;
+            self.energy_j = s.stored_energy(&data.ocv, self.soc);
+            self.set_empty_full();
+            self.der_soc = s.soc_derivative(self.soc, self.current_a);
+        }
+
+        /// The check a min/max cannot say ([`crate::cell::validate_common`]).
+        fn check(&self, _: &<Self as fmu_runtime::Block>::Tables) -> Result<(), fmu_runtime::BlockError> {
+            crate::cell::validate_common(self.capacity_c)
+        }
+
+        fn start(&mut self, data: &<Self as fmu_runtime::Block>::Tables) {
+            self.start_soc();
+            self.evaluate(data);
+        }
+    }
+}
