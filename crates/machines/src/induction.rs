@@ -608,3 +608,62 @@ mod tests {
         assert_eq!(m.gmta_torque_for_power(-1e5, 1e-3), Equivalent { torque_n_m: 0.0, limited: true });
     }
 }
+
+/// Test helper: a controller's commands through the Controlled Converter
+/// into InductionDq at the same shaft speed, every block with its defaults
+/// but what the caller sets, as a master would wire them.
+#[cfg(test)]
+pub(crate) mod chain {
+    use fmu_runtime::Block;
+    use loads::electrical::controlled_converter::ControlledConverter;
+
+    use crate::induction_dq::InductionDq;
+    use crate::testing::Harness;
+
+    /// What the machine and the converter do under the controller's commands.
+    #[derive(Debug)]
+    pub struct Driven {
+        pub torque_n_m: f64,
+        pub iqs_a: f64,
+        pub ids_a: f64,
+        pub iqr_a: f64,
+        pub idr_a: f64,
+        /// |vs| applied to the machine (peak phase).
+        pub voltage_v: f64,
+        pub saturated: bool,
+        pub bus_current_a: f64,
+        pub power_electric_w: f64,
+    }
+
+    /// Wires `controller` -> ControlledConverter -> InductionDq (omegaE from
+    /// the controller) at `speed_rad_s` on a bus at `bus_voltage_v`, the
+    /// converter's currents fed back from the machine.
+    pub fn drive_induction<C: Block>(controller: &mut Harness<C>, speed_rad_s: f64, bus_voltage_v: f64) -> Driven {
+        let (vq, vd) = (controller.get("vqs.command"), controller.get("vds.command"));
+        let mut converter = Harness::<ControlledConverter>::init(&[
+            ("vqs.command", vq),
+            ("vds.command", vd),
+            ("bus.voltage", bus_voltage_v),
+        ]);
+        let (vq, vd) = (converter.get("vqs"), converter.get("vds"));
+        let mut machine = Harness::<InductionDq>::init(&[
+            ("vqs", vq),
+            ("vds", vd),
+            ("omegaE", controller.get("omegaE")),
+            ("shaft.speed", speed_rad_s),
+        ]);
+        converter.set("iqs", machine.get("iqs"));
+        converter.set("ids", machine.get("ids"));
+        Driven {
+            torque_n_m: machine.get("shaft.torque"),
+            iqs_a: machine.get("iqs"),
+            ids_a: machine.get("ids"),
+            iqr_a: machine.get("iqr"),
+            idr_a: machine.get("idr"),
+            voltage_v: vq.hypot(vd),
+            saturated: converter.get_bool("saturated"),
+            bus_current_a: converter.get("bus.current"),
+            power_electric_w: machine.get("power.electric"),
+        }
+    }
+}

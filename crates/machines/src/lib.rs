@@ -11,6 +11,8 @@
 //! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
+pub mod im_gmta_torque;
+pub mod im_rfo_torque;
 pub mod induction;
 pub mod induction_dq;
 pub mod pm;
@@ -38,4 +40,6 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<pm_sfo_torque_fw::PmSfoTorqueFw>(),
     entry::<pm_sfo_dc_current::PmSfoDcCurrent>(),
     entry::<pm_sfo_dc_current_fw::PmSfoDcCurrentFw>(),
+    entry::<im_rfo_torque::ImRfoTorque>(),
+    entry::<im_gmta_torque::ImGmtaTorque>(),
 ];

@@ -58,6 +58,8 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<machines::pm_sfo_torque_fw::PmSfoTorqueFw>(),
     physics::<machines::pm_sfo_dc_current::PmSfoDcCurrent>(),
     physics::<machines::pm_sfo_dc_current_fw::PmSfoDcCurrentFw>(),
+    physics::<machines::im_rfo_torque::ImRfoTorque>(),
+    physics::<machines::im_gmta_torque::ImGmtaTorque>(),
     physics::<batteries::battery::Battery>(),
     physics::<batteries::battery_thermal_r::BatteryThermalR>(),
     physics::<batteries::pulse_battery::PulseBattery>(),
