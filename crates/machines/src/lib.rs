@@ -21,6 +21,7 @@ pub mod pm_sfo_dc_current_fw;
 pub mod pm_sfo_torque;
 pub mod pm_sfo_torque_fw;
 pub mod pmsm_dq;
+pub mod pmsm_scalable;
 pub mod sfo;
 
 #[cfg(test)]
@@ -35,6 +36,7 @@ pub const BLOCKS: &[BlockEntry] = &[
     // Steady-state electrical machines (seed section 3).
     entry::<pmsm_dq::PmsmDq>(),
     entry::<induction_dq::InductionDq>(),
+    entry::<pmsm_scalable::PmsmScalable>(),
     // Steady-state electrical controllers (seed section 3).
     entry::<pm_sfo_torque::PmSfoTorque>(),
     entry::<pm_sfo_torque_fw::PmSfoTorqueFw>(),

@@ -53,6 +53,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<engines::engine_speed_out::EngineSpeedOut>(),
     physics::<engines::engine_speed_in::EngineSpeedIn>(),
     physics::<machines::pmsm_dq::PmsmDq>(),
+    physics::<machines::pmsm_scalable::PmsmScalable>(),
     physics::<machines::induction_dq::InductionDq>(),
     physics::<machines::pm_sfo_torque::PmSfoTorque>(),
     physics::<machines::pm_sfo_torque_fw::PmSfoTorqueFw>(),

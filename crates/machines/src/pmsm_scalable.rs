@@ -1,0 +1,789 @@
+//! Scalable Three-Phase PM Synchronous Machine (IMPACT Toolbox v3.00, seed
+//! section 3): a machine described by its system (motor + inverter)
+//! efficiency and winding-current maps, normalized by a rated torque and a
+//! rated (base) speed so that one map scales to any machine of its kind.
+//! Torque command, shaft speed and bus voltage in; the torque the envelope
+//! allows, the bus current, the losses and the winding current out.
+//!
+//! Sources:
+//! - the seed, section 3 ("Scalable Three-Phase Permanent Magnet Synchronous
+//!   Machine": system efficiency maps, normalized so that the model scales
+//!   through torque and speed parameters, give the bus and winding currents
+//!   and the torque);
+//! - the torque-speed envelope of a flux-weakened PM drive: constant torque up
+//!   to base speed, constant power above it (T. M. Jahns, "Flux-weakening
+//!   regime operation of an interior permanent-magnet synchronous motor
+//!   drive", IEEE Trans. Ind. Appl. IA-23(4), 1987, 681-689; Krause,
+//!   Wasynczuk, Sudhoff, "Analysis of Electric Machinery and Drive Systems",
+//!   2nd ed., 2002, section 15.8);
+//! - efficiency in the direction of power flow (electric-to-mechanical when
+//!   motoring, mechanical-to-electric when generating): the definition, the
+//!   same rule as the Controlled Converter's (seed section 7);
+//! - the map lookup: bilinear interpolation clamped at the table's ends
+//!   (`fmu_runtime::table`, as Simulink's 2-D Lookup Table with "Use End
+//!   Values").
+
+use std::path::{Path, PathBuf};
+
+use fmu_runtime::block_variables;
+use fmu_runtime::table::{self, Table2D};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resource, Resources};
+use serde::Deserialize;
+
+use crate::pm;
+
+/// The file name of the shipped notional map (the `mapFile` default).
+pub const DEFAULT_MAP_FILE: &str = "pm_traction_150kW.json";
+
+/// The shipped map, copied into the FMU's `resources/`.
+pub const MAP_RESOURCE: Resource = Resource {
+    file_name: DEFAULT_MAP_FILE,
+    contents: include_str!("../resources/pm_traction_150kW.json"),
+};
+
+/// Default rated (base) speed: 3000 rpm, the notional traction motor of [`pm::DERIVATION`].
+pub const RATED_SPEED_RAD_S: f64 = 3000.0 * std::f64::consts::PI / 30.0;
+/// Default rated torque: 150 kW at base speed, 150e3 / 314.16 = 477.5 N.m.
+pub const RATED_TORQUE_N_M: f64 = 150.0e3 / RATED_SPEED_RAD_S;
+/// Default top speed: 9000 rpm.
+pub const MAX_SPEED_RAD_S: f64 = 9000.0 * std::f64::consts::PI / 30.0;
+/// Default rated current: the rms winding current of the PM machine of
+/// [`crate::pm`] at rated torque and base speed (ids = 0, iqs = T / (3/2
+/// (poles/2) lambda_m) = 397.9 A peak, Krause, Wasynczuk, Sudhoff 2002,
+/// section 7.2), / sqrt(2) = 281.3 A rms.
+pub const RATED_CURRENT_A: f64 =
+    RATED_TORQUE_N_M / (1.5 * (pm::POLES as f64 / 2.0) * pm::MAGNET_FLUX_WB) / std::f64::consts::SQRT_2;
+/// Default bus voltage: the notional 600 V bus.
+pub const BUS_VOLTAGE_V: f64 = 600.0;
+
+/// How close the normalized current at (speed 1, torque 1) must be to 1.
+const NORMALIZATION_TOLERANCE: f64 = 1e-9;
+/// How far the speed axis may fall short of maxSpeed / ratedSpeed (rounding).
+const AXIS_TOLERANCE: f64 = 1e-9;
+
+block_variables! {
+    /// Efficiency-map PM machine: torque limited by the envelope, bus and winding currents from normalized maps.
+    pub struct PmsmScalable {
+        #[input(name = "torque.command", unit = "N.m")]
+        /// Torque commanded (positive along positive speed; a generator is commanded a negative torque)
+        torque_command_n_m: f64 = 0.0,
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
+        /// Mechanical shaft speed, from the driven side
+        shaft_speed_rad_s: f64 = 0.0,
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
+        /// DC bus voltage, from the block that holds it (0: a dead bus, no torque)
+        bus_voltage_v: f64 = BUS_VOLTAGE_V,
+
+        #[parameter(name = "ratedTorque", unit = "N.m", min = 0.0)]
+        /// Rated torque: the envelope up to ratedSpeed, the map's normalized torque 1
+        rated_torque_n_m: f64 = RATED_TORQUE_N_M,
+        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Rated (base) speed: the end of the constant-torque region, the map's normalized speed 1
+        rated_speed_rad_s: f64 = RATED_SPEED_RAD_S,
+        #[parameter(name = "maxSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Top speed: no torque beyond it
+        max_speed_rad_s: f64 = MAX_SPEED_RAD_S,
+        #[parameter(name = "ratedCurrent", unit = "A", min = 0.0)]
+        /// Rms winding current at rated torque and rated speed (the current map's 1)
+        rated_current_a: f64 = RATED_CURRENT_A,
+        #[parameter(name = "mapFile")]
+        /// Normalized efficiency and current maps (JSON; relative names are in the FMU's resources/)
+        map_file: String = DEFAULT_MAP_FILE,
+
+        #[output(name = "shaft.torque", unit = "N.m")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// Torque applied to the shaft: the command limited to +-torque.max
+        shaft_torque_n_m: f64 = 0.0,
+        #[output(name = "torque.max", unit = "N.m")]
+        #[depends(shaft_speed_rad_s, bus_voltage_v)]
+        /// The envelope at this speed, the same bound motoring and generating
+        torque_max_n_m: f64 = 0.0,
+        #[output(name = "bus.current", unit = "A")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// Current drawn from the DC bus (negative while generating)
+        bus_current_a: f64 = 0.0,
+        #[output(name = "power.electric", unit = "W", display_unit = "kW")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// Power drawn from the bus, bus.voltage * bus.current
+        power_electric_w: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// Power lost in motor and inverter, power.electric - shaft.torque * shaft.speed (>= 0)
+        power_loss_w: f64 = 0.0,
+        #[output(name = "efficiency", unit = "1", display_unit = "%")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// System efficiency from the map at the operating point, in the direction of power flow
+        efficiency: f64 = 0.0,
+        #[output(name = "current.winding", unit = "A")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// Rms winding current, ratedCurrent times the normalized current map
+        current_winding_a: f64 = 0.0,
+        #[output(name = "torque.limited")]
+        #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
+        /// True while the command is beyond the envelope (shaft.torque is the envelope's bound)
+        torque_limited: bool = false,
+    }
+}
+
+/// The map file's JSON schema: two [`Table2D`] over the same kind of axes,
+/// `x` = |shaft.speed| / ratedSpeed (from 0), `y` = torque / ratedTorque
+/// signed so that y > 0 is motoring (torque along the rotation) and y < 0
+/// generating (covering -1..1, with 0 on the axis). `efficiency.z` in
+/// [0, 1], > 0 where y >= 0 and x > 0; `current.z` the rms winding current
+/// over ratedCurrent, 1 at (1, 1). Other keys (a `description`) are ignored.
+#[derive(Deserialize)]
+struct MapFile {
+    efficiency: Table2D,
+    current: Table2D,
+}
+
+/// The loaded map, with the file it came from (for error messages).
+#[derive(Clone, Debug)]
+pub struct ScalableMap {
+    pub file: PathBuf,
+    /// System efficiency over (normalized speed, signed normalized torque).
+    pub efficiency: Table2D,
+    /// Rms winding current / ratedCurrent over the same axes.
+    pub current: Table2D,
+}
+
+/// The machine's ratings, as the equations use them.
+#[derive(Clone, Copy, Debug)]
+pub struct Rating {
+    pub torque_n_m: f64,
+    pub speed_rad_s: f64,
+    pub max_speed_rad_s: f64,
+}
+
+/// What the machine does at one operating point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OperatingPoint {
+    pub torque_n_m: f64,
+    pub torque_max_n_m: f64,
+    pub torque_limited: bool,
+    /// Power drawn from the bus (W).
+    pub power_electric_w: f64,
+    /// The map's efficiency at the point.
+    pub efficiency: f64,
+    /// The map's normalized winding current at the point.
+    pub current_normalized: f64,
+}
+
+impl Rating {
+    /// The envelope: ratedTorque up to ratedSpeed, ratedTorque ratedSpeed /
+    /// |w| (constant power) up to maxSpeed, 0 beyond (Jahns 1987; the seed's
+    /// torque scaled by rated torque and speed).
+    #[inline]
+    pub fn torque_max_n_m(&self, speed_rad_s: f64) -> f64 {
+        let w = speed_rad_s.abs();
+        if w <= self.speed_rad_s {
+            self.torque_n_m
+        } else if w <= self.max_speed_rad_s {
+            self.torque_n_m * (self.speed_rad_s / w)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl ScalableMap {
+    /// Reads the map named by the `mapFile` parameter (relative names are in
+    /// the FMU's `resources/`) and checks the shape of both tables.
+    pub fn load(resources: &Resources<'_>, map_file: &str) -> Result<Self, BlockError> {
+        Self::load_path(&resources.resolve(map_file))
+    }
+
+    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
+        let file: MapFile = table::load(path)?;
+        table::in_file(path, file.efficiency.check("efficiency"))?;
+        table::in_file(path, file.current.check("current"))?;
+        Ok(ScalableMap { file: path.to_path_buf(), efficiency: file.efficiency, current: file.current })
+    }
+
+    fn error(&self, reason: String) -> BlockError {
+        BlockError::Table { file: self.file.display().to_string(), reason }
+    }
+
+    /// Checks what the shape checks cannot, for a machine whose top speed is
+    /// `max_speed_ratio` = maxSpeed / ratedSpeed: speed axes from 0 to at
+    /// least the top speed, torque axes over -1..1 holding 0 (which parts
+    /// motoring from generating), efficiencies in [0, 1] and > 0 where the
+    /// motoring balance divides by them (y >= 0, x > 0), currents >= 0 and
+    /// 1 at (1, 1). Called from `validate`; allocates only to build an error.
+    pub fn check(&self, max_speed_ratio: f64) -> Result<(), BlockError> {
+        for (name, t) in [("efficiency", &self.efficiency), ("current", &self.current)] {
+            let (x0, x1) = (t.x[0], t.x[t.x.len() - 1]);
+            if x0 != 0.0 {
+                return Err(self.error(format!(
+                    "speed axis \"{name}.x\" starts at {x0}; it must start at 0 (standstill; speeds are |shaft.speed| / ratedSpeed)"
+                )));
+            }
+            if x1 < max_speed_ratio - AXIS_TOLERANCE {
+                return Err(self.error(format!(
+                    "speed axis \"{name}.x\" ends at {x1}; it must reach maxSpeed / ratedSpeed = {max_speed_ratio}"
+                )));
+            }
+            let (y0, y1) = (t.y[0], t.y[t.y.len() - 1]);
+            if y0 > -1.0 || y1 < 1.0 {
+                return Err(self.error(format!(
+                    "torque axis \"{name}.y\" spans [{y0}, {y1}]; it must cover -1..1 (generating and motoring up to ratedTorque)"
+                )));
+            }
+            if !t.y.contains(&0.0) {
+                return Err(self.error(format!(
+                    "torque axis \"{name}.y\" must hold 0 (it parts the generating half y < 0 from the motoring half y > 0)"
+                )));
+            }
+        }
+        let e = &self.efficiency;
+        for (i, row) in e.z.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(self.error(format!("\"efficiency.z[{i}][{j}]\" = {v} is outside [0, 1]")));
+                }
+                if v == 0.0 && e.x[i] > 0.0 && e.y[j] >= 0.0 {
+                    return Err(self.error(format!(
+                        "\"efficiency.z[{i}][{j}]\" = 0 at speed {} and torque {}: a motoring efficiency must be > 0 \
+                         once the shaft turns (the bus power is T w / efficiency)",
+                        e.x[i], e.y[j]
+                    )));
+                }
+            }
+        }
+        for (i, row) in self.current.z.iter().enumerate() {
+            if let Some(j) = row.iter().position(|&v| v < 0.0) {
+                return Err(self.error(format!("\"current.z[{i}][{j}]\" = {} is negative", row[j])));
+            }
+        }
+        let rated = self.current.eval(1.0, 1.0);
+        if (rated - 1.0).abs() > NORMALIZATION_TOLERANCE {
+            return Err(self.error(format!(
+                "normalized current at (speed 1, torque 1) is {rated}, must be 1 (ratedCurrent is the current at \
+                 ratedTorque and ratedSpeed)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The machine at commanded torque `command_n_m`, shaft speed
+    /// `speed_rad_s` and bus voltage `bus_voltage_v`. Allocation-free.
+    #[inline]
+    pub fn operating_point(&self, rating: Rating, command_n_m: f64, speed_rad_s: f64, bus_voltage_v: f64) -> OperatingPoint {
+        if bus_voltage_v <= 0.0 {
+            // A dead bus: the inverter has nothing to switch, so no torque
+            // and no current (the voltage is >= 0 by its declared range).
+            return OperatingPoint { torque_limited: command_n_m != 0.0, ..OperatingPoint::default() };
+        }
+        // The envelope, the same bound in both directions (Jahns 1987).
+        let torque_max_n_m = rating.torque_max_n_m(speed_rad_s);
+        let torque_n_m = command_n_m.clamp(-torque_max_n_m, torque_max_n_m);
+        let torque_limited = command_n_m.abs() > torque_max_n_m;
+        // Normalized coordinates (seed section 3: maps normalized by rated
+        // torque and speed). y is signed so that y > 0 is motoring, T along
+        // w; reverse rotation by symmetry. At standstill a torque of either
+        // sign is held against the stall, a motoring point.
+        let x = speed_rad_s.abs() / rating.speed_rad_s;
+        let along = if speed_rad_s > 0.0 {
+            torque_n_m
+        } else if speed_rad_s < 0.0 {
+            -torque_n_m
+        } else {
+            torque_n_m.abs()
+        };
+        let y = along / rating.torque_n_m;
+        let current_normalized = self.current.eval(x, y);
+        let mechanical_w = torque_n_m * speed_rad_s;
+        let (efficiency, power_electric_w) = if y > 0.0 {
+            self.motoring(rating, x, y, mechanical_w)
+        } else {
+            // Generating: the bus receives efficiency times the mechanical
+            // power (T w < 0); no torque, no power.
+            let eta = self.efficiency.eval(x, y);
+            (eta, mechanical_w * eta)
+        };
+        OperatingPoint { torque_n_m, torque_max_n_m, torque_limited, power_electric_w, efficiency, current_normalized }
+    }
+
+    /// Motoring (y > 0): P = T w / eta. On the first speed segment
+    /// [0, x1] the bilinear map is eta = (1 - s) eta(0, y) + s eta(x1, y),
+    /// s = x / x1, and T w = y ratedTorque ratedSpeed x1 s, so
+    /// P = y Tr wr x1 s / eta: with eta(0, y) = 0 (the shipped map: no
+    /// mechanical power at standstill) P = y Tr wr x1 / eta(x1, y) over the
+    /// whole segment, standstill included (the limit of T w / eta), which is
+    /// the loss of a stalled machine holding its torque.
+    #[inline]
+    fn motoring(&self, rating: Rating, x: f64, y: f64, mechanical_w: f64) -> (f64, f64) {
+        let x1 = self.efficiency.x[1];
+        if x >= x1 {
+            let eta = self.efficiency.eval(x, y);
+            return (eta, mechanical_w / eta);
+        }
+        let s = x / x1;
+        let eta0 = self.efficiency.eval(0.0, y);
+        let eta1 = self.efficiency.eval(x1, y);
+        let eta = (1.0 - s) * eta0 + s * eta1;
+        let held_w = y * rating.torque_n_m * rating.speed_rad_s * x1;
+        let power_w = if eta0 == 0.0 || eta == 0.0 { held_w / eta1 } else { held_w * s / eta };
+        (eta, power_w)
+    }
+}
+
+impl PmsmScalable {
+    fn rating(&self) -> Rating {
+        Rating {
+            torque_n_m: self.rated_torque_n_m,
+            speed_rad_s: self.rated_speed_rad_s,
+            max_speed_rad_s: self.max_speed_rad_s,
+        }
+    }
+}
+
+const EQ_ENVELOPE: Equation = Equation {
+    text: "torque.max = ratedTorque for |w| <= ratedSpeed; ratedTorque * ratedSpeed / |w| for ratedSpeed < |w| <= \
+           maxSpeed; 0 beyond maxSpeed or at bus.voltage = 0. shaft.torque = clamp(torque.command, -torque.max, \
+           torque.max); torque.limited = |torque.command| > torque.max",
+    source: "seed section 3 (torque scaled by rated torque and speed); constant torque to base speed, constant power \
+             above: T. M. Jahns, IEEE Trans. Ind. Appl. IA-23(4) (1987) 681-689; Krause, Wasynczuk, Sudhoff 2002, \
+             section 15.8",
+};
+const EQ_COORDINATES: Equation = Equation {
+    text: "x = |w| / ratedSpeed; y = T / ratedTorque for w > 0, -T / ratedTorque for w < 0, |T| / ratedTorque at w = 0 \
+           (y > 0 motoring: torque along the rotation; y < 0 generating); eta = efficiency(x, y), i_n = current(x, y), \
+           bilinear, clamped at the table's ends",
+    source: "seed section 3 (maps normalized so that the model scales through torque and speed parameters); reverse \
+             rotation by the machine's symmetry; fmu_runtime::table (Simulink 2-D Lookup Table, linear, end values)",
+};
+const EQ_POWER: Equation = Equation {
+    text: "power.electric = T w / eta (y > 0, motoring), T w eta (y <= 0, generating); bus.current = power.electric / \
+           bus.voltage; power.loss = power.electric - T w >= 0",
+    source: "definition of efficiency in the direction of power flow (the rule of the seed's Controlled Converter, \
+             section 7); conservation of energy",
+};
+const EQ_STANDSTILL: Equation = Equation {
+    text: "for 0 <= x < x1 (x1 the map's first speed above 0), y > 0: s = x / x1, eta = (1 - s) eta(0, y) + s eta(x1, y), \
+           power.electric = y ratedTorque ratedSpeed x1 s / eta; with eta(0, y) = 0, power.electric = y ratedTorque \
+           ratedSpeed x1 / eta(x1, y) on all of [0, x1], standstill included (the limit of T w / eta)",
+    source: "the motoring balance under the map's bilinear interpolation, written without 0/0",
+};
+const EQ_CURRENT: Equation = Equation {
+    text: "current.winding = ratedCurrent * i_n(x, y) (rms)",
+    source: "seed section 3 (winding current from the normalized current map)",
+};
+
+/// The default map and ratings, and where their numbers come from.
+pub const DEFAULT_DATA: &str = "The notional traction motor of the ~20 t vehicle, the same as the PM blocks' (see \
+    PmsmDq): 150 kW, a 600 V bus, base speed 3000 rpm (ratedSpeed 314.16 rad/s), top speed 9000 rpm (maxSpeed \
+    942.48 rad/s), ratedTorque 150 kW / 314.16 rad/s = 477.5 N.m, ratedCurrent 281.3 A rms (iqs = 477.5 / (3/2 * 4 * \
+    0.2 Wb) = 397.9 A peak with ids = 0). Map pm_traction_150kW.json (notional, not measured; written by \
+    resources/make_pm_traction_150kW.py): the system (motor + inverter) efficiency and rms current of that PM \
+    machine (8 poles, rs 12 mOhm, Ld = Lq = 0.4 mH, lambda_m 0.2 Wb) under stator flux orientation with flux \
+    weakening on the 600 V bus at modulation 0.95, from a loss model: stator copper 3/2 rs |is|^2 (2.85 kW at \
+    rated), iron 1.5 kW at base speed and full flux (60 % hysteresis ~ f, 40 % eddy ~ f^2, both ~ flux^2), \
+    friction 0.15 kW and windage 0.08 kW at base speed (~ w and w^3), inverter 6.0 W/A I + 0.012 W/A^2 I^2 of \
+    the rms phase current (2.6 kW at rated current; N. Mohan, T. Undeland, W. Robbins, Power Electronics, 3rd \
+    ed., 2003, ch. 7-8). Axes: x = 0, 0.01, 0.02, 0.05 ... 3; y = -1 ... 1 in steps of 0.1 and +-0.05. The \
+    result has the shape of published maps of PM traction drives (R. H. Staunton et al., Evaluation of 2004 \
+    Toyota Prius Hybrid Electric Drive System, ORNL/TM-2006/423, 2006; T. A. Burress et al., Evaluation of the \
+    2010 Toyota Prius Hybrid Synergy Drive System, ORNL/TM-2010/253, 2011): a peak of 96.1 % at 1.6 times base \
+    speed and 0.6 of rated torque, 94.8 % at the rated point (94.6 % generating), below 85 % under a tenth of \
+    rated torque at high speed and under a tenth of base speed, 21 % at 30 rpm and rated torque. Efficiency 0 \
+    at standstill (x = 0) by definition: a stalled machine holding rated torque draws 477.5 N.m * 314.16 rad/s \
+    * 0.01 / 0.214 = 7.0 kW. The zero-torque row repeats the lightest motoring load; points beyond the \
+    machine's voltage limit (outside the envelope, never reached) hold the values of the largest torque it \
+    reaches at that speed.";
+
+/// Limits of the map model.
+pub const LIMITATIONS: &str = "Steady state, one map for one bus voltage: the envelope and the map do not change \
+    with bus.voltage (the voltage sets only the bus current), except that at bus.voltage = 0 the machine gives no \
+    torque and draws nothing. The map model has no loss at zero torque (power.electric = T w / eta is 0 at T = 0), \
+    so the no-load iron, friction and flux-weakening losses of a spinning, unloaded machine are not drawn. When \
+    generating, the bus receives eta T w with eta >= 0: where the shipped map's generating efficiency is 0 \
+    (creeping speeds, below 0.02 to 0.05 of base speed) the bus receives nothing and the loss is |T w|; a \
+    generator that would draw power from the bus to brake cannot be represented. At standstill the loss is that \
+    of the map's first speed segment, |T| ratedSpeed x1 / eta(x1, y), which for the shipped map exceeds the \
+    stalled machine's copper and inverter loss (5.5 kW at rated torque) by |T| ratedSpeed x1 (1.5 kW). A map is \
+    clamped at its ends (no extrapolation). Thermal effects, magnet temperature and current limits other than \
+    the envelope are not modelled. Mechanical dynamics belong to the shaft's other side.";
+
+impl Block for PmsmScalable {
+    const IDENTIFIER: &'static str = "PmsmScalable";
+    const DESCRIPTION: &'static str =
+        "Scalable PM synchronous machine: normalized efficiency and current maps scaled by rated torque and speed, torque limited by the envelope";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Scalable Three-Phase Permanent Magnet Synchronous Machine",
+        purpose: "A permanent-magnet traction machine with its inverter, described by system efficiency and winding-current \
+            maps normalized by a rated torque and a rated (base) speed, so that one map serves any machine of its kind \
+            (a user-defined machine block: replace mapFile). The torque command is limited by the torque-speed envelope \
+            (rated torque up to base speed, constant power up to the top speed, nothing beyond), the same bound when \
+            generating; the bus current follows from the mechanical power and the map's efficiency in the direction of \
+            power flow, the winding current from the current map. Shaft sign rule: shaft.torque is the torque applied \
+            to the shaft, positive along positive speed; as a generator the machine is commanded a negative torque. \
+            Bus convention: bus.voltage in, bus.current out, positive when drawing.",
+        equations: &[EQ_ENVELOPE, EQ_COORDINATES, EQ_POWER, EQ_STANDSTILL, EQ_CURRENT],
+        default_data: DEFAULT_DATA,
+        limitations: LIMITATIONS,
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const RESOURCES: &'static [Resource] = &[MAP_RESOURCE];
+
+    type Tables = ScalableMap;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<ScalableMap, BlockError> {
+        ScalableMap::load(resources, &self.map_file)
+    }
+
+    fn validate(&self, map: &ScalableMap) -> Result<(), BlockError> {
+        for (name, value, reason) in [
+            ("ratedTorque", self.rated_torque_n_m, "must be > 0 (the map is normalized by it)"),
+            ("ratedSpeed", self.rated_speed_rad_s, "must be > 0 (the map is normalized by it)"),
+            ("ratedCurrent", self.rated_current_a, "must be > 0 (the current map is normalized by it)"),
+        ] {
+            if value <= 0.0 {
+                return Err(BlockError::InvalidParameter { name, value, reason });
+            }
+        }
+        if self.max_speed_rad_s < self.rated_speed_rad_s {
+            return Err(BlockError::InvalidParameter {
+                name: "maxSpeed",
+                value: self.max_speed_rad_s,
+                reason: "must be >= ratedSpeed (the constant-power region runs from ratedSpeed to maxSpeed)",
+            });
+        }
+        map.check(self.max_speed_rad_s / self.rated_speed_rad_s)
+    }
+
+    fn outputs(&mut self, _time: f64, map: &ScalableMap) {
+        let p = map.operating_point(self.rating(), self.torque_command_n_m, self.shaft_speed_rad_s, self.bus_voltage_v);
+        self.shaft_torque_n_m = p.torque_n_m;
+        self.torque_max_n_m = p.torque_max_n_m;
+        self.torque_limited = p.torque_limited;
+        self.efficiency = p.efficiency;
+        // bus.current = P / bus.voltage (the bus convention: positive drawing).
+        self.bus_current_a = if self.bus_voltage_v > 0.0 { p.power_electric_w / self.bus_voltage_v } else { 0.0 };
+        self.power_electric_w = p.power_electric_w;
+        // Conservation of energy: what the bus gives and the shaft does not receive is lost (>= 0: eta <= 1).
+        self.power_loss_w = (p.power_electric_w - p.torque_n_m * self.shaft_speed_rad_s).max(0.0);
+        // current.winding = ratedCurrent * i_n(x, y) (seed section 3); none from a dead bus.
+        self.current_winding_a =
+            if self.bus_voltage_v > 0.0 { self.rated_current_a * p.current_normalized } else { 0.0 };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Harness, Value};
+    use fmu_runtime::testing::temp_file;
+
+    type B = Harness<PmsmScalable>;
+
+    fn shipped() -> ScalableMap {
+        ScalableMap::load_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join(DEFAULT_MAP_FILE)).unwrap()
+    }
+
+    fn run(command: f64, speed: f64, voltage: f64) -> B {
+        let mut b = B::init(&[("torque.command", command), ("shaft.speed", speed), ("bus.voltage", voltage)]);
+        b.step(0.01);
+        b
+    }
+
+    /// A small deterministic generator (xorshift64*), for random points.
+    fn random(state: &mut u64) -> f64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    const OUTPUTS: [&str; 7] =
+        ["shaft.torque", "torque.max", "bus.current", "power.electric", "power.loss", "efficiency", "current.winding"];
+
+    #[test]
+    fn the_declaration_and_the_shipped_map_are_valid() {
+        let info = fmu_runtime::describe::<PmsmScalable>().unwrap();
+        assert_eq!(info.variables[0].spec.name, "torque.command");
+        assert_eq!(PmsmScalable::RESOURCES[0].file_name, "pm_traction_150kW.json");
+        let m = shipped();
+        m.check(3.0).unwrap();
+        assert_eq!(std::fs::read_to_string(&m.file).unwrap(), MAP_RESOURCE.contents);
+        // The defaults are pm.rs's notional motor.
+        assert!((RATED_TORQUE_N_M - 477.464_829).abs() < 1e-6);
+        assert!((RATED_CURRENT_A * std::f64::consts::SQRT_2 - 397.887).abs() < 1e-3);
+        assert!((MAX_SPEED_RAD_S / RATED_SPEED_RAD_S - 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_envelope_holds_in_all_four_quadrants_and_nothing_beyond_max_speed() {
+        let (tr, wr, wmax) = (RATED_TORQUE_N_M, RATED_SPEED_RAD_S, MAX_SPEED_RAD_S);
+        for ratio in [0.0, 0.3, 1.0, 1.5, 2.0, 2.999] {
+            let bound = if ratio <= 1.0 { tr } else { tr / ratio };
+            for sign_w in [1.0, -1.0] {
+                let w = sign_w * ratio * wr;
+                for sign_t in [1.0, -1.0] {
+                    // Beyond: limited to the bound with the command's sign.
+                    let mut b = run(sign_t * 1.5 * tr, w, 600.0);
+                    assert!((b.get("torque.max") - bound).abs() < 1e-9 * tr, "{ratio} {sign_w} {sign_t}");
+                    assert!((b.get("shaft.torque") - sign_t * bound).abs() < 1e-9 * tr);
+                    assert!(b.get_bool("torque.limited"));
+                    // Within: passed through.
+                    let mut b = run(sign_t * 0.9 * bound, w, 600.0);
+                    assert_eq!(b.get("shaft.torque"), sign_t * 0.9 * bound);
+                    assert!(!b.get_bool("torque.limited"));
+                }
+            }
+        }
+        // At maxSpeed the constant-power bound, beyond it nothing.
+        let mut b = run(tr, wmax, 600.0);
+        assert!((b.get("torque.max") - tr * wr / wmax).abs() < 1e-12);
+        for w in [1.0001 * wmax, -1.0001 * wmax, 1e300] {
+            let mut b = run(-100.0, w, 600.0);
+            assert_eq!((b.get("torque.max"), b.get("shaft.torque"), b.get("bus.current")), (0.0, 0.0, 0.0));
+            assert!(b.get_bool("torque.limited"));
+        }
+    }
+
+    #[test]
+    fn the_power_balances_to_1e_9_in_every_quadrant() {
+        let mut s = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..2000 {
+            let w = (random(&mut s) - 0.5) * 2.0 * 1.05 * MAX_SPEED_RAD_S;
+            let t = (random(&mut s) - 0.5) * 2.4 * RATED_TORQUE_N_M;
+            let v = 200.0 + 600.0 * random(&mut s);
+            let mut b = run(t, w, v);
+            let (torque, eta) = (b.get("shaft.torque"), b.get("efficiency"));
+            let (p, i, loss) = (b.get("power.electric"), b.get("bus.current"), b.get("power.loss"));
+            let pm = torque * w;
+            assert!((p - v * i).abs() <= 1e-9 * p.abs().max(1.0), "{p} vs {}", v * i);
+            assert!(loss >= 0.0);
+            assert!((p - (pm + loss)).abs() <= 1e-9 * p.abs().max(1.0), "{p} vs {pm} + {loss}");
+            // P = T w / eta motoring, T w eta generating (the first speed
+            // segment's closed form is the same balance, written without 0/0).
+            let expected = if pm > 0.0 { pm / eta } else { pm * eta };
+            assert!((p - expected).abs() <= 1e-9 * p.abs().max(1.0), "{p} vs {expected} at {t} N.m, {w} rad/s");
+            // The direction of power flow: drawing when motoring, feeding when generating.
+            assert!(if pm > 0.0 { p > pm } else { p >= pm && p <= 0.0 || w == 0.0 });
+        }
+    }
+
+    #[test]
+    fn the_outputs_are_the_map_at_its_grid_points() {
+        let map = shipped();
+        let (e, c) = (&map.efficiency, &map.current);
+        for (i, &x) in e.x.iter().enumerate().skip(1) {
+            for (j, &y) in e.y.iter().enumerate() {
+                if y.abs() > 1.0f64.min(1.0 / x) {
+                    continue;
+                }
+                for sign_w in [1.0, -1.0] {
+                    let w = sign_w * (x * RATED_SPEED_RAD_S).min(MAX_SPEED_RAD_S);
+                    let t = sign_w * y * RATED_TORQUE_N_M;
+                    let mut b = run(t, w, 600.0);
+                    assert!((b.get("efficiency") - e.z[i][j]).abs() < 1e-12, "eta at ({x}, {y})");
+                    let iw = b.get("current.winding");
+                    assert!((iw - RATED_CURRENT_A * c.z[i][j]).abs() < 1e-9, "current at ({x}, {y})");
+                }
+            }
+        }
+        // The rated point draws ratedCurrent in the winding.
+        let mut b = run(RATED_TORQUE_N_M, RATED_SPEED_RAD_S, 600.0);
+        assert!((b.get("current.winding") - RATED_CURRENT_A).abs() < 1e-9);
+        let eta = b.get("efficiency");
+        assert!((b.get("power.electric") - 150e3 / eta).abs() < 1e-6, "{}", b.get("power.electric"));
+        assert!(eta > 0.94 && eta < 0.96);
+        // Peak efficiency about 96 %, inside the envelope.
+        let peak = e.z.iter().flatten().fold(0.0f64, |a, &v| a.max(v));
+        assert!(peak > 0.95 && peak < 0.965, "{peak}");
+    }
+
+    #[test]
+    fn at_standstill_a_held_torque_of_either_sign_costs_the_stall_loss() {
+        let map = shipped();
+        let x1 = map.efficiency.x[1];
+        for t in [RATED_TORQUE_N_M, -RATED_TORQUE_N_M, 100.0] {
+            let mut b = run(t, 0.0, 600.0);
+            let stall = t.abs() * RATED_SPEED_RAD_S * x1 / map.efficiency.eval(x1, t.abs() / RATED_TORQUE_N_M);
+            assert!((b.get("power.electric") - stall).abs() < 1e-9 * stall, "{}", b.get("power.electric"));
+            assert_eq!(b.get("power.loss"), b.get("power.electric"));
+            assert_eq!(b.get("efficiency"), 0.0);
+            assert!((b.get("current.winding") - RATED_CURRENT_A * t.abs() / RATED_TORQUE_N_M).abs() < 1e-9);
+        }
+        // Continuous as the shaft starts to turn, motoring: constant over the first segment.
+        let at_rest = run(RATED_TORQUE_N_M, 0.0, 600.0).get("power.electric");
+        for w in [1e-300, 1e-9, 0.5 * x1 * RATED_SPEED_RAD_S, 0.999_999 * x1 * RATED_SPEED_RAD_S] {
+            let p = run(RATED_TORQUE_N_M, w, 600.0).get("power.electric");
+            assert!((p - at_rest).abs() < 1e-9 * at_rest, "{w}: {p} vs {at_rest}");
+            let p = run(-RATED_TORQUE_N_M, -w, 600.0).get("power.electric");
+            assert!((p - at_rest).abs() < 1e-9 * at_rest, "{w}: {p} vs {at_rest}");
+        }
+        // 7.0 kW for rated torque with the shipped map.
+        assert!((at_rest - 7.0e3).abs() < 0.05e3, "{at_rest}");
+    }
+
+    #[test]
+    fn doubling_rated_torque_doubles_the_envelope_and_scales_the_bus_current_as_the_map_says() {
+        let map = shipped();
+        let (w, v, t) = (1.7 * RATED_SPEED_RAD_S, 600.0, 200.0);
+        let mut one = run(t, w, v);
+        let mut two = B::init(&[
+            ("ratedTorque", 2.0 * RATED_TORQUE_N_M),
+            ("torque.command", t),
+            ("shaft.speed", w),
+            ("bus.voltage", v),
+        ]);
+        two.step(0.01);
+        assert!((two.get("torque.max") - 2.0 * one.get("torque.max")).abs() < 1e-9);
+        // The same torque is half the normalized load on the doubled machine.
+        let x = w / RATED_SPEED_RAD_S;
+        for (b, rated) in [(&mut one, RATED_TORQUE_N_M), (&mut two, 2.0 * RATED_TORQUE_N_M)] {
+            let eta = map.efficiency.eval(x, t / rated);
+            assert!((b.get("bus.current") - t * w / eta / v).abs() < 1e-9, "{}", b.get("bus.current"));
+            let i_n = map.current.eval(x, t / rated);
+            assert!((b.get("current.winding") - RATED_CURRENT_A * i_n).abs() < 1e-9);
+        }
+        // Twice the command on the doubled machine: the same normalized point, twice the current.
+        two.set("torque.command", 2.0 * t);
+        two.step(0.01);
+        assert!((two.get("bus.current") - 2.0 * one.get("bus.current")).abs() < 1e-9 * one.get("bus.current"));
+        assert_eq!(two.get("efficiency"), one.get("efficiency"));
+    }
+
+    #[test]
+    fn a_dead_bus_gives_no_torque_and_draws_nothing() {
+        let mut b = run(300.0, 400.0, 0.0);
+        for name in OUTPUTS {
+            assert_eq!(b.get(name), 0.0, "{name}");
+        }
+        assert!(b.get_bool("torque.limited"));
+        b.set("torque.command", 0.0);
+        b.step(0.01);
+        assert!(!b.get_bool("torque.limited"));
+    }
+
+    #[test]
+    fn nan_is_never_produced() {
+        let tr = RATED_TORQUE_N_M;
+        for t in [0.0, 1e-300, -1e-300, 1.0, -1.0, tr, -tr, 1e300, -1e300] {
+            for w in [0.0, -0.0, 5e-324, -5e-324, 1e-300, 1.0, -1.0, 3.1, 314.0, -942.0, 1e300, -1e300] {
+                for v in [0.0, 1.0, 600.0, 1e300] {
+                    let mut b = run(t, w, v);
+                    for name in OUTPUTS {
+                        let value = b.get(name);
+                        assert!(value.is_finite(), "{name} = {value} at {t} N.m, {w} rad/s, {v} V");
+                    }
+                    assert!(b.get("power.loss") >= 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_names() {
+        for name in ["ratedTorque", "ratedSpeed", "ratedCurrent"] {
+            let e = B::init_err(&[(name, 0.0)]);
+            assert!(e.contains(&format!("\"{name}\"")) && e.contains("must be > 0"), "{e}");
+        }
+        let e = B::init_err(&[("maxSpeed", 0.5 * RATED_SPEED_RAD_S)]);
+        assert!(e.contains("\"maxSpeed\"") && e.contains(">= ratedSpeed"), "{e}");
+        let e = B::init_err(&[("ratedTorque", -1.0)]);
+        assert!(e.contains("ratedTorque"), "{e}");
+        // A top speed beyond the map's speed axis.
+        let e = B::init_err(&[("maxSpeed", 4.0 * RATED_SPEED_RAD_S)]);
+        assert!(e.contains(DEFAULT_MAP_FILE) && e.contains("maxSpeed / ratedSpeed = 4"), "{e}");
+    }
+
+    fn map_err(name: &str, contents: &str) -> String {
+        let path = temp_file(name, contents);
+        let file = path.to_str().unwrap().to_string();
+        let e = B::init_err_with(&[("mapFile", Value::String(&file))]);
+        assert!(e.contains(&file), "{e}");
+        e
+    }
+
+    /// A three-by-three map over x = 0, 1, 3 and the torque axis `y`.
+    fn small_map(efficiency_z: &str, current_z: &str, y: &str) -> String {
+        format!(
+            r#"{{"efficiency": {{"x": [0, 1, 3], "y": {y}, "z": {efficiency_z}}},
+                "current": {{"x": [0, 1, 3], "y": {y}, "z": {current_z}}}}}"#
+        )
+    }
+
+    const GOOD_E: &str = "[[0, 0, 0], [0.9, 0.9, 0.9], [0.9, 0.9, 0.9]]";
+    const GOOD_C: &str = "[[1, 0, 1], [1, 0, 1], [1, 0, 1]]";
+
+    #[test]
+    fn a_missing_or_malformed_map_file_is_refused_naming_the_file() {
+        let e = B::init_err_with(&[("mapFile", Value::String("/no/such/map.json"))]);
+        assert!(e.contains("/no/such/map.json") && e.contains("cannot be read"), "{e}");
+        let e = map_err("pmsm_broken.json", r#"{"efficiency": {"x": [0, 1], "y": [0, 1], "z": [[0, 1]]}"#);
+        assert!(e.contains("malformed"), "{e}");
+        let e = map_err("pmsm_no_current.json", r#"{"efficiency": {"x": [0, 3], "y": [-1, 1], "z": [[0, 0], [1, 1]]}}"#);
+        assert!(e.contains("malformed") && e.contains("current"), "{e}");
+        let e = map_err("pmsm_ragged.json", &small_map("[[0, 0, 0], [0.9, 0.9], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
+        assert!(e.contains("row 1 of \"efficiency.z\""), "{e}");
+        // The small map itself is valid.
+        let path = temp_file("pmsm_small.json", &small_map(GOOD_E, GOOD_C, "[-1, 0, 1]"));
+        let mut b = B::init_with(&[
+            ("mapFile", Value::String(path.to_str().unwrap())),
+            ("torque.command", Value::Real(100.0)),
+            ("shaft.speed", Value::Real(400.0)),
+        ]);
+        b.step(0.01);
+        assert!((b.get("power.electric") - 100.0 * 400.0 / 0.9).abs() < 1e-9);
+        assert!((b.get("current.winding") - RATED_CURRENT_A * 100.0 / RATED_TORQUE_N_M).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_map_the_balance_cannot_use_is_refused_saying_why() {
+        let cases = [
+            (small_map(GOOD_E, GOOD_C, "[-1, 0.5, 1]"), "must hold 0"),
+            (small_map(GOOD_E, GOOD_C, "[-0.5, 0, 1]"), "must cover -1..1"),
+            (small_map("[[0, 0, 0], [0.9, 0.9, 1.2], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"), "efficiency.z[1][2]\" = 1.2"),
+            (small_map("[[0, 0, 0], [0.9, 0.9, 0.9], [0.9, 0, 0.9]]", GOOD_C, "[-1, 0, 1]"), "efficiency.z[2][1]\" = 0"),
+            (small_map(GOOD_E, "[[1, 0, 1], [1, 0, -1], [1, 0, 1]]", "[-1, 0, 1]"), "current.z[1][2]\" = -1"),
+            (small_map(GOOD_E, "[[1, 0, 1], [1, 0, 2], [1, 0, 1]]", "[-1, 0, 1]"), "(speed 1, torque 1) is 2"),
+            (
+                r#"{"efficiency": {"x": [0.1, 1, 3], "y": [-1, 0, 1], "z": [[1, 1, 1], [1, 1, 1], [1, 1, 1]]},
+                    "current": {"x": [0, 1, 3], "y": [-1, 0, 1], "z": [[1, 0, 1], [1, 0, 1], [1, 0, 1]]}}"#
+                    .to_string(),
+                "must start at 0",
+            ),
+            (
+                r#"{"efficiency": {"x": [0, 1, 2], "y": [-1, 0, 1], "z": [[0, 0, 0], [1, 1, 1], [1, 1, 1]]},
+                    "current": {"x": [0, 1, 3], "y": [-1, 0, 1], "z": [[1, 0, 1], [1, 0, 1], [1, 0, 1]]}}"#
+                    .to_string(),
+                "ends at 2",
+            ),
+        ];
+        for (k, (contents, text)) in cases.iter().enumerate() {
+            let e = map_err(&format!("pmsm_bad_{k}.json"), contents);
+            assert!(e.contains(text), "case {k}: {e}");
+        }
+        // A generating efficiency of 0 is allowed (the bus then receives nothing).
+        let path = temp_file("pmsm_gen0.json", &small_map("[[0, 0, 0], [0, 0.9, 0.9], [0, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
+        let mut b = B::init_with(&[
+            ("mapFile", Value::String(path.to_str().unwrap())),
+            ("torque.command", Value::Real(-RATED_TORQUE_N_M)),
+            ("shaft.speed", Value::Real(300.0)),
+        ]);
+        b.step(0.01);
+        assert_eq!((b.get("efficiency"), b.get("power.electric"), b.get("bus.current")), (0.0, 0.0, 0.0));
+        assert!((b.get("power.loss") - RATED_TORQUE_N_M * 300.0).abs() < 1e-9, "{}", b.get("power.loss"));
+    }
+
+    #[test]
+    fn a_map_with_a_positive_standstill_efficiency_has_no_stall_loss_and_no_nan() {
+        // eta(0, y) > 0: P = T w / eta tends to 0 at standstill.
+        let path = temp_file("pmsm_eta0.json", &small_map("[[0.5, 0.5, 0.5], [0.9, 0.9, 0.9], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
+        let file = path.to_str().unwrap();
+        for w in [0.0, 1e-300, 0.1] {
+            let mut b = B::init_with(&[
+                ("mapFile", Value::String(file)),
+                ("torque.command", Value::Real(100.0)),
+                ("shaft.speed", Value::Real(w)),
+            ]);
+            b.step(0.01);
+            let eta = b.get("efficiency");
+            assert!((b.get("power.electric") - 100.0 * w / eta).abs() <= 1e-12 * (100.0 * w / eta).max(1e-300));
+        }
+    }
+}
