@@ -29,7 +29,11 @@ pub const LIBRARIES: &[Library] = &[
     Library { name: "engines", blocks: engines::BLOCKS, cdylib_package: "engines-fmu" },
     Library { name: "machines", blocks: machines::BLOCKS, cdylib_package: "machines-fmu" },
     Library { name: "batteries", blocks: batteries::BLOCKS, cdylib_package: "batteries-fmu" },
+    Library { name: "vehicles", blocks: vehicles::BLOCKS, cdylib_package: "vehicles-fmu" },
+    Library { name: "thermal", blocks: thermal::BLOCKS, cdylib_package: "thermal-fmu" },
     Library { name: "loads", blocks: loads::BLOCKS, cdylib_package: "loads-fmu" },
+    Library { name: "pulsedpower", blocks: pulsedpower::BLOCKS, cdylib_package: "pulsedpower-fmu" },
+    Library { name: "missions", blocks: missions::BLOCKS, cdylib_package: "missions-fmu" },
 ];
 
 /// One block and the library it belongs to.

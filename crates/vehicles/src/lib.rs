@@ -1,0 +1,8 @@
+//! IMPACT Vehicle Dynamics library (seed section 5): physics only; the FMI binary is
+//! `vehicles-fmu`. One file per block; what siblings share is declared once
+//! (variable groups and shared modules).
+
+use fmu_runtime::BlockEntry;
+
+/// Every block of the library, one line each.
+pub const BLOCKS: &[BlockEntry] = &[];
