@@ -596,6 +596,31 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_current_map_is_the_pm_machine_under_flux_weakening() {
+        // The map generator's current is pm.rs's machine driven as
+        // PmSfoTorqueFw drives it (ids = 0, then flux weakening on a 600 V
+        // bus at modulation 0.95): the same currents, to the map's 4 digits.
+        let m = pm::PmMachine::check(pm::POLES, pm::STATOR_RESISTANCE_OHM, pm::INDUCTANCE_H, pm::INDUCTANCE_H, pm::MAGNET_FLUX_WB)
+            .unwrap();
+        let v_limit = 0.95 * BUS_VOLTAGE_V / 3f64.sqrt();
+        let c = &shipped().current;
+        let mut compared = 0;
+        for (i, &x) in c.x.iter().enumerate() {
+            for (j, &y) in c.y.iter().enumerate() {
+                if y.abs() > 1.0f64.min(1.0 / x) {
+                    continue;
+                }
+                let f = m.flux_weakening(y * RATED_TORQUE_N_M, 0.0, m.electrical_speed(x * RATED_SPEED_RAD_S), v_limit);
+                assert!(!f.torque_limited, "({x}, {y})");
+                let rms = f.point.iq_a.hypot(f.point.id_a) / std::f64::consts::SQRT_2;
+                assert!((rms / RATED_CURRENT_A - c.z[i][j]).abs() < 6e-5, "({x}, {y}): {} vs {}", rms / RATED_CURRENT_A, c.z[i][j]);
+                compared += 1;
+            }
+        }
+        assert!(compared > 300, "{compared}");
+    }
+
+    #[test]
     fn at_standstill_a_held_torque_of_either_sign_costs_the_stall_loss() {
         let map = shipped();
         let x1 = map.efficiency.x[1];
