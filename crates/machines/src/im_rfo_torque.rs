@@ -136,6 +136,8 @@ mod tests {
         let mut c = B::init(&[("torque.command", 477.5), ("shaft.speed", w)]);
         let d = drive_induction(&mut c, w, 600.0);
         assert!(d.saturated && d.torque_n_m.is_finite() && d.torque_n_m < 477.5, "{d:?}");
+        let v_limit = loads::electrical::converter::voltage_limit_v(loads::electrical::converter::MODULATION_MAX, 600.0);
+        assert!((d.voltage_v - v_limit).abs() < 1e-9 * v_limit, "{d:?}");
         let mut c = B::init(&[("torque.command", 1e12), ("shaft.speed", 1e4)]);
         for name in ["vqs.command", "vds.command", "omegaE", "iqs.command", "ids.command"] {
             assert!(c.get(name).is_finite(), "{name}");

@@ -403,8 +403,9 @@ impl ImMachine {
         if power_w == 0.0 {
             return Equivalent { torque_n_m: 0.0, limited: false };
         }
-        let torque = power_w / (w + sign * b);
-        if !(torque * sign > 0.0) {
+        let slope = w + sign * b;
+        let torque = power_w / slope;
+        if slope == 0.0 || torque * sign <= 0.0 {
             // No torque of that sign gives power back at this speed.
             return Equivalent { torque_n_m: 0.0, limited: true };
         }
@@ -606,6 +607,12 @@ mod tests {
         let e = m.rfo_torque_for_power(-1e5, 0.4, 1.0);
         assert!(e.limited && e.torque_n_m.is_finite() && e.torque_n_m < 0.0);
         assert_eq!(m.gmta_torque_for_power(-1e5, 1e-3), Equivalent { torque_n_m: 0.0, limited: true });
+        // At exactly the loss slope B no torque gives power back (P = 0 for every T < 0): limited, not infinite.
+        let lm_lr = m.lm_h / m.lr_h();
+        let b = (3.0 * m.rs_ohm + 1.5 * m.rr_ohm * lm_lr * lm_lr) / m.gmta_torque_per_a2();
+        assert_eq!(m.gmta_torque_for_power(-1e3, b), Equivalent { torque_n_m: 0.0, limited: true });
+        assert_eq!(m.gmta_torque_for_power(-1e3, -b), Equivalent { torque_n_m: 0.0, limited: true });
+        assert!(!m.gmta_torque_for_power(-1e3, 1.01 * b).limited);
     }
 }
 

@@ -11,7 +11,9 @@
 //! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
+pub mod im_gmta_dc_current;
 pub mod im_gmta_torque;
+pub mod im_rfo_dc_current;
 pub mod im_rfo_torque;
 pub mod induction;
 pub mod induction_dq;
@@ -44,4 +46,6 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<pm_sfo_dc_current_fw::PmSfoDcCurrentFw>(),
     entry::<im_rfo_torque::ImRfoTorque>(),
     entry::<im_gmta_torque::ImGmtaTorque>(),
+    entry::<im_rfo_dc_current::ImRfoDcCurrent>(),
+    entry::<im_gmta_dc_current::ImGmtaDcCurrent>(),
 ];

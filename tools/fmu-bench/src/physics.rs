@@ -61,6 +61,8 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<machines::pm_sfo_dc_current_fw::PmSfoDcCurrentFw>(),
     physics::<machines::im_rfo_torque::ImRfoTorque>(),
     physics::<machines::im_gmta_torque::ImGmtaTorque>(),
+    physics::<machines::im_rfo_dc_current::ImRfoDcCurrent>(),
+    physics::<machines::im_gmta_dc_current::ImGmtaDcCurrent>(),
     physics::<batteries::battery::Battery>(),
     physics::<batteries::battery_thermal_r::BatteryThermalR>(),
     physics::<batteries::pulse_battery::PulseBattery>(),
