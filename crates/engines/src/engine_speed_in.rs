@@ -1,186 +1,85 @@
 //! Scalable Engine with Speed Input (IMPACT Toolbox v3.00, seed section 2):
 //! throttle, on/off and shaft speed in; net shaft torque, SFC and fuel mass
 //! out. No inertia state: the driven side (a coupling or generator model)
-//! integrates the shaft speed and sends it back. The physics is in
-//! [`crate::map`], shared with [`crate::engine_speed_out`].
+//! integrates the shaft speed and sends it back. The variables and
+//! equations shared with [`crate::engine_speed_out`] are in
+//! [`crate::engine`] (physics in [`crate::map`]); this file adds only the
+//! net shaft torque.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log, Resource, Resources};
+use fmu_runtime::{Block, BlockError, Documentation, Equation};
 
-use crate::map::{self, EngineMap, Rating};
+use crate::map::EngineMap;
 
 block_variables! {
     /// The scalable engine driven at a given shaft speed.
     pub struct EngineSpeedIn {
-        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
-        /// Throttle command, 0..1 (values outside are clamped)
-        throttle: f64 = 0.0,
-        #[input(name = "on")]
-        /// Ignition: false stops combustion torque and fuel consumption
-        on: bool = true,
+        // throttle, on
+        use crate::engine::commands;
         #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Shaft speed from the driven side (below 2.2204e-16 rad/s counts as zero)
         shaft_speed_rad_s: f64 = 0.0,
 
-        #[parameter(name = "ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
-        /// Rated power: developed power at full throttle and rated speed
-        rated_power_w: f64 = map::RATED_POWER_W,
-        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        /// Rated speed (the map's normalized speed 1)
-        rated_speed_rad_s: f64 = map::RATED_SPEED_RAD_S,
-        #[parameter(name = "throttleTimeConstant", unit = "s", min = 0.0)]
-        /// Time constant of the first-order throttle lag (air/fuel mixture equilibrium)
-        throttle_time_constant_s: f64 = 0.3,
-        #[parameter(name = "throttleInitial", unit = "1", min = 0.0, max = 1.0)]
-        /// Initial value of the lagged throttle
-        throttle_initial: f64 = 0.0,
-        #[parameter(name = "fuelMassInitial", unit = "kg", min = 0.0)]
-        /// Fuel in the tank at the start
-        fuel_mass_initial_kg: f64 = 600.0,
-        #[parameter(name = "dragCoulomb", unit = "N.m", min = 0.0)]
-        /// Constant (Coulomb) drag torque while the shaft turns
-        drag_coulomb_n_m: f64 = 40.0,
-        #[parameter(name = "dragViscous", unit = "N.m.s/rad", min = 0.0)]
-        /// Speed-proportional drag coefficient while the shaft turns
-        drag_viscous_n_m_s_rad: f64 = 0.25,
-        #[parameter(name = "mapFile")]
-        /// Normalized torque and SFC map (JSON; relative names are in the FMU's resources/)
-        map_file: String = map::DEFAULT_MAP_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
-        /// Largest internal RK4 step (must be <= 2 throttleTimeConstant)
-        max_step_s: f64 = 5e-3,
+        // ratedPower, ratedSpeed, throttleTimeConstant, throttleInitial, fuelMassInitial, dragCoulomb, dragViscous
+        use crate::engine::engine_parameters;
+        // mapFile, integrator.maxStep
+        use crate::engine::map_and_max_step { max_step_doc: "Largest internal RK4 step (must be <= 2 throttleTimeConstant)" };
 
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
         /// Net torque delivered to the shaft: developed torque minus drag
         shaft_torque_n_m: f64 = 0.0,
-        #[output(name = "torque", unit = "N.m")]
-        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Torque developed by combustion, before drag
-        torque_developed_n_m: f64 = 0.0,
-        #[output(name = "sfc", unit = "kg/J", display_unit = "g/(kW.h)")]
-        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Specific fuel consumption at the operating point (0 while the engine is off)
-        sfc_kg_j: f64 = 0.0,
-        #[output(name = "fuel.mass", unit = "kg", min = 0.0)]
-        #[depends(fuel_mass_kg)]
-        /// Fuel remaining in the tank (a continuous state)
-        fuel_mass_kg: f64 = 600.0,
-        #[output(name = "fuel.massFlow", unit = "kg/s", display_unit = "kg/h")]
-        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Fuel drawn from the tank (>= 0)
-        fuel_mass_flow_kg_s: f64 = 0.0,
-        #[output(name = "throttleLagged", unit = "1", min = 0.0, max = 1.0)]
-        #[depends(throttle_lagged)]
-        /// Lagged throttle: combustion rate as a fraction of the full steady-state rating (a state)
-        throttle_lagged: f64 = 0.0,
-        #[output(name = "running")]
-        #[depends(on, fuel_mass_kg)]
-        /// True while the engine is on and has fuel
-        running: bool = true,
+        // torque, sfc, fuel.mass, fuel.massFlow, throttleLagged, running
+        use crate::engine::engine_outputs;
 
-        #[local(name = "der(fuel.mass)", unit = "kg/s", derivative_of = "fuel.mass")]
-        /// Rate of change of the fuel mass
-        der_fuel_mass_kg_s: f64 = 0.0,
-        #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
-        /// Rate of change of the lagged throttle
-        der_throttle_lagged: f64 = 0.0,
-        #[local(name = "fuel.emptyWarned")]
-        /// True once the empty-tank warning has been sent
-        fuel_empty_warned: bool = false,
+        // der(fuel.mass), der(throttleLagged)
+        use crate::engine::engine_derivatives;
+        // fuel.emptyWarned
+        use crate::engine::fuel_empty_warning;
     }
 }
 
 impl EngineSpeedIn {
-    fn rating(&self) -> Rating {
-        Rating { power_w: self.rated_power_w, speed_rad_s: self.rated_speed_rad_s }
-    }
-
     /// Every algebraic variable and derivative from the states and inputs;
-    /// allocation-free. Equations in [`crate::map`], with their sources.
+    /// allocation-free. What both engines compute is in [`crate::engine`];
+    /// here the net shaft torque.
     fn evaluate(&mut self, engine_map: &EngineMap) {
-        let speed_rad_s = map::effective_speed(self.shaft_speed_rad_s);
-        self.running = map::is_running(self.on, self.fuel_mass_kg);
-        let op = engine_map.operating_point(self.rating(), speed_rad_s, self.throttle_lagged, self.running);
-        let drag_n_m = map::drag_torque(speed_rad_s, self.drag_coulomb_n_m, self.drag_viscous_n_m_s_rad);
-        self.torque_developed_n_m = op.torque_n_m;
+        let shaft = self.evaluate_engine(engine_map);
         // Net shaft torque = developed - drag (seed section 2: drag is part of
         // the engine model; the shaft sees what is left).
-        self.shaft_torque_n_m = op.torque_n_m - drag_n_m;
-        self.sfc_kg_j = op.sfc_kg_j;
-        self.fuel_mass_flow_kg_s = op.fuel_mass_flow_kg_s;
-        self.der_fuel_mass_kg_s = map::fuel_mass_derivative(self.fuel_mass_kg, op.fuel_mass_flow_kg_s);
-        self.der_throttle_lagged = map::throttle_lag_derivative(
-            self.throttle,
-            self.throttle_lagged,
-            self.throttle_time_constant_s,
-            self.running,
-        );
+        self.shaft_torque_n_m = shaft.developed.torque_n_m - shaft.drag_n_m;
     }
 }
 
 impl Block for EngineSpeedIn {
     const IDENTIFIER: &'static str = "EngineSpeedIn";
-    const DESCRIPTION: &'static str =
-        "Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Scalable Engine with Speed Input",
-        purpose: "A quasi-steady engine driven at the shaft speed it receives from the driven side (a \
+    const DESCRIPTION: &'static str = "Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank";
+    const DOCUMENTATION: Documentation = crate::engine::documentation(
+        "Scalable Engine with Speed Input",
+        "A quasi-steady engine driven at the shaft speed it receives from the driven side (a \
             coupling, transmission or generator model that holds the inertia), sending back the net shaft \
             torque: developed torque from a normalized speed x throttle map scaled by rated power and speed, \
             minus Coulomb and viscous drag. The throttle passes through a first-order lag limited to 0..1. \
             Fuel is drawn from the tank at sfc x developed power; the remaining fuel mass is an output for \
             vehicle models. The engine is off (no developed torque, no fuel use) when `on` is false or the \
             tank is empty; an empty tank is reported once as a warning.",
-        equations: &[map::EQ_LAG, map::EQ_SPEED, map::EQ_TORQUE, map::EQ_DRAG, NET_TORQUE, map::EQ_POWER,
-            map::EQ_FUEL, map::EQ_OFF],
-        default_data: map::DEFAULT_DATA,
-        limitations: map::LIMITATIONS,
-    };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 };
-    const RESOURCES: &'static [Resource] = &[map::MAP_RESOURCE];
-
-    type Tables = EngineMap;
-
-    fn load_tables(&self, resources: &Resources<'_>) -> Result<EngineMap, BlockError> {
-        EngineMap::load(resources, &self.map_file)
-    }
+        &crate::engine::equations(NET_TORQUE),
+    );
+    // DEFAULT_EXPERIMENT, RESOURCES (the shipped map), Tables = EngineMap and load_tables (mapFile);
+    // discrete_update (the empty-tank warning), derivatives and outputs (self.evaluate)
+    crate::engine::engine_block_items!();
 
     fn validate(&self, engine_map: &EngineMap) -> Result<(), BlockError> {
-        map::validate_common(engine_map, self.rating(), self.throttle_time_constant_s, self.max_step_s)
+        self.validate_engine(engine_map)
     }
 
     fn initialize(&mut self, engine_map: &EngineMap) {
-        self.fuel_mass_kg = self.fuel_mass_initial_kg;
-        self.throttle_lagged = self.throttle_initial;
-        self.fuel_empty_warned = false;
-        self.evaluate(engine_map);
-    }
-
-
-    fn discrete_update(&mut self, time: f64, _: &EngineMap, log: &mut dyn Log) -> Result<(), BlockError> {
-        // Seed section 2: below epsilon of fuel the engine is shut off; say so once.
-        if !self.fuel_empty_warned && self.fuel_mass_kg <= map::EPSILON {
-            self.fuel_empty_warned = true;
-            log.warning(format_args!(
-                "EngineSpeedIn: fuel tank empty at t = {time} s (fuelMassInitial = {} kg used up); engine shut off",
-                self.fuel_mass_initial_kg
-            ));
-        }
-        Ok(())
-    }
-
-    fn derivatives(&mut self, _time: f64, engine_map: &EngineMap) {
-        self.evaluate(engine_map);
-    }
-
-    fn outputs(&mut self, _time: f64, engine_map: &EngineMap) {
+        self.initialize_engine_states();
         self.evaluate(engine_map);
     }
 }
 
-const NET_TORQUE: fmu_runtime::Equation = fmu_runtime::Equation {
+const NET_TORQUE: Equation = Equation {
     text: "shaft.torque = T_dev - T_drag",
     source: "seed section 2 (developed torque less the engine's own drag)",
 };
@@ -188,14 +87,14 @@ const NET_TORQUE: fmu_runtime::Equation = fmu_runtime::Equation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Harness, WarningCount, init_map_err};
+    use crate::map;
+    use crate::testing::{
+        Harness, WarningCount, after_the_default_experiment, init_map_err, rated_at, rated_torque,
+        switched_off_for_one_second,
+    };
     use fmu_runtime::Model;
 
     type E = Harness<EngineSpeedIn>;
-
-    fn rated_torque() -> f64 {
-        map::RATED_POWER_W / map::RATED_SPEED_RAD_S
-    }
 
     #[test]
     fn the_declaration_is_valid() {
@@ -287,11 +186,7 @@ mod tests {
     #[test]
     fn off_develops_no_torque_and_burns_no_fuel() {
         let w = map::RATED_SPEED_RAD_S;
-        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", w)]);
-        e.set_bool("on", false);
-        e.run(1.0, 0.01);
-        assert_eq!(e.get("torque"), 0.0);
-        assert_eq!(e.get("fuel.mass"), 600.0);
+        let mut e = switched_off_for_one_second::<EngineSpeedIn>("shaft.speed", w);
         assert_eq!(e.get("fuel.massFlow"), 0.0);
         assert!((e.get("shaft.torque") + 40.0 + 0.25 * w).abs() < 1e-12);
         // While off the lag relaxes to 0: theta = exp(-1 / 0.3).
@@ -310,12 +205,7 @@ mod tests {
     #[test]
     fn doubling_rated_power_doubles_torque_at_the_same_normalized_point() {
         let at = |p: f64| {
-            let mut e = E::init(&[
-                ("ratedPower", p),
-                ("throttle", 0.6),
-                ("throttleInitial", 0.6),
-                ("shaft.speed", 0.85 * map::RATED_SPEED_RAD_S),
-            ]);
+            let mut e = rated_at::<EngineSpeedIn>(p, 0.6, ("shaft.speed", 0.85 * map::RATED_SPEED_RAD_S));
             e.run(0.5, 0.01);
             (e.get("torque"), e.get("sfc"))
         };
@@ -375,11 +265,8 @@ mod tests {
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut e = E::init(&[]);
-        let d = EngineSpeedIn::DEFAULT_EXPERIMENT;
-        e.run(d.stop_time - d.start_time, d.step_size);
-        assert_eq!(e.get("fuel.mass"), 600.0);
+        let mut e = after_the_default_experiment::<EngineSpeedIn>();
         assert_eq!(e.get("shaft.torque"), 0.0);
-        assert!((e.instance.time() - d.stop_time).abs() < 1e-9);
+        assert!((e.instance.time() - EngineSpeedIn::DEFAULT_EXPERIMENT.stop_time).abs() < 1e-9);
     }
 }

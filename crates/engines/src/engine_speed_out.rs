@@ -1,13 +1,14 @@
 //! Scalable Engine with Speed Output (IMPACT Toolbox v3.00, seed section 2):
 //! throttle, on/off and the load torque of the driven side in; shaft speed
 //! (integrated over the engine's own inertia), developed torque, SFC and
-//! fuel mass out. The physics shared with the speed-input engine is in
-//! [`crate::map`]; this file adds only the inertia.
+//! fuel mass out. The variables and equations shared with the speed-input
+//! engine are in [`crate::engine`] (physics in [`crate::map`]); this file
+//! adds only the inertia.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
+use fmu_runtime::{Block, BlockError, Documentation, Equation};
 
-use crate::map::{self, EngineMap, Rating};
+use crate::map::{self, EngineMap};
 
 /// Default initial speed: an idle of 700 rpm = 700 * 2 pi / 60 rad/s.
 const IDLE_SPEED_RAD_S: f64 = 700.0 * std::f64::consts::PI / 30.0;
@@ -15,166 +16,84 @@ const IDLE_SPEED_RAD_S: f64 = 700.0 * std::f64::consts::PI / 30.0;
 block_variables! {
     /// The scalable engine with its own shaft inertia, loaded by a torque.
     pub struct EngineSpeedOut {
-        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
-        /// Throttle command, 0..1 (values outside are clamped)
-        throttle: f64 = 0.0,
-        #[input(name = "on")]
-        /// Ignition: false stops combustion torque and fuel consumption
-        on: bool = true,
+        // throttle, on
+        use crate::engine::commands;
         #[input(name = "shaft.torque", unit = "N.m")]
         /// Load torque of the driven side, opposing positive speed
         load_torque_n_m: f64 = 0.0,
 
-        #[parameter(name = "ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
-        /// Rated power: developed power at full throttle and rated speed
-        rated_power_w: f64 = map::RATED_POWER_W,
-        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        /// Rated speed (the map's normalized speed 1)
-        rated_speed_rad_s: f64 = map::RATED_SPEED_RAD_S,
-        #[parameter(name = "throttleTimeConstant", unit = "s", min = 0.0)]
-        /// Time constant of the first-order throttle lag (air/fuel mixture equilibrium)
-        throttle_time_constant_s: f64 = 0.3,
-        #[parameter(name = "throttleInitial", unit = "1", min = 0.0, max = 1.0)]
-        /// Initial value of the lagged throttle
-        throttle_initial: f64 = 0.0,
-        #[parameter(name = "fuelMassInitial", unit = "kg", min = 0.0)]
-        /// Fuel in the tank at the start
-        fuel_mass_initial_kg: f64 = 600.0,
-        #[parameter(name = "dragCoulomb", unit = "N.m", min = 0.0)]
-        /// Constant (Coulomb) drag torque while the shaft turns
-        drag_coulomb_n_m: f64 = 40.0,
-        #[parameter(name = "dragViscous", unit = "N.m.s/rad", min = 0.0)]
-        /// Speed-proportional drag coefficient while the shaft turns
-        drag_viscous_n_m_s_rad: f64 = 0.25,
+        // ratedPower, ratedSpeed, throttleTimeConstant, throttleInitial, fuelMassInitial, dragCoulomb, dragViscous
+        use crate::engine::engine_parameters;
         #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         /// Rotating inertia of the engine (crankshaft and flywheel)
         inertia_kg_m2: f64 = 2.5,
         #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Shaft speed at the start
         speed_initial_rad_s: f64 = IDLE_SPEED_RAD_S,
-        #[parameter(name = "mapFile")]
-        /// Normalized torque and SFC map (JSON; relative names are in the FMU's resources/)
-        map_file: String = map::DEFAULT_MAP_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
-        /// Largest internal RK4 step (checked against the lag and the speed dynamics)
-        max_step_s: f64 = 5e-3,
+        // mapFile, integrator.maxStep
+        use crate::engine::map_and_max_step {
+            max_step_doc: "Largest internal RK4 step (checked against the lag and the speed dynamics)",
+        };
 
         #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         #[depends(shaft_speed_rad_s)]
         /// Shaft speed (a continuous state, never negative)
         shaft_speed_rad_s: f64 = IDLE_SPEED_RAD_S,
-        #[output(name = "torque", unit = "N.m")]
-        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Torque developed by combustion, before drag
-        torque_developed_n_m: f64 = 0.0,
-        #[output(name = "sfc", unit = "kg/J", display_unit = "g/(kW.h)")]
-        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Specific fuel consumption at the operating point (0 while the engine is off)
-        sfc_kg_j: f64 = 0.0,
-        #[output(name = "fuel.mass", unit = "kg", min = 0.0)]
-        #[depends(fuel_mass_kg)]
-        /// Fuel remaining in the tank (a continuous state)
-        fuel_mass_kg: f64 = 600.0,
-        #[output(name = "fuel.massFlow", unit = "kg/s", display_unit = "kg/h")]
-        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Fuel drawn from the tank (>= 0)
-        fuel_mass_flow_kg_s: f64 = 0.0,
-        #[output(name = "throttleLagged", unit = "1", min = 0.0, max = 1.0)]
-        #[depends(throttle_lagged)]
-        /// Lagged throttle: combustion rate as a fraction of the full steady-state rating (a state)
-        throttle_lagged: f64 = 0.0,
-        #[output(name = "running")]
-        #[depends(on, fuel_mass_kg)]
-        /// True while the engine is on and has fuel
-        running: bool = true,
+        // torque, sfc, fuel.mass, fuel.massFlow, throttleLagged, running
+        use crate::engine::engine_outputs;
 
         #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         /// Shaft angular acceleration
         der_shaft_speed_rad_s2: f64 = 0.0,
-        #[local(name = "der(fuel.mass)", unit = "kg/s", derivative_of = "fuel.mass")]
-        /// Rate of change of the fuel mass
-        der_fuel_mass_kg_s: f64 = 0.0,
-        #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
-        /// Rate of change of the lagged throttle
-        der_throttle_lagged: f64 = 0.0,
+        // der(fuel.mass), der(throttleLagged)
+        use crate::engine::engine_derivatives;
         #[local(name = "drag.torque", unit = "N.m")]
         /// Drag torque of the engine (Coulomb plus viscous, while turning)
         drag_torque_n_m: f64 = 0.0,
-        #[local(name = "fuel.emptyWarned")]
-        /// True once the empty-tank warning has been sent
-        fuel_empty_warned: bool = false,
+        // fuel.emptyWarned
+        use crate::engine::fuel_empty_warning;
     }
 }
 
 impl EngineSpeedOut {
-    fn rating(&self) -> Rating {
-        Rating { power_w: self.rated_power_w, speed_rad_s: self.rated_speed_rad_s }
-    }
-
     /// Every algebraic variable and derivative from the states and inputs;
-    /// allocation-free. Engine equations in [`crate::map`], with sources.
+    /// allocation-free. What both engines compute is in [`crate::engine`];
+    /// here the inertia.
     fn evaluate(&mut self, engine_map: &EngineMap) {
-        let speed_rad_s = map::effective_speed(self.shaft_speed_rad_s);
-        self.running = map::is_running(self.on, self.fuel_mass_kg);
-        let op = engine_map.operating_point(self.rating(), speed_rad_s, self.throttle_lagged, self.running);
-        self.drag_torque_n_m = map::drag_torque(speed_rad_s, self.drag_coulomb_n_m, self.drag_viscous_n_m_s_rad);
-        self.torque_developed_n_m = op.torque_n_m;
-        self.sfc_kg_j = op.sfc_kg_j;
-        self.fuel_mass_flow_kg_s = op.fuel_mass_flow_kg_s;
+        let shaft = self.evaluate_engine(engine_map);
+        self.drag_torque_n_m = shaft.drag_n_m;
         // Newton's second law for rotation: J dw/dt = T_dev - T_drag - T_load.
-        let net_n_m = op.torque_n_m - self.drag_torque_n_m - self.load_torque_n_m;
+        let net_n_m = shaft.developed.torque_n_m - shaft.drag_n_m - self.load_torque_n_m;
         // A shaft at rest pushed backwards stays at rest (speed >= 0, seed
         // section 2: the engine does not run below zero rpm); holding the
         // derivative at 0 there is Simulink's limited-integrator rule and
         // keeps every RK4 stage consistent with the clamp at 0.
         self.der_shaft_speed_rad_s2 =
-            if speed_rad_s <= 0.0 && net_n_m < 0.0 { 0.0 } else { net_n_m / self.inertia_kg_m2 };
-        self.der_fuel_mass_kg_s = map::fuel_mass_derivative(self.fuel_mass_kg, op.fuel_mass_flow_kg_s);
-        self.der_throttle_lagged = map::throttle_lag_derivative(
-            self.throttle,
-            self.throttle_lagged,
-            self.throttle_time_constant_s,
-            self.running,
-        );
+            if shaft.speed_rad_s <= 0.0 && net_n_m < 0.0 { 0.0 } else { net_n_m / self.inertia_kg_m2 };
     }
 }
-
-const EQ_INERTIA: Equation = Equation {
-    text: "inertia * d(shaft.speed)/dt = T_dev - T_drag - shaft.torque (load); shaft.speed >= 0, held at 0 \
-           while the net torque at rest is negative",
-    source: "Newton's second law for rotation (J dw/dt = sum of torques); seed section 2 (speed output)",
-};
 
 impl Block for EngineSpeedOut {
     const IDENTIFIER: &'static str = "EngineSpeedOut";
     const DESCRIPTION: &'static str =
         "Scalable engine with speed output: throttle lag, normalized torque/SFC map, drag, inertia, fuel tank";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Scalable Engine with Speed Output",
-        purpose: "A quasi-steady engine with its own shaft inertia, loaded by the torque the driven side \
+    const DOCUMENTATION: Documentation = crate::engine::documentation(
+        "Scalable Engine with Speed Output",
+        "A quasi-steady engine with its own shaft inertia, loaded by the torque the driven side \
             (a coupling, transmission or generator model) sends, and sending back the shaft speed. The \
             developed torque comes from a normalized speed x throttle map scaled by rated power and speed; \
             Coulomb and viscous drag act while the shaft turns; the throttle passes through a first-order lag \
             limited to 0..1. Fuel is drawn from the tank at sfc x developed power; the remaining fuel mass is \
             an output for vehicle models. The engine is off (no developed torque, no fuel use) when `on` is \
             false or the tank is empty; an empty tank is reported once as a warning.",
-        equations: &[map::EQ_LAG, map::EQ_SPEED, map::EQ_TORQUE, map::EQ_DRAG, EQ_INERTIA, map::EQ_POWER,
-            map::EQ_FUEL, map::EQ_OFF],
-        default_data: map::DEFAULT_DATA,
-        limitations: map::LIMITATIONS,
-    };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 };
-    const RESOURCES: &'static [Resource] = &[map::MAP_RESOURCE];
-
-    type Tables = EngineMap;
-
-    fn load_tables(&self, resources: &Resources<'_>) -> Result<EngineMap, BlockError> {
-        EngineMap::load(resources, &self.map_file)
-    }
+        &crate::engine::equations(EQ_INERTIA),
+    );
+    // DEFAULT_EXPERIMENT, RESOURCES (the shipped map), Tables = EngineMap and load_tables (mapFile);
+    // discrete_update (the empty-tank warning), derivatives and outputs (self.evaluate)
+    crate::engine::engine_block_items!();
 
     fn validate(&self, engine_map: &EngineMap) -> Result<(), BlockError> {
-        map::validate_common(engine_map, self.rating(), self.throttle_time_constant_s, self.max_step_s)?;
+        self.validate_engine(engine_map)?;
         if self.inertia_kg_m2 <= 0.0 {
             return Err(BlockError::InvalidParameter {
                 name: "inertia",
@@ -200,38 +119,24 @@ impl Block for EngineSpeedOut {
 
     fn initialize(&mut self, engine_map: &EngineMap) {
         self.shaft_speed_rad_s = self.speed_initial_rad_s;
-        self.fuel_mass_kg = self.fuel_mass_initial_kg;
-        self.throttle_lagged = self.throttle_initial;
-        self.fuel_empty_warned = false;
-        self.evaluate(engine_map);
-    }
-
-
-    fn discrete_update(&mut self, time: f64, _: &EngineMap, log: &mut dyn Log) -> Result<(), BlockError> {
-        // Seed section 2: below epsilon of fuel the engine is shut off; say so once.
-        if !self.fuel_empty_warned && self.fuel_mass_kg <= map::EPSILON {
-            self.fuel_empty_warned = true;
-            log.warning(format_args!(
-                "EngineSpeedOut: fuel tank empty at t = {time} s (fuelMassInitial = {} kg used up); engine shut off",
-                self.fuel_mass_initial_kg
-            ));
-        }
-        Ok(())
-    }
-
-    fn derivatives(&mut self, _time: f64, engine_map: &EngineMap) {
-        self.evaluate(engine_map);
-    }
-
-    fn outputs(&mut self, _time: f64, engine_map: &EngineMap) {
+        self.initialize_engine_states();
         self.evaluate(engine_map);
     }
 }
 
+const EQ_INERTIA: Equation = Equation {
+    text: "inertia * d(shaft.speed)/dt = T_dev - T_drag - shaft.torque (load); shaft.speed >= 0, held at 0 \
+           while the net torque at rest is negative",
+    source: "Newton's second law for rotation (J dw/dt = sum of torques); seed section 2 (speed output)",
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Harness, WarningCount, init_map_err};
+    use crate::testing::{
+        Harness, WarningCount, after_the_default_experiment, init_map_err, rated_at, rated_torque,
+        switched_off_for_one_second,
+    };
     use fmu_runtime::Model;
 
     type E = Harness<EngineSpeedOut>;
@@ -239,8 +144,14 @@ mod tests {
     const C: f64 = 40.0;
     const B: f64 = 0.25;
 
-    fn rated_torque() -> f64 {
-        map::RATED_POWER_W / map::RATED_SPEED_RAD_S
+    /// Full throttle at the rated speed, under the load that holds it there,
+    /// with `more` parameters set.
+    fn at_the_rated_point_under_its_load(more: &[(&str, f64)]) -> E {
+        let w = map::RATED_SPEED_RAD_S;
+        let load = rated_torque() - (C + B * w);
+        let mut setup = vec![("throttle", 1.0), ("throttleInitial", 1.0), ("speedInitial", w), ("shaft.torque", load)];
+        setup.extend_from_slice(more);
+        E::init(&setup)
     }
 
     /// The speed where T_rated tau_n(w / w_rated, theta) - drag(w) = load,
@@ -270,13 +181,7 @@ mod tests {
     #[test]
     fn rated_point_is_steady_under_its_load_and_burns_sfc_times_rated_power() {
         let w = map::RATED_SPEED_RAD_S;
-        let load = rated_torque() - (C + B * w);
-        let mut e = E::init(&[
-            ("throttle", 1.0),
-            ("throttleInitial", 1.0),
-            ("speedInitial", w),
-            ("shaft.torque", load),
-        ]);
+        let mut e = at_the_rated_point_under_its_load(&[]);
         e.run(10.0, 0.01);
         assert!((e.get("shaft.speed") - w).abs() < 1e-9, "{}", e.get("shaft.speed"));
         let p = e.get("torque") * e.get("shaft.speed");
@@ -339,11 +244,7 @@ mod tests {
     #[test]
     fn off_develops_no_torque_and_the_engine_coasts() {
         let w0 = map::RATED_SPEED_RAD_S;
-        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("speedInitial", w0)]);
-        e.set_bool("on", false);
-        e.run(1.0, 0.01);
-        assert_eq!(e.get("torque"), 0.0);
-        assert_eq!(e.get("fuel.mass"), 600.0);
+        let mut e = switched_off_for_one_second::<EngineSpeedOut>("speedInitial", w0);
         let k = C / B;
         let exact = (w0 + k) * (-B * 1.0 / 2.5f64).exp() - k;
         assert!((e.get("shaft.speed") - exact).abs() < 1e-8);
@@ -352,15 +253,7 @@ mod tests {
 
     #[test]
     fn an_empty_tank_shuts_the_engine_off_and_warns_once() {
-        let w = map::RATED_SPEED_RAD_S;
-        let load = rated_torque() - (C + B * w);
-        let mut e = E::init(&[
-            ("throttle", 1.0),
-            ("throttleInitial", 1.0),
-            ("speedInitial", w),
-            ("shaft.torque", load),
-            ("fuelMassInitial", 0.05),
-        ]);
+        let mut e = at_the_rated_point_under_its_load(&[("fuelMassInitial", 0.05)]);
         let mut log = WarningCount::default();
         for _ in 0..1000 {
             let t = e.instance.time();
@@ -378,12 +271,7 @@ mod tests {
     #[test]
     fn doubling_rated_power_doubles_torque_at_the_same_normalized_point() {
         let torque = |p: f64| {
-            let mut e = E::init(&[
-                ("ratedPower", p),
-                ("throttleInitial", 0.4),
-                ("throttle", 0.4),
-                ("speedInitial", 0.65 * map::RATED_SPEED_RAD_S),
-            ]);
+            let mut e = rated_at::<EngineSpeedOut>(p, 0.4, ("speedInitial", 0.65 * map::RATED_SPEED_RAD_S));
             e.get("torque")
         };
         let (t1, t2) = (torque(300e3), torque(600e3));
@@ -419,11 +307,8 @@ mod tests {
 
     #[test]
     fn runs_out_of_the_box_with_its_default_experiment() {
-        let mut e = E::init(&[]);
-        let d = EngineSpeedOut::DEFAULT_EXPERIMENT;
-        e.run(d.stop_time - d.start_time, d.step_size);
+        let mut e = after_the_default_experiment::<EngineSpeedOut>();
         // Throttle 0 from idle: drag alone brings the engine to rest.
         assert_eq!(e.get("shaft.speed"), 0.0);
-        assert_eq!(e.get("fuel.mass"), 600.0);
     }
 }

@@ -1,6 +1,7 @@
 //! IMPACT Engines library (seed section 2): scalable engines with speed
 //! output and with speed input. Physics only; the FMI binary is `engines-fmu`.
 
+pub mod engine;
 pub mod engine_speed_in;
 pub mod engine_speed_out;
 pub mod map;

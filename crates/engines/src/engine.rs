@@ -1,0 +1,244 @@
+//! What both engine blocks declare and compute alike, written once: the
+//! runs of variables they share, as groups each block splices into its
+//! declaration where they stand in its port list, and the equations over
+//! them (the physics itself, with its sources, is in [`crate::map`]).
+//!
+//! The speed-output engine adds its shaft inertia around these groups, the
+//! speed-input engine its net shaft torque. Paths inside a group are
+//! resolved in the block's file, so they are written from the crate root.
+
+use fmu_runtime::{Documentation, Equation, variable_group};
+
+use crate::map::{self, OperatingPoint};
+
+/// The operating point at the shaft, for the block's own shaft equation.
+#[derive(Clone, Copy, Debug)]
+pub struct Shaft {
+    /// Effective shaft speed ([`crate::map::effective_speed`]).
+    pub speed_rad_s: f64,
+    /// The developed torque, power, SFC and fuel flow there.
+    pub developed: OperatingPoint,
+    /// Drag torque of the engine at that speed ([`crate::map::drag_torque`]).
+    pub drag_n_m: f64,
+}
+
+/// The documentation's equations of an engine: the map's, with the block's
+/// own shaft equation after the drag.
+pub const fn equations(shaft: Equation) -> [Equation; 8] {
+    [map::EQ_LAG, map::EQ_SPEED, map::EQ_TORQUE, map::EQ_DRAG, shaft, map::EQ_POWER, map::EQ_FUEL, map::EQ_OFF]
+}
+
+/// The documentation of an engine block: its own name, purpose and
+/// equations, and the default data and limitations both engines share.
+pub const fn documentation(
+    impact_name: &'static str,
+    purpose: &'static str,
+    equations: &'static [Equation],
+) -> Documentation {
+    Documentation { impact_name, purpose, equations, default_data: map::DEFAULT_DATA, limitations: map::LIMITATIONS }
+}
+
+variable_group! {
+    /// The driver's commands: throttle and ignition.
+    pub(crate) group commands {
+        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
+        /// Throttle command, 0..1 (values outside are clamped)
+        throttle: f64 = 0.0,
+        #[input(name = "on")]
+        /// Ignition: false stops combustion torque and fuel consumption
+        on: bool = true,
+    }
+}
+
+variable_group! {
+    /// The rating the map is scaled to, the throttle lag, the tank and the drag.
+    pub(crate) group engine_parameters {
+        #[parameter(name = "ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
+        /// Rated power: developed power at full throttle and rated speed
+        rated_power_w: f64 = crate::map::RATED_POWER_W,
+        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Rated speed (the map's normalized speed 1)
+        rated_speed_rad_s: f64 = crate::map::RATED_SPEED_RAD_S,
+        #[parameter(name = "throttleTimeConstant", unit = "s", min = 0.0)]
+        /// Time constant of the first-order throttle lag (air/fuel mixture equilibrium)
+        throttle_time_constant_s: f64 = 0.3,
+        #[parameter(name = "throttleInitial", unit = "1", min = 0.0, max = 1.0)]
+        /// Initial value of the lagged throttle
+        throttle_initial: f64 = 0.0,
+        #[parameter(name = "fuelMassInitial", unit = "kg", min = 0.0)]
+        /// Fuel in the tank at the start
+        fuel_mass_initial_kg: f64 = 600.0,
+        #[parameter(name = "dragCoulomb", unit = "N.m", min = 0.0)]
+        /// Constant (Coulomb) drag torque while the shaft turns
+        drag_coulomb_n_m: f64 = 40.0,
+        #[parameter(name = "dragViscous", unit = "N.m.s/rad", min = 0.0)]
+        /// Speed-proportional drag coefficient while the shaft turns
+        drag_viscous_n_m_s_rad: f64 = 0.25,
+    }
+    impl {
+        #[inline]
+        fn rating(&self) -> crate::map::Rating {
+            crate::map::Rating { power_w: self.rated_power_w, speed_rad_s: self.rated_speed_rad_s }
+        }
+    }
+}
+
+variable_group! {
+    /// The map file and the integrator's step, whose description says what
+    /// the block checks it against.
+    pub(crate) group map_and_max_step(max_step_doc) {
+        #[parameter(name = "mapFile")]
+        /// Normalized torque and SFC map (JSON; relative names are in the FMU's resources/)
+        map_file: String = crate::map::DEFAULT_MAP_FILE,
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        #[doc = $max_step_doc]
+        max_step_s: f64 = 5e-3,
+    }
+    impl {
+        /// The parameter checks both engines share ([`crate::map::validate_common`]).
+        fn validate_engine(&self, engine_map: &crate::map::EngineMap) -> Result<(), fmu_runtime::BlockError> {
+            crate::map::validate_common(engine_map, self.rating(), self.throttle_time_constant_s, self.max_step_s)
+        }
+    }
+}
+
+variable_group! {
+    /// What both engines send out besides their shaft: developed torque,
+    /// SFC, the fuel tank, the lagged throttle and whether they run.
+    pub(crate) group engine_outputs {
+        #[output(name = "torque", unit = "N.m")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Torque developed by combustion, before drag
+        torque_developed_n_m: f64 = 0.0,
+        #[output(name = "sfc", unit = "kg/J", display_unit = "g/(kW.h)")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Specific fuel consumption at the operating point (0 while the engine is off)
+        sfc_kg_j: f64 = 0.0,
+        #[output(name = "fuel.mass", unit = "kg", min = 0.0)]
+        #[depends(fuel_mass_kg)]
+        /// Fuel remaining in the tank (a continuous state)
+        fuel_mass_kg: f64 = 600.0,
+        #[output(name = "fuel.massFlow", unit = "kg/s", display_unit = "kg/h")]
+        #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
+        /// Fuel drawn from the tank (>= 0)
+        fuel_mass_flow_kg_s: f64 = 0.0,
+        #[output(name = "throttleLagged", unit = "1", min = 0.0, max = 1.0)]
+        #[depends(throttle_lagged)]
+        /// Lagged throttle: combustion rate as a fraction of the full steady-state rating (a state)
+        throttle_lagged: f64 = 0.0,
+        #[output(name = "running")]
+        #[depends(on, fuel_mass_kg)]
+        /// True while the engine is on and has fuel
+        running: bool = true,
+    }
+    impl {
+        /// The fuel mass and the lagged throttle at their initial values, and
+        /// the empty-tank warning not sent yet.
+        #[inline]
+        fn initialize_engine_states(&mut self) {
+            self.fuel_mass_kg = self.fuel_mass_initial_kg;
+            self.throttle_lagged = self.throttle_initial;
+            self.fuel_empty_warned = false;
+        }
+
+        /// Everything both engines compute alike from the states and inputs
+        /// (the block's `shaft_speed_rad_s`, input or state): whether the
+        /// engine runs, the developed torque, SFC and fuel flow, and the
+        /// derivatives of the fuel mass and of the lagged throttle. Returns
+        /// the shaft's operating point for the block's own shaft equation.
+        /// Allocation-free; the equations, with their sources, are in
+        /// [`crate::map`].
+        #[inline]
+        fn evaluate_engine(&mut self, engine_map: &crate::map::EngineMap) -> crate::engine::Shaft {
+            let speed_rad_s = crate::map::effective_speed(self.shaft_speed_rad_s);
+            self.running = crate::map::is_running(self.on, self.fuel_mass_kg);
+            let op = engine_map.operating_point(self.rating(), speed_rad_s, self.throttle_lagged, self.running);
+            self.torque_developed_n_m = op.torque_n_m;
+            self.sfc_kg_j = op.sfc_kg_j;
+            self.fuel_mass_flow_kg_s = op.fuel_mass_flow_kg_s;
+            self.der_fuel_mass_kg_s = crate::map::fuel_mass_derivative(self.fuel_mass_kg, op.fuel_mass_flow_kg_s);
+            self.der_throttle_lagged = crate::map::throttle_lag_derivative(
+                self.throttle,
+                self.throttle_lagged,
+                self.throttle_time_constant_s,
+                self.running,
+            );
+            let drag_n_m = crate::map::drag_torque(speed_rad_s, self.drag_coulomb_n_m, self.drag_viscous_n_m_s_rad);
+            crate::engine::Shaft { speed_rad_s, developed: op, drag_n_m }
+        }
+    }
+}
+
+variable_group! {
+    /// The derivatives of the fuel mass and of the lagged throttle.
+    pub(crate) group engine_derivatives {
+        #[local(name = "der(fuel.mass)", unit = "kg/s", derivative_of = "fuel.mass")]
+        /// Rate of change of the fuel mass
+        der_fuel_mass_kg_s: f64 = 0.0,
+        #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
+        /// Rate of change of the lagged throttle
+        der_throttle_lagged: f64 = 0.0,
+    }
+}
+
+variable_group! {
+    /// The empty-tank warning, sent once.
+    pub(crate) group fuel_empty_warning {
+        #[local(name = "fuel.emptyWarned")]
+        /// True once the empty-tank warning has been sent
+        fuel_empty_warned: bool = false,
+    }
+    impl {
+        /// Seed section 2: below epsilon of fuel the engine is shut off; say so once.
+        #[inline]
+        fn warn_once_when_the_tank_is_empty(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
+            if !self.fuel_empty_warned && self.fuel_mass_kg <= crate::map::EPSILON {
+                self.fuel_empty_warned = true;
+                log.warning(format_args!(
+                    "{}: fuel tank empty at t = {time} s (fuelMassInitial = {} kg used up); engine shut off",
+                    <Self as fmu_runtime::Block>::IDENTIFIER,
+                    self.fuel_mass_initial_kg
+                ));
+            }
+        }
+    }
+}
+
+/// The items of `impl Block` that both engines write alike, expanded inside
+/// each one's `impl Block`: the default experiment, the shipped map as the
+/// block's table (loaded from `mapFile`), the empty-tank warning at each
+/// communication point, and the block's own `evaluate` for the derivatives
+/// and the outputs. Each engine writes its identity, documentation,
+/// `validate` and `initialize` itself.
+macro_rules! engine_block_items {
+    () => {
+        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
+            fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 };
+        const RESOURCES: &'static [fmu_runtime::Resource] = &[crate::map::MAP_RESOURCE];
+
+        type Tables = crate::map::EngineMap;
+
+        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<Self::Tables, fmu_runtime::BlockError> {
+            crate::map::EngineMap::load(resources, &self.map_file)
+        }
+
+        fn discrete_update(
+            &mut self,
+            time: f64,
+            _: &Self::Tables,
+            log: &mut dyn fmu_runtime::Log,
+        ) -> Result<(), fmu_runtime::BlockError> {
+            self.warn_once_when_the_tank_is_empty(time, log);
+            Ok(())
+        }
+
+        fn derivatives(&mut self, _time: f64, engine_map: &Self::Tables) {
+            self.evaluate(engine_map);
+        }
+
+        fn outputs(&mut self, _time: f64, engine_map: &Self::Tables) {
+            self.evaluate(engine_map);
+        }
+    };
+}
+pub(crate) use engine_block_items;
