@@ -80,6 +80,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::mechanical::flywheel_mag_bearing::FlywheelMagBearing>(),
     physics::<loads::mechanical::flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
     physics::<loads::electrical::controlled_converter::ControlledConverter>(),
+    physics::<missions::terrain::Terrain>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
