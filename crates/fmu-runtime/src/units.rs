@@ -60,6 +60,7 @@ pub const UNITS: &[Unit] = &[
     // Specific fuel consumption: 1 kg/J = 1e3 g per (1 / 3.6e6) kW.h = 3.6e9 g/(kW.h).
     Unit { name: "kg/J", base: b(0, -2, 2, 0, 0, 0), display: &[d("g/(kW.h)", 3.6e9)] },
     Unit { name: "m", base: b(0, 1, 0, 0, 0, 0), display: &[d("km", 1e-3)] },
+    Unit { name: "m2", base: b(0, 2, 0, 0, 0, 0), display: &[] },
     Unit { name: "m/s", base: b(0, 1, -1, 0, 0, 0), display: &[d("km/h", 3.6)] },
     Unit { name: "m/s2", base: b(0, 1, -2, 0, 0, 0), display: &[] },
     Unit { name: "m3/s", base: b(0, 3, -1, 0, 0, 0), display: &[d("l/min", 6e4)] },
