@@ -249,6 +249,39 @@ mod tests {
     }
 
     #[test]
+    fn krauses_50_hp_machine_at_rated_speed_is_its_thevenin_equivalent_circuit() {
+        // Krause, Wasynczuk, Sudhoff, the 50 hp, 460 V (line, rms), 4-pole,
+        // 60 Hz machine of the induction machine chapter's parameter table:
+        // rs = 0.087, Xls = 0.302, XM = 13.08, X'lr = 0.302, r'r = 0.228 Ohm
+        // (base torque 198 N.m, base current 46.8 A rms), at its rated
+        // 1705 r/min. Checked against an independent formulation: rms
+        // per-phase phasors with reactances, the stator side reduced to its
+        // Thevenin equivalent, Te = 3 (P/2) / we * Vth^2 (r'r/s) /
+        // ((Rth + r'r/s)^2 + (Xth + X'lr)^2) (A. E. Fitzgerald, C. Kingsley,
+        // S. D. Umans, Electric Machinery, 6th ed. (2003), section 6.6).
+        let (rs, xls, xm, xlr, rr) = (0.087, 0.302, 13.08, 0.302, 0.228);
+        let we = 2.0 * PI * 60.0;
+        let speed = 1705.0 * PI / 30.0;
+        let s = (we - 2.0 * speed) / we;
+        let v_rms = 460.0 / 3f64.sqrt();
+        let zs = Complex::new(rs, xls + xm);
+        let vth = Complex::new(v_rms, 0.0) * Complex::new(0.0, xm) / zs;
+        let zth = Complex::new(0.0, xm) * Complex::new(rs, xls) / zs;
+        let thevenin = 3.0 * 2.0 / we * vth.norm_sqr() * (rr / s)
+            / ((zth.re + rr / s).powi(2) + (zth.im + xlr).powi(2));
+        let mut b = machine([4.0, rs, rr, xls / we, xlr / we, xm / we], [v_rms * 2f64.sqrt(), 0.0, we, speed]);
+        let torque = b.get("shaft.torque");
+        assert!((torque - thevenin).abs() < 1e-9 * thevenin, "{torque} vs {thevenin}");
+        // Motoring at 5.3 % slip, above the base torque 198 N.m (234.6 N.m, 62.8 A rms, pf 0.904).
+        assert!((torque - 234.64).abs() < 0.005, "{torque}");
+        let i_rms = b.get("iqs").hypot(b.get("ids")) / 2f64.sqrt();
+        assert!((i_rms - 62.80).abs() < 0.005, "{i_rms}");
+        let pe = b.get("power.electric");
+        assert!((pe / (3.0 * v_rms * i_rms) - 0.9045).abs() < 5e-5);
+        assert!((pe - (torque * speed + b.get("power.loss"))).abs() < 1e-9 * pe);
+    }
+
+    #[test]
     fn no_frequency_and_no_voltage_are_finite() {
         let mut b = B::init(&[("vqs", 10.0), ("shaft.speed", 100.0)]);
         // DC in the stator of a turning rotor: a brake; slip is reported as 0.
