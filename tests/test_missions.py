@@ -119,3 +119,85 @@ def test_a_bad_terrain_file_is_an_error_naming_the_file_and_the_fault(tmp_path, 
 
 def test_a_missing_terrain_file_is_an_error_naming_it():
     refused_at_init(fmu("Terrain"), {"terrainFile": "no_such_terrain.json"}, "no_such_terrain.json\": cannot be read")
+
+
+# --- PulsedWeapon -----------------------------------------------------------
+
+
+def weapon_with(tmp_path, offsets, energies, name="shots.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps({"offset": offsets, "energy": energies}))
+    return Slave(fmu("PulsedWeapon")).initialize({"shotFile": str(path)})
+
+
+def run_weapon(s, h, n, triggers=()):
+    """n steps of h with the trigger true on the steps listed; (energy, fire, shotsFired, active) after each."""
+    rows = []
+    for k in range(n):
+        s.set({"trigger": k in triggers})
+        s.step(h)
+        rows.append((s.get("shot.energy"), s.get("shot.fire"), s.get("shotsFired"), s.get("active")))
+    return rows
+
+
+def test_weapon_shots_fire_on_the_right_steps_for_one_step_each(tmp_path):
+    offsets, energies = [0.0, 0.25, 0.6, 1.05], [1.0e6, 1.5e6, 2.0e6, 2.5e6]
+    s = weapon_with(tmp_path, offsets, energies)
+    h, t_trigger_step = 0.05, 10
+    rows = run_weapon(s, h, 60, triggers={t_trigger_step})
+    t_trigger = t_trigger_step * h
+    # Shot k fires in the step [t, t + h) holding t_trigger + offset[k].
+    expected_steps = [t_trigger_step + math.floor(o / h + 1e-9) for o in offsets]
+    fired = [k for k, r in enumerate(rows) if r[1]]
+    assert fired == expected_steps, (fired, expected_steps, t_trigger)
+    for k, r in enumerate(rows):
+        if k in fired:
+            assert r[0] == energies[fired.index(k)]
+        else:
+            assert r[0] == 0.0 and not r[1]
+    assert [r[2] for r in rows][-1] == 4
+    # active from the trigger's step through the last shot's step.
+    assert [k for k, r in enumerate(rows) if r[3]] == list(range(t_trigger_step, expected_steps[-1] + 1))
+    s.free()
+
+
+def test_weapon_restarts_its_sequence_on_a_new_trigger(tmp_path):
+    s = weapon_with(tmp_path, [0.0, 0.5, 1.0], [1.0, 2.0, 3.0])
+    h = 0.1
+    # Trigger at step 0; shots at steps 0 and 5; re-trigger at step 7 (before shot 2 at step 10).
+    rows = run_weapon(s, h, 25, triggers={0, 7})
+    fired = [(k, r[0]) for k, r in enumerate(rows) if r[1]]
+    assert fired == [(0, 1.0), (5, 2.0), (7, 1.0), (12, 2.0), (17, 3.0)]
+    assert rows[-1][2] == 5 and not rows[-1][3]
+    s.free()
+
+
+def test_weapon_fires_its_shipped_burst_from_a_mission_trigger():
+    u = fmu("PulsedWeapon")
+    shots = resource(u, "shotFile")
+    s = Slave(u).initialize()
+    h = 0.1
+    rows = run_weapon(s, h, 400, triggers={3})
+    fired = [k for k, r in enumerate(rows) if r[1]]
+    assert fired == [3 + round(o / h) for o in shots["offset"]]
+    assert sum(r[0] for r in rows) == pytest.approx(sum(shots["energy"]), rel=1e-15)
+    s.free()
+
+
+@pytest.mark.parametrize("text, expected", [
+    ('{"offset": [], "energy": []}', '"offset" holds no shot'),
+    ('{"offset": [0, 1], "energy": [5]}', '"energy" has 1 values for 2 shots'),
+    ('{"offset": [0, 2, 1], "energy": [5, 5, 5]}', '"offset" is not strictly increasing'),
+    ('{"offset": [0, 1], "energy": [5, -5]}', '"energy[1]" = -5 J'),
+    ('{"offset": [0, 1], "energy": [5, 5]', "malformed JSON"),
+    ('{"offsets": [0, 1], "energy": [5, 5]}', "missing field `offset`"),
+])
+def test_a_bad_shot_file_is_an_error_naming_the_file_and_the_fault(tmp_path, text, expected):
+    path = tmp_path / "bad_shots.json"
+    path.write_text(text)
+    refused_at_init(fmu("PulsedWeapon"), {"shotFile": str(path)}, f'table file "{path}": ')
+    refused_at_init(fmu("PulsedWeapon"), {"shotFile": str(path)}, expected)
+
+
+def test_a_missing_shot_file_is_an_error_naming_it():
+    refused_at_init(fmu("PulsedWeapon"), {"shotFile": "/no/such/shots.json"}, "/no/such/shots.json\": cannot be read")

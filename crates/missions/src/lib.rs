@@ -8,6 +8,7 @@
 //!   (format: `docs/mission-format.md`), and the weapon trigger at the start
 //!   of each leg that carries a weapon event.
 
+pub mod pulsed_weapon;
 pub mod terrain;
 
 #[cfg(test)]
@@ -18,4 +19,5 @@ use fmu_runtime::{BlockEntry, entry};
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<terrain::Terrain>(),
+    entry::<pulsed_weapon::PulsedWeapon>(),
 ];

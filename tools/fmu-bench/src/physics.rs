@@ -81,6 +81,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::mechanical::flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
     physics::<loads::electrical::controlled_converter::ControlledConverter>(),
     physics::<missions::terrain::Terrain>(),
+    physics::<missions::pulsed_weapon::PulsedWeapon>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
