@@ -186,12 +186,11 @@ const EQ_GEAR: Equation = Equation {
 block_variables! {
     /// A stepped automatic transmission shifting on engine speed and throttle.
     pub struct AutomaticTransmission {
-        #[input(name = "drive.torque", unit = "N.m")]
-        /// Torque sent by the drive side (engine or torque-converter turbine)
-        drive_torque_n_m: f64 = 0.0,
-        #[input(name = "load.speed", unit = "rad/s", display_unit = "rpm")]
-        /// Output shaft speed sent by the load side (final drive, sprocket)
-        load_speed_rad_s: f64 = 0.0,
+        // drive.torque, load.speed
+        use super::coupling::shafts_in {
+            drive_torque_doc: "Torque sent by the drive side (engine or torque-converter turbine)",
+            load_speed_doc: "Output shaft speed sent by the load side (final drive, sprocket)",
+        };
         #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
         /// Throttle setting, 0..1 (values outside are clamped)
         throttle: f64 = 0.0,
@@ -212,14 +211,8 @@ block_variables! {
         /// Shortest time between two shifts
         min_time_in_gear_s: f64 = 0.5,
 
-        #[output(name = "drive.speed", unit = "rad/s", display_unit = "rpm")]
-        #[depends(load_speed_rad_s)]
-        /// Speed sent back to the drive side, ratio * load.speed
-        drive_speed_rad_s: f64 = 0.0,
-        #[output(name = "load.torque", unit = "N.m")]
-        #[depends(drive_torque_n_m, load_speed_rad_s)]
-        /// Torque sent to the load side
-        load_torque_n_m: f64 = 0.0,
+        // drive.speed, load.torque, and the gear pair's equations
+        use super::coupling::shafts_out;
         #[output(name = "gear")]
         #[depends()]
         /// Gear engaged (1 = lowest; a discrete state, changed at communication points)
@@ -315,10 +308,7 @@ impl Block for AutomaticTransmission {
 
     fn outputs(&mut self, _time: f64, s: &Schedule) {
         self.ratio = s.ratio(self.gear);
-        let t = coupling::gear_pair(self.ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
-        self.drive_speed_rad_s = t.drive_speed_rad_s;
-        self.load_torque_n_m = t.load_torque_n_m;
-        self.power_loss_w = t.power_loss_w;
+        self.transmit(self.ratio);
     }
 }
 

@@ -1,5 +1,7 @@
 //! A rigid gear pair with a constant efficiency, shared by the speed
-//! reducer and the automatic transmission (one gear pair per gear).
+//! reducer and the automatic transmission (one gear pair per gear), with
+//! the shaft variables both declare (`shafts_in`, `shafts_out`) and the
+//! equation that joins them ([`gear_pair`] at the block's ratio).
 //!
 //! Sources: seed section 7 ("Speed Reducer": no compliance, normal
 //! causality, a constant efficiency that reduces the power flow in the
@@ -8,7 +10,7 @@
 //! the drivetrain relations T_out = T_in * N * eta and w_in = N * w_out for a
 //! gear ratio N and a mechanical efficiency eta).
 
-use fmu_runtime::{BlockError, Equation};
+use fmu_runtime::{BlockError, Equation, variable_group};
 
 /// What the gear pair sends back: the speed to the drive side, the torque
 /// to the load side, and the power lost in the mesh.
@@ -53,6 +55,45 @@ pub fn check_efficiency(name: &'static str, efficiency: f64) -> Result<(), Block
             value: efficiency,
             reason: "must be in (0, 1] (a coupling cannot create power, and 0 transmits none)",
         })
+    }
+}
+
+variable_group! {
+    /// The gear pair's inputs in normal causality: the drive side sends its
+    /// torque, the load side its speed (what each side is, the block says).
+    pub(crate) group shafts_in(drive_torque_doc, load_speed_doc) {
+        #[input(name = "drive.torque", unit = "N.m")]
+        #[doc = $drive_torque_doc]
+        drive_torque_n_m: f64 = 0.0,
+        #[input(name = "load.speed", unit = "rad/s", display_unit = "rpm")]
+        #[doc = $load_speed_doc]
+        load_speed_rad_s: f64 = 0.0,
+    }
+}
+
+variable_group! {
+    /// What the gear pair answers each side with; with the gear pair's
+    /// equations at the block's ratio and `efficiency`.
+    pub(crate) group shafts_out {
+        #[output(name = "drive.speed", unit = "rad/s", display_unit = "rpm")]
+        #[depends(load_speed_rad_s)]
+        /// Speed sent back to the drive side, ratio * load.speed
+        drive_speed_rad_s: f64 = 0.0,
+        #[output(name = "load.torque", unit = "N.m")]
+        #[depends(drive_torque_n_m, load_speed_rad_s)]
+        /// Torque sent to the load side
+        load_torque_n_m: f64 = 0.0,
+    }
+    impl {
+        /// drive.speed, load.torque and power.loss through a gear pair of
+        /// `ratio` ([`crate::mechanical::coupling::gear_pair`]).
+        #[inline]
+        fn transmit(&mut self, ratio: f64) {
+            let t = crate::mechanical::coupling::gear_pair(ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
+            self.drive_speed_rad_s = t.drive_speed_rad_s;
+            self.load_torque_n_m = t.load_torque_n_m;
+            self.power_loss_w = t.power_loss_w;
+        }
     }
 }
 

@@ -1,20 +1,32 @@
 //! Flywheel (IMPACT Toolbox v3.00, seed section 7): a rotor with internal
 //! viscous drag, driven by the net torque applied to its shaft, answering
-//! with its speed and reporting its stored energy. The rotor physics is in
-//! [`super::rotor`], shared with the reset and magnetic-bearing variants.
+//! with its speed and reporting its stored energy. Its variables and
+//! equations are in [`super::rotor`], shared with the reset and
+//! magnetic-bearing variants.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+use fmu_runtime::{Block, Documentation};
 
 use super::rotor;
 
-/// Default rotor inertia: a notional 10 kg.m2 steel rotor (about 0.9 m
-/// diameter, 200 kg), the flywheel of a pulsed alternator.
-pub const INERTIA_KG_M2: f64 = 10.0;
-/// Default initial speed 1000 rad/s (9549 rpm): 5 MJ stored.
-pub const SPEED_INITIAL_RAD_S: f64 = 1000.0;
-/// Default viscous drag: 10 kW at 1000 rad/s, spin-down time constant J / b = 1000 s.
-pub const VISCOUS_DRAG_N_M_S_RAD: f64 = 0.01;
+block_variables! {
+    /// A rotor with viscous drag, loaded by the net torque on its shaft.
+    pub struct Flywheel {
+        // shaft.torque
+        use super::rotor::torque_input;
+
+        // inertia, viscousDrag, speedInitial, integrator.maxStep
+        use super::rotor::viscous_flywheel_parameters;
+
+        // shaft.speed, energy
+        use super::rotor::speed_and_energy { speed_doc: "Shaft speed (a continuous state, never negative)" };
+        // power.loss, and the equations of a flywheel with viscous drag
+        use super::rotor::viscous_power_loss;
+
+        // der(shaft.speed), drag.torque
+        use super::rotor::acceleration_and_drag;
+    }
+}
 
 pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~20 t hybrid-electric tracked \
     vehicle: inertia 10 kg.m2 (a steel rotor of about 200 kg and 0.9 m diameter), starting at 1000 rad/s \
@@ -24,63 +36,6 @@ pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~2
 pub const LIMITATIONS: &str = "A rigid rotor turning one way: shaft.speed >= 0, and a torque that would turn it \
     backwards at rest holds it at rest. No static friction, no bearing losses other than the viscous drag \
     (see FlywheelMagBearing), no windage (see Windage), no stress limit on the speed.";
-
-block_variables! {
-    /// A rotor with viscous drag, loaded by the net torque on its shaft.
-    pub struct Flywheel {
-        #[input(name = "shaft.torque", unit = "N.m")]
-        /// Net torque applied to the shaft by the connected machines (positive accelerates)
-        shaft_torque_n_m: f64 = 0.0,
-
-        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
-        /// Rotating inertia of the flywheel
-        inertia_kg_m2: f64 = INERTIA_KG_M2,
-        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
-        /// Internal viscous drag coefficient (drag torque per unit speed)
-        viscous_drag_n_m_s_rad: f64 = VISCOUS_DRAG_N_M_S_RAD,
-        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        /// Shaft speed at the start
-        speed_initial_rad_s: f64 = SPEED_INITIAL_RAD_S,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
-        /// Largest internal RK4 step
-        max_step_s: f64 = 0.01,
-
-        #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        #[depends(shaft_speed_rad_s)]
-        /// Shaft speed (a continuous state, never negative)
-        shaft_speed_rad_s: f64 = SPEED_INITIAL_RAD_S,
-        #[output(name = "energy", unit = "J", display_unit = "MJ")]
-        #[depends(shaft_speed_rad_s)]
-        /// Stored kinetic energy, inertia * speed^2 / 2
-        energy_j: f64 = 0.0,
-        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
-        #[depends(shaft_speed_rad_s)]
-        /// Power lost to the viscous drag, viscousDrag * speed^2
-        power_loss_w: f64 = 0.0,
-
-        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
-        /// Shaft angular acceleration
-        der_shaft_speed_rad_s2: f64 = 0.0,
-        #[local(name = "drag.torque", unit = "N.m")]
-        /// Viscous drag torque, opposing the rotation
-        drag_torque_n_m: f64 = 0.0,
-    }
-}
-
-impl Flywheel {
-    /// Every algebraic variable and the derivative from the state and input.
-    fn evaluate(&mut self) {
-        let w = rotor::effective_speed(self.shaft_speed_rad_s);
-        // Viscous drag T = b w (seed section 7, definition).
-        self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
-        // Newton's second law for rotation, held at rest against a backward torque.
-        self.der_shaft_speed_rad_s2 =
-            rotor::acceleration(self.inertia_kg_m2, w, self.shaft_torque_n_m, self.drag_torque_n_m);
-        // E = J w^2 / 2; P_loss = T_drag w.
-        self.energy_j = rotor::kinetic_energy(self.inertia_kg_m2, w);
-        self.power_loss_w = self.drag_torque_n_m * w;
-    }
-}
 
 impl Block for Flywheel {
     const IDENTIFIER: &'static str = "Flywheel";
@@ -95,30 +50,12 @@ impl Block for Flywheel {
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    // DEFAULT_EXPERIMENT, no tables; validate (the rotor), derivatives and outputs (self.evaluate)
+    rotor::viscous_flywheel_items!();
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
-
-    fn validate(&self, _: &()) -> Result<(), BlockError> {
-        rotor::check_rotor(self.inertia_kg_m2, self.viscous_drag_n_m_s_rad, self.max_step_s)
-    }
-
-    fn initialize(&mut self, _: &()) {
+    fn initialize(&mut self, tables: &()) {
         self.shaft_speed_rad_s = self.speed_initial_rad_s;
-        self.evaluate();
-    }
-
-
-    fn derivatives(&mut self, _time: f64, _: &()) {
-        self.evaluate();
-    }
-
-    fn outputs(&mut self, _time: f64, _: &()) {
-        self.evaluate();
+        self.evaluate(tables);
     }
 }
 
@@ -169,9 +106,8 @@ mod tests {
     fn a_backward_torque_at_rest_holds_the_flywheel_at_rest() {
         let mut f = F::init(&[("shaft.torque", -100.0), ("speedInitial", 1.0)]);
         f.run(1.0, 0.01);
-        assert_eq!(f.get("shaft.speed"), 0.0);
+        rotor::assert_held_at_rest(&mut f);
         assert_eq!(f.get("energy"), 0.0);
-        assert_eq!(f.get("der(shaft.speed)"), 0.0);
     }
 
     #[test]

@@ -2,76 +2,38 @@
 //! the flywheel of [`super::flywheel`] carried by active magnetic bearings,
 //! whose rotating losses ([`super::magnetic_losses`], the same equations as
 //! the MagneticBearing block) drag on the rotor on top of its viscous drag,
-//! and whose electric losses are reported for the electric supply.
+//! and whose electric losses are reported for the electric supply. Its
+//! variables and equations are in [`super::rotor`] and
+//! [`super::magnetic_losses`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resource, Resources};
+use fmu_runtime::{Block, Documentation, Resource};
 
-use super::flywheel::{INERTIA_KG_M2, SPEED_INITIAL_RAD_S, VISCOUS_DRAG_N_M_S_RAD};
-use super::magnetic_losses::{self as mb, BearingLosses, BearingParameters, LossPoint};
+use super::magnetic_losses::{self as mb, BearingLosses};
 use super::rotor;
 
-/// Default bearing force: the weight of the notional 200 kg rotor, 200 kg * 9.81 m/s2.
-pub const BEARING_FORCE_N: f64 = 1962.0;
+block_variables! {
+    /// A flywheel on active magnetic bearings.
+    pub struct FlywheelMagBearing {
+        // shaft.torque
+        use super::rotor::torque_input;
+        // bearing.force
+        use super::rotor::bearing_force_input;
 
-/// The operating point of a flywheel on magnetic bearings, shared by the
-/// plain and the reset variant.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct MagFlywheelPoint {
-    pub viscous_torque_n_m: f64,
-    pub bearing: LossPoint,
-    pub acceleration_rad_s2: f64,
-    pub energy_j: f64,
-    /// Viscous plus bearing rotating loss, taken from the stored energy.
-    pub power_loss_w: f64,
-}
+        // inertia, viscousDrag, speedInitial, bearing.lossFile, bearing.baseSpeed, bearing.eddyFraction,
+        // integrator.maxStep
+        use super::rotor::bearing_flywheel_parameters;
 
-/// Everything a magnetic-bearing flywheel computes from its state and inputs.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn evaluate(
-    losses: &BearingLosses,
-    bearing: BearingParameters,
-    inertia_kg_m2: f64,
-    viscous_drag_n_m_s_rad: f64,
-    applied_n_m: f64,
-    force_n: f64,
-    speed_rad_s: f64,
-) -> MagFlywheelPoint {
-    let w = rotor::effective_speed(speed_rad_s);
-    // Viscous drag T = b w (seed section 7, definition).
-    let viscous_torque_n_m = viscous_drag_n_m_s_rad * w;
-    // The magnetic bearing's rotating losses, as in the MagneticBearing block.
-    let bearing_point = losses.at(bearing, force_n, w);
-    // Newton's second law for rotation: J dw/dt = T - b w - T_bearing.
-    let acceleration_rad_s2 =
-        rotor::acceleration(inertia_kg_m2, w, applied_n_m, viscous_torque_n_m + bearing_point.torque_n_m);
-    MagFlywheelPoint {
-        viscous_torque_n_m,
-        bearing: bearing_point,
-        acceleration_rad_s2,
-        energy_j: rotor::kinetic_energy(inertia_kg_m2, w),
-        power_loss_w: viscous_torque_n_m * w + bearing_point.rotating_w,
+        // shaft.speed, energy
+        use super::rotor::speed_and_energy { speed_doc: "Shaft speed (a continuous state, never negative)" };
+        // power.loss, bearing.torque, bearing.powerLoss, bearing.powerElectric, and the equations of a
+        // flywheel on magnetic bearings
+        use super::rotor::bearing_drag;
+
+        // der(shaft.speed), drag.torque
+        use super::rotor::acceleration_and_drag;
     }
 }
-
-/// The parameter checks both magnetic-bearing flywheels share.
-pub fn validate(
-    losses: &BearingLosses,
-    bearing: BearingParameters,
-    inertia_kg_m2: f64,
-    viscous_drag_n_m_s_rad: f64,
-    max_step_s: f64,
-) -> Result<(), BlockError> {
-    mb::check_parameters("bearing.baseSpeed", bearing)?;
-    let stiffness = viscous_drag_n_m_s_rad + mb::max_torque_slope(losses, bearing);
-    rotor::check_rotor(inertia_kg_m2, stiffness, max_step_s)
-}
-
-pub const EQ_DRAG: Equation = Equation {
-    text: "T_drag = viscousDrag * w + T_bearing(bearing.force, w); power.loss = viscousDrag * w^2 + P_rot",
-    source: "seed section 7 (flywheel plus the magnetic bearing model); P = T w (definition)",
-};
 
 pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~20 t hybrid-electric tracked \
     vehicle: inertia 10 kg.m2 (a steel rotor of about 200 kg and 0.9 m diameter), starting at 1000 rad/s \
@@ -86,97 +48,6 @@ pub const LIMITATIONS: &str = "A rigid rotor turning one way: shaft.speed >= 0, 
     the rotor's motion. The hysteresis drag is constant in magnitude down to rest, so a coasting rotor on \
     magnetic bearings stops in finite time. Bearing loss tables are clamped at their ends.";
 
-block_variables! {
-    /// A flywheel on active magnetic bearings.
-    pub struct FlywheelMagBearing {
-        #[input(name = "shaft.torque", unit = "N.m")]
-        /// Net torque applied to the shaft by the connected machines (positive accelerates)
-        shaft_torque_n_m: f64 = 0.0,
-        #[input(name = "bearing.force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
-        /// Force the magnetic bearings carry (its magnitude is used)
-        bearing_force_n: f64 = BEARING_FORCE_N,
-
-        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
-        /// Rotating inertia of the flywheel
-        inertia_kg_m2: f64 = INERTIA_KG_M2,
-        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
-        /// Internal viscous drag coefficient (drag torque per unit speed), besides the bearings
-        viscous_drag_n_m_s_rad: f64 = VISCOUS_DRAG_N_M_S_RAD,
-        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        /// Shaft speed at the start
-        speed_initial_rad_s: f64 = SPEED_INITIAL_RAD_S,
-        #[parameter(name = "bearing.lossFile")]
-        /// Bearing electric and rotating losses over force (JSON; relative names are in the FMU's resources/)
-        loss_file: String = mb::DEFAULT_LOSS_FILE,
-        #[parameter(name = "bearing.baseSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        /// Speed at which the rotating losses of the loss file were given
-        base_speed_rad_s: f64 = mb::BASE_SPEED_RAD_S,
-        #[parameter(name = "bearing.eddyFraction", unit = "1", min = 0.0, max = 1.0)]
-        /// Share of the rotating loss at base speed that is eddy-current loss (the rest is hysteresis)
-        eddy_fraction: f64 = mb::EDDY_FRACTION,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
-        /// Largest internal RK4 step
-        max_step_s: f64 = 0.01,
-
-        #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        #[depends(shaft_speed_rad_s)]
-        /// Shaft speed (a continuous state, never negative)
-        shaft_speed_rad_s: f64 = SPEED_INITIAL_RAD_S,
-        #[output(name = "energy", unit = "J", display_unit = "MJ")]
-        #[depends(shaft_speed_rad_s)]
-        /// Stored kinetic energy, inertia * speed^2 / 2
-        energy_j: f64 = 0.0,
-        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
-        #[depends(shaft_speed_rad_s, bearing_force_n)]
-        /// Power taken from the stored energy by drag: viscous plus bearing rotating losses
-        power_loss_w: f64 = 0.0,
-        #[output(name = "bearing.torque", unit = "N.m")]
-        #[depends(shaft_speed_rad_s, bearing_force_n)]
-        /// Drag torque of the magnetic bearings (eddy plus hysteresis), opposing the rotation
-        bearing_torque_n_m: f64 = 0.0,
-        #[output(name = "bearing.powerLoss", unit = "W", display_unit = "kW")]
-        #[depends(shaft_speed_rad_s, bearing_force_n)]
-        /// Rotating loss of the magnetic bearings, bearing.torque * shaft.speed
-        bearing_power_loss_w: f64 = 0.0,
-        #[output(name = "bearing.powerElectric", unit = "W", display_unit = "kW")]
-        #[depends(bearing_force_n)]
-        /// Electric loss of the bearings' coils and amplifiers, drawn from their electric supply
-        bearing_power_electric_w: f64 = 0.0,
-
-        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
-        /// Shaft angular acceleration
-        der_shaft_speed_rad_s2: f64 = 0.0,
-        #[local(name = "drag.torque", unit = "N.m")]
-        /// Viscous drag torque, opposing the rotation
-        drag_torque_n_m: f64 = 0.0,
-    }
-}
-
-impl FlywheelMagBearing {
-    fn bearing(&self) -> BearingParameters {
-        BearingParameters { base_speed_rad_s: self.base_speed_rad_s, eddy_fraction: self.eddy_fraction }
-    }
-
-    fn evaluate(&mut self, losses: &BearingLosses) {
-        let p = evaluate(
-            losses,
-            self.bearing(),
-            self.inertia_kg_m2,
-            self.viscous_drag_n_m_s_rad,
-            self.shaft_torque_n_m,
-            self.bearing_force_n,
-            self.shaft_speed_rad_s,
-        );
-        self.drag_torque_n_m = p.viscous_torque_n_m;
-        self.der_shaft_speed_rad_s2 = p.acceleration_rad_s2;
-        self.energy_j = p.energy_j;
-        self.power_loss_w = p.power_loss_w;
-        self.bearing_torque_n_m = p.bearing.torque_n_m;
-        self.bearing_power_loss_w = p.bearing.rotating_w;
-        self.bearing_power_electric_w = p.bearing.electric_w;
-    }
-}
-
 impl Block for FlywheelMagBearing {
     const IDENTIFIER: &'static str = "FlywheelMagBearing";
     const DESCRIPTION: &'static str =
@@ -188,35 +59,18 @@ impl Block for FlywheelMagBearing {
             scaled from the base speed (eddy currents with speed squared, hysteresis with speed), drag on the \
             rotor on top of the viscous drag; their electric losses are reported as bearing.powerElectric for \
             the electric supply. The bearing equations are those of the MagneticBearing block.",
-        equations: &[rotor::EQ_NEWTON, EQ_DRAG, rotor::EQ_VISCOUS, mb::EQ_INTERPOLATION, mb::EQ_SEPARATION,
-            mb::EQ_TORQUE, rotor::EQ_ENERGY],
+        equations: &[rotor::EQ_NEWTON, rotor::EQ_BEARING_DRAG, rotor::EQ_VISCOUS, mb::EQ_INTERPOLATION,
+            mb::EQ_SEPARATION, mb::EQ_TORQUE, rotor::EQ_ENERGY],
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    // DEFAULT_EXPERIMENT, Tables (the bearing loss data) and load_tables (bearing.lossFile); validate
+    // (the rotor and the bearings), derivatives and outputs (self.evaluate)
+    rotor::bearing_flywheel_items!();
     const RESOURCES: &'static [Resource] = &[mb::LOSS_RESOURCE];
-
-    type Tables = BearingLosses;
-
-    fn load_tables(&self, resources: &Resources<'_>) -> Result<BearingLosses, BlockError> {
-        BearingLosses::load(resources, &self.loss_file)
-    }
-
-    fn validate(&self, losses: &BearingLosses) -> Result<(), BlockError> {
-        validate(losses, self.bearing(), self.inertia_kg_m2, self.viscous_drag_n_m_s_rad, self.max_step_s)
-    }
 
     fn initialize(&mut self, losses: &BearingLosses) {
         self.shaft_speed_rad_s = self.speed_initial_rad_s;
-        self.evaluate(losses);
-    }
-
-
-    fn derivatives(&mut self, _time: f64, losses: &BearingLosses) {
-        self.evaluate(losses);
-    }
-
-    fn outputs(&mut self, _time: f64, losses: &BearingLosses) {
         self.evaluate(losses);
     }
 }
@@ -265,9 +119,8 @@ mod tests {
         f.run_to((t_stop * 100.0).floor() / 100.0 - 0.01, 0.01);
         assert!(f.get("shaft.speed") > 0.0);
         f.run(1.0, 0.01);
-        assert_eq!(f.get("shaft.speed"), 0.0);
+        rotor::assert_held_at_rest(&mut f);
         assert_eq!(f.get("bearing.torque"), 0.0);
-        assert_eq!(f.get("der(shaft.speed)"), 0.0);
     }
 
     #[test]

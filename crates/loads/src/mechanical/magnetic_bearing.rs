@@ -6,7 +6,7 @@
 use fmu_runtime::block_variables;
 use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resource, Resources};
 
-use super::magnetic_losses::{self as mb, BearingLosses, BearingParameters};
+use super::magnetic_losses::{self as mb, BearingLosses};
 
 const EQ_POWERS: Equation = Equation {
     text: "shaft.torque = T_bearing; power.loss = P_rot = shaft.torque * shaft.speed; power.electric = P_el",
@@ -23,15 +23,11 @@ block_variables! {
         /// Force the bearing carries (its magnitude is used)
         force_n: f64 = 1962.0,
 
-        #[parameter(name = "lossFile")]
-        /// Electric and rotating losses over force (JSON; relative names are in the FMU's resources/)
-        loss_file: String = mb::DEFAULT_LOSS_FILE,
-        #[parameter(name = "baseSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
-        /// Speed at which the rotating losses of the loss file were given
-        base_speed_rad_s: f64 = mb::BASE_SPEED_RAD_S,
-        #[parameter(name = "eddyFraction", unit = "1", min = 0.0, max = 1.0)]
-        /// Share of the rotating loss at base speed that is eddy-current loss (the rest is hysteresis)
-        eddy_fraction: f64 = mb::EDDY_FRACTION,
+        // lossFile, baseSpeed, eddyFraction
+        use super::magnetic_losses::bearing_parameters {
+            prefix: "",
+            loss_file_doc: "Electric and rotating losses over force (JSON; relative names are in the FMU's resources/)",
+        };
 
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s, force_n)]
@@ -53,12 +49,6 @@ block_variables! {
         #[depends(shaft_speed_rad_s, force_n)]
         /// Hysteresis part of the rotating loss (~ speed)
         power_hysteresis_w: f64 = 0.0,
-    }
-}
-
-impl MagneticBearing {
-    fn bearing(&self) -> BearingParameters {
-        BearingParameters { base_speed_rad_s: self.base_speed_rad_s, eddy_fraction: self.eddy_fraction }
     }
 }
 
@@ -85,11 +75,11 @@ impl Block for MagneticBearing {
     type Tables = BearingLosses;
 
     fn load_tables(&self, resources: &Resources<'_>) -> Result<BearingLosses, BlockError> {
-        BearingLosses::load(resources, &self.loss_file)
+        self.load_losses(resources)
     }
 
     fn validate(&self, _: &BearingLosses) -> Result<(), BlockError> {
-        mb::check_parameters("baseSpeed", self.bearing())
+        self.check_base_speed()
     }
 
     fn outputs(&mut self, _time: f64, losses: &BearingLosses) {

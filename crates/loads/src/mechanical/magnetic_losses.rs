@@ -1,5 +1,6 @@
 //! The losses of an active magnetic bearing, shared by the magnetic bearing
-//! block and the two flywheels on magnetic bearings.
+//! block and the two flywheels on magnetic bearings, with the bearing
+//! parameters all three declare (`bearing_parameters`).
 //!
 //! Seed section 7 ("Active Magnetic Bearing"): the electric losses and the
 //! rotating losses are interpolated linearly over the bearing force at a
@@ -16,7 +17,7 @@
 use std::path::PathBuf;
 
 use fmu_runtime::table::{self, Table1D};
-use fmu_runtime::{BlockError, Equation, Resource, Resources};
+use fmu_runtime::{BlockError, Equation, Resource, Resources, variable_group};
 use serde::Deserialize;
 
 use super::sign;
@@ -140,6 +141,45 @@ pub fn check_parameters(base_speed_name: &'static str, p: BearingParameters) -> 
 /// eddy part, eddyFraction * P_rot,max / baseSpeed^2 (for the RK4 check).
 pub fn max_torque_slope(losses: &BearingLosses, p: BearingParameters) -> f64 {
     p.eddy_fraction * losses.max_rotating_w() / (p.base_speed_rad_s * p.base_speed_rad_s)
+}
+
+variable_group! {
+    /// The bearing's loss file, base speed and eddy-current share, named
+    /// `prefix` + lossFile, baseSpeed, eddyFraction (the flywheels say
+    /// "bearing."); the loss file's description is the block's.
+    pub(crate) group bearing_parameters(prefix, loss_file_doc) {
+        #[parameter(name = concat!($prefix, "lossFile"))]
+        #[doc = $loss_file_doc]
+        loss_file: String = crate::mechanical::magnetic_losses::DEFAULT_LOSS_FILE,
+        #[parameter(name = concat!($prefix, "baseSpeed"), unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Speed at which the rotating losses of the loss file were given
+        base_speed_rad_s: f64 = crate::mechanical::magnetic_losses::BASE_SPEED_RAD_S,
+        #[parameter(name = concat!($prefix, "eddyFraction"), unit = "1", min = 0.0, max = 1.0)]
+        /// Share of the rotating loss at base speed that is eddy-current loss (the rest is hysteresis)
+        eddy_fraction: f64 = crate::mechanical::magnetic_losses::EDDY_FRACTION,
+    }
+    impl {
+        #[inline]
+        fn bearing(&self) -> crate::mechanical::magnetic_losses::BearingParameters {
+            crate::mechanical::magnetic_losses::BearingParameters {
+                base_speed_rad_s: self.base_speed_rad_s,
+                eddy_fraction: self.eddy_fraction,
+            }
+        }
+
+        /// The loss data named by the loss file parameter.
+        fn load_losses(
+            &self,
+            resources: &fmu_runtime::Resources<'_>,
+        ) -> Result<crate::mechanical::magnetic_losses::BearingLosses, fmu_runtime::BlockError> {
+            crate::mechanical::magnetic_losses::BearingLosses::load(resources, &self.loss_file)
+        }
+
+        /// The base speed must be > 0 ([`crate::mechanical::magnetic_losses::check_parameters`]).
+        fn check_base_speed(&self) -> Result<(), fmu_runtime::BlockError> {
+            crate::mechanical::magnetic_losses::check_parameters(concat!($prefix, "baseSpeed"), self.bearing())
+        }
+    }
 }
 
 pub const EQ_INTERPOLATION: Equation = Equation {

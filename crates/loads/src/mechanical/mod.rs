@@ -1,8 +1,10 @@
 //! The mechanical half of the IMPACT Loads and Couplings library (seed
 //! section 7): couplings (speed reducer, torque converter, automatic
 //! transmission) and loads (bearings, windage, active suspension,
-//! flywheels). One file per block; the physics several blocks share is
-//! written once in [`coupling`], [`rotor`] and [`magnetic_losses`].
+//! flywheels). One file per block; the physics several blocks share, and
+//! the variables they declare alike (as `variable_group!`s with the
+//! equations over them), is written once in [`coupling`], [`rotor`] and
+//! [`magnetic_losses`].
 
 pub mod active_suspension;
 pub mod automatic_transmission;

@@ -1,6 +1,10 @@
 //! The flywheel physics the four flywheel blocks share: Newton's second law
 //! for a rotor with drag, its kinetic energy, and the energy reset of the
-//! pulsed-alternator variants.
+//! pulsed-alternator variants; and the variables the four declare alike, as
+//! groups each block splices into its declaration where they stand in its
+//! port list, with the equations over them (a rotor with viscous drag, one
+//! on magnetic bearings, the reset). Paths inside a group are resolved in
+//! the block's file, so they are written from the crate root.
 //!
 //! Sources: Newton's second law for rotation (J dw/dt = sum of torques) and
 //! the kinetic energy of a rotor E = J w^2 / 2 (any dynamics text, e.g.
@@ -10,7 +14,19 @@
 //! a trigger and an energy magnitude give the change in speed, and the
 //! speed integration restarts from there).
 
-use fmu_runtime::{BlockError, Equation};
+use fmu_runtime::{BlockError, Equation, variable_group};
+
+/// Default rotor inertia: a notional 10 kg.m2 steel rotor (about 0.9 m
+/// diameter, 200 kg), the flywheel of a pulsed alternator.
+pub const INERTIA_KG_M2: f64 = 10.0;
+/// Default initial speed 1000 rad/s (9549 rpm): 5 MJ stored.
+pub const SPEED_INITIAL_RAD_S: f64 = 1000.0;
+/// Default viscous drag: 10 kW at 1000 rad/s, spin-down time constant J / b = 1000 s.
+pub const VISCOUS_DRAG_N_M_S_RAD: f64 = 0.01;
+/// Default bearing force: the weight of the notional 200 kg rotor, 200 kg * 9.81 m/s2.
+pub const BEARING_FORCE_N: f64 = 1962.0;
+/// Default energy of one reset: a notional 1 MJ shot (a fifth of the 5 MJ stored at the start).
+pub const RESET_ENERGY_J: f64 = 1.0e6;
 
 /// Relative tolerance under which an energy left after a reset counts as
 /// zero rather than as a request for more than is stored (rounding of
@@ -109,6 +125,336 @@ pub const EQ_RESET: Equation = Equation {
     source: "seed section 7 (flywheel with reset speed: the energy of a pulse is taken out within one time step \
              and the speed integration is restarted); E = J w^2 / 2",
 };
+
+pub const EQ_BEARING_DRAG: Equation = Equation {
+    text: "T_drag = viscousDrag * w + T_bearing(bearing.force, w); power.loss = viscousDrag * w^2 + P_rot",
+    source: "seed section 7 (flywheel plus the magnetic bearing model); P = T w (definition)",
+};
+
+/// The limitations of the reset, in both flywheels that have one.
+pub const RESET_LIMITATIONS: &str = "The energy change of a reset is instantaneous: it is applied at the \
+    communication point where `reset` is true, before the step is integrated, and the speed output shows it \
+    at the end of that step. A trigger held true for several steps resets once per step. A reset that asks \
+    for more energy than is stored is an error (fmi2Error, with the variable and value in the log), never a \
+    negative energy.";
+
+variable_group! {
+    /// The torque the connected machines apply to the flywheel's shaft.
+    pub(crate) group torque_input {
+        #[input(name = "shaft.torque", unit = "N.m")]
+        /// Net torque applied to the shaft by the connected machines (positive accelerates)
+        shaft_torque_n_m: f64 = 0.0,
+    }
+}
+
+variable_group! {
+    /// The force the magnetic bearings carry.
+    pub(crate) group bearing_force_input {
+        #[input(name = "bearing.force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
+        /// Force the magnetic bearings carry (its magnitude is used)
+        bearing_force_n: f64 = crate::mechanical::rotor::BEARING_FORCE_N,
+    }
+}
+
+variable_group! {
+    /// The reset trigger and the energy a reset takes out.
+    pub(crate) group reset_inputs {
+        #[input(name = "reset")]
+        /// Trigger: at a communication point where it is true, resetEnergy is taken out within that step
+        reset: bool = false,
+        #[input(name = "resetEnergy", unit = "J", display_unit = "MJ")]
+        /// Energy taken out of the flywheel by one reset (positive takes out, negative puts in)
+        reset_energy_j: f64 = crate::mechanical::rotor::RESET_ENERGY_J,
+    }
+    impl {
+        /// At a communication point where `reset` is true, seed section 7:
+        /// the energy of the pulse leaves within this step,
+        /// w = sqrt(2 (E - dE) / J), and the integration restarts from it.
+        #[inline]
+        fn reset_when_triggered(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) -> Result<(), fmu_runtime::BlockError> {
+            if self.reset {
+                self.shaft_speed_rad_s = crate::mechanical::rotor::reset_speed(
+                    "resetEnergy",
+                    self.inertia_kg_m2,
+                    self.shaft_speed_rad_s,
+                    self.reset_energy_j,
+                )?;
+                self.reset_energy_total_j += self.reset_energy_j;
+                log.event(format_args!(
+                    "{}: reset at t = {time} s, {} J taken out",
+                    <Self as fmu_runtime::Block>::IDENTIFIER,
+                    self.reset_energy_j
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+variable_group! {
+    /// The rotor: its inertia, its internal viscous drag (the description
+    /// says whether bearings drag besides) and its speed at the start.
+    pub(crate) group rotor_parameters(viscous_drag_doc) {
+        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
+        /// Rotating inertia of the flywheel
+        inertia_kg_m2: f64 = crate::mechanical::rotor::INERTIA_KG_M2,
+        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
+        #[doc = $viscous_drag_doc]
+        viscous_drag_n_m_s_rad: f64 = crate::mechanical::rotor::VISCOUS_DRAG_N_M_S_RAD,
+        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        /// Shaft speed at the start
+        speed_initial_rad_s: f64 = crate::mechanical::rotor::SPEED_INITIAL_RAD_S,
+    }
+}
+
+variable_group! {
+    /// The largest internal step of the speed integration.
+    pub(crate) group max_step {
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
+        /// Largest internal RK4 step
+        max_step_s: f64 = 0.01,
+    }
+}
+
+variable_group! {
+    /// The parameters of a flywheel with viscous drag alone: the rotor's and
+    /// the integrator's.
+    pub(crate) group viscous_flywheel_parameters {
+        use crate::mechanical::rotor::rotor_parameters {
+            viscous_drag_doc: "Internal viscous drag coefficient (drag torque per unit speed)",
+        };
+        use crate::mechanical::rotor::max_step;
+    }
+}
+
+variable_group! {
+    /// The parameters of a flywheel on magnetic bearings: the rotor's, the
+    /// bearings' (named "bearing.") and the integrator's.
+    pub(crate) group bearing_flywheel_parameters {
+        use crate::mechanical::rotor::rotor_parameters {
+            viscous_drag_doc: "Internal viscous drag coefficient (drag torque per unit speed), besides the bearings",
+        };
+        use crate::mechanical::magnetic_losses::bearing_parameters {
+            prefix: "bearing.",
+            loss_file_doc: "Bearing electric and rotating losses over force (JSON; relative names are in the FMU's resources/)",
+        };
+        use crate::mechanical::rotor::max_step;
+    }
+}
+
+variable_group! {
+    /// The speed state (its description says whether a reset steps it) and
+    /// the energy it stores.
+    pub(crate) group speed_and_energy(speed_doc) {
+        #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
+        #[depends(shaft_speed_rad_s)]
+        #[doc = $speed_doc]
+        shaft_speed_rad_s: f64 = crate::mechanical::rotor::SPEED_INITIAL_RAD_S,
+        #[output(name = "energy", unit = "J", display_unit = "MJ")]
+        #[depends(shaft_speed_rad_s)]
+        /// Stored kinetic energy, inertia * speed^2 / 2
+        energy_j: f64 = 0.0,
+    }
+}
+
+variable_group! {
+    /// The power a flywheel with viscous drag alone loses; with the
+    /// equations of that flywheel.
+    pub(crate) group viscous_power_loss {
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s)]
+        /// Power lost to the viscous drag, viscousDrag * speed^2
+        power_loss_w: f64 = 0.0,
+    }
+    impl {
+        /// Every algebraic variable and the derivative from the state and input.
+        #[inline]
+        fn evaluate(&mut self, _: &()) {
+            let w = crate::mechanical::rotor::effective_speed(self.shaft_speed_rad_s);
+            // Viscous drag T = b w (seed section 7, definition).
+            self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
+            // Newton's second law for rotation, held at rest against a backward torque.
+            self.der_shaft_speed_rad_s2 =
+                crate::mechanical::rotor::acceleration(self.inertia_kg_m2, w, self.shaft_torque_n_m, self.drag_torque_n_m);
+            // E = J w^2 / 2; P_loss = T_drag w.
+            self.energy_j = crate::mechanical::rotor::kinetic_energy(self.inertia_kg_m2, w);
+            self.power_loss_w = self.drag_torque_n_m * w;
+        }
+
+        /// Inertia > 0, and the RK4 step stable for the viscous drag.
+        fn check_rotor(&self) -> Result<(), fmu_runtime::BlockError> {
+            crate::mechanical::rotor::check_rotor(self.inertia_kg_m2, self.viscous_drag_n_m_s_rad, self.max_step_s)
+        }
+    }
+}
+
+variable_group! {
+    /// What the magnetic bearings take from a flywheel they carry: the
+    /// power lost, and the bearings' own torque and losses; with the
+    /// equations of a flywheel on magnetic bearings (the bearing equations
+    /// are those of the MagneticBearing block, [`crate::mechanical::magnetic_losses`]).
+    pub(crate) group bearing_drag {
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s, bearing_force_n)]
+        /// Power taken from the stored energy by drag: viscous plus bearing rotating losses
+        power_loss_w: f64 = 0.0,
+        #[output(name = "bearing.torque", unit = "N.m")]
+        #[depends(shaft_speed_rad_s, bearing_force_n)]
+        /// Drag torque of the magnetic bearings (eddy plus hysteresis), opposing the rotation
+        bearing_torque_n_m: f64 = 0.0,
+        #[output(name = "bearing.powerLoss", unit = "W", display_unit = "kW")]
+        #[depends(shaft_speed_rad_s, bearing_force_n)]
+        /// Rotating loss of the magnetic bearings, bearing.torque * shaft.speed
+        bearing_power_loss_w: f64 = 0.0,
+        #[output(name = "bearing.powerElectric", unit = "W", display_unit = "kW")]
+        #[depends(bearing_force_n)]
+        /// Electric loss of the bearings' coils and amplifiers, drawn from their electric supply
+        bearing_power_electric_w: f64 = 0.0,
+    }
+    impl {
+        /// Every algebraic variable and the derivative from the state and inputs.
+        #[inline]
+        fn evaluate(&mut self, losses: &crate::mechanical::magnetic_losses::BearingLosses) {
+            let w = crate::mechanical::rotor::effective_speed(self.shaft_speed_rad_s);
+            // Viscous drag T = b w (seed section 7, definition).
+            self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
+            // The magnetic bearing's rotating losses, as in the MagneticBearing block.
+            let bearing = losses.at(self.bearing(), self.bearing_force_n, w);
+            // Newton's second law for rotation: J dw/dt = T - b w - T_bearing.
+            self.der_shaft_speed_rad_s2 = crate::mechanical::rotor::acceleration(
+                self.inertia_kg_m2,
+                w,
+                self.shaft_torque_n_m,
+                self.drag_torque_n_m + bearing.torque_n_m,
+            );
+            self.energy_j = crate::mechanical::rotor::kinetic_energy(self.inertia_kg_m2, w);
+            // Viscous plus bearing rotating loss, taken from the stored energy.
+            self.power_loss_w = self.drag_torque_n_m * w + bearing.rotating_w;
+            self.bearing_torque_n_m = bearing.torque_n_m;
+            self.bearing_power_loss_w = bearing.rotating_w;
+            self.bearing_power_electric_w = bearing.electric_w;
+        }
+
+        /// bearing.baseSpeed > 0; inertia > 0, and the RK4 step stable for
+        /// the viscous drag plus the steepest bearing drag.
+        fn check_rotor(&self, losses: &crate::mechanical::magnetic_losses::BearingLosses) -> Result<(), fmu_runtime::BlockError> {
+            self.check_base_speed()?;
+            let stiffness = self.viscous_drag_n_m_s_rad
+                + crate::mechanical::magnetic_losses::max_torque_slope(losses, self.bearing());
+            crate::mechanical::rotor::check_rotor(self.inertia_kg_m2, stiffness, self.max_step_s)
+        }
+    }
+}
+
+variable_group! {
+    /// The acceleration of the rotor and its viscous drag torque.
+    pub(crate) group acceleration_and_drag {
+        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
+        /// Shaft angular acceleration
+        der_shaft_speed_rad_s2: f64 = 0.0,
+        #[local(name = "drag.torque", unit = "N.m")]
+        /// Viscous drag torque, opposing the rotation
+        drag_torque_n_m: f64 = 0.0,
+    }
+}
+
+variable_group! {
+    /// The energy every reset so far took out.
+    pub(crate) group reset_energy_total {
+        #[local(name = "resetEnergyTotal", unit = "J", display_unit = "MJ",
+                variability = Some(fmu_runtime::variables::Variability::Discrete))]
+        /// Sum of the energy taken out by every reset so far
+        reset_energy_total_j: f64 = 0.0,
+    }
+}
+
+/// The items of `impl Block` that the two flywheels with viscous drag alone
+/// write alike, expanded inside each one's `impl Block`: the default
+/// experiment, no tables, the rotor check, and the equations of
+/// [`viscous_power_loss`] for the derivatives and the outputs.
+macro_rules! viscous_flywheel_items {
+    () => {
+        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
+            fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+
+        type Tables = ();
+
+        fn load_tables(&self, _: &fmu_runtime::Resources<'_>) -> Result<(), fmu_runtime::BlockError> {
+            Ok(())
+        }
+
+        fn validate(&self, _: &()) -> Result<(), fmu_runtime::BlockError> {
+            self.check_rotor()
+        }
+
+        fn derivatives(&mut self, _time: f64, tables: &()) {
+            self.evaluate(tables);
+        }
+
+        fn outputs(&mut self, _time: f64, tables: &()) {
+            self.evaluate(tables);
+        }
+    };
+}
+pub(crate) use viscous_flywheel_items;
+
+/// The items of `impl Block` that the two flywheels on magnetic bearings
+/// write alike, expanded inside each one's `impl Block`: the default
+/// experiment, the bearing loss data as the block's table (each block names
+/// the shipped file in its `RESOURCES`), the rotor and bearing checks, and
+/// the equations of [`bearing_drag`] for the derivatives and the outputs.
+macro_rules! bearing_flywheel_items {
+    () => {
+        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
+            fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+
+        type Tables = crate::mechanical::magnetic_losses::BearingLosses;
+
+        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<Self::Tables, fmu_runtime::BlockError> {
+            self.load_losses(resources)
+        }
+
+        fn validate(&self, losses: &Self::Tables) -> Result<(), fmu_runtime::BlockError> {
+            self.check_rotor(losses)
+        }
+
+        fn derivatives(&mut self, _time: f64, losses: &Self::Tables) {
+            self.evaluate(losses);
+        }
+
+        fn outputs(&mut self, _time: f64, losses: &Self::Tables) {
+            self.evaluate(losses);
+        }
+    };
+}
+pub(crate) use bearing_flywheel_items;
+
+/// The items of `impl Block` that the two flywheels with a reset write
+/// alike, expanded inside each one's `impl Block`: the speed state from
+/// speedInitial with no energy taken out yet, and the reset at each
+/// communication point ([`reset_inputs`]).
+macro_rules! reset_items {
+    () => {
+        fn initialize(&mut self, tables: &Self::Tables) {
+            self.shaft_speed_rad_s = self.speed_initial_rad_s;
+            self.reset_energy_total_j = 0.0;
+            self.evaluate(tables);
+        }
+
+        fn discrete_update(&mut self, time: f64, _: &Self::Tables, log: &mut dyn fmu_runtime::Log) -> Result<(), fmu_runtime::BlockError> {
+            self.reset_when_triggered(time, log)
+        }
+    };
+}
+pub(crate) use reset_items;
+
+/// A flywheel test's check that the rotor stands and is held there:
+/// shaft.speed and its derivative are 0.
+#[cfg(test)]
+pub(crate) fn assert_held_at_rest<B: fmu_runtime::Block>(f: &mut crate::testing::Harness<B>) {
+    assert_eq!(f.get("shaft.speed"), 0.0);
+    assert_eq!(f.get("der(shaft.speed)"), 0.0);
+}
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,8 @@
 //! Speed Reducer (IMPACT Toolbox v3.00, seed section 7): two shafts
 //! connected through a gear ratio with a constant efficiency, no
-//! compliance, normal causality. The gear-pair relations are
-//! [`super::coupling::gear_pair`], shared with the automatic transmission.
+//! compliance, normal causality. The gear-pair relations and the shaft
+//! variables are in [`super::coupling`], shared with the automatic
+//! transmission.
 
 use fmu_runtime::block_variables;
 use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
@@ -11,12 +12,11 @@ use super::coupling;
 block_variables! {
     /// A rigid gear reduction between a torque-sending and a speed-sending shaft.
     pub struct SpeedReducer {
-        #[input(name = "drive.torque", unit = "N.m")]
-        /// Torque sent by the drive side (e.g. a motor), positive driving positive speed
-        drive_torque_n_m: f64 = 0.0,
-        #[input(name = "load.speed", unit = "rad/s", display_unit = "rpm")]
-        /// Speed sent by the load side (e.g. a sprocket)
-        load_speed_rad_s: f64 = 0.0,
+        // drive.torque, load.speed
+        use super::coupling::shafts_in {
+            drive_torque_doc: "Torque sent by the drive side (e.g. a motor), positive driving positive speed",
+            load_speed_doc: "Speed sent by the load side (e.g. a sprocket)",
+        };
 
         #[parameter(name = "ratio", unit = "1", min = 0.0)]
         /// Gear ratio, drive speed / load speed (1 is a rigid connection)
@@ -25,14 +25,8 @@ block_variables! {
         /// Mechanical efficiency, applied in the direction of positive power flow
         efficiency: f64 = 0.97,
 
-        #[output(name = "drive.speed", unit = "rad/s", display_unit = "rpm")]
-        #[depends(load_speed_rad_s)]
-        /// Speed sent back to the drive side, ratio * load.speed
-        drive_speed_rad_s: f64 = 0.0,
-        #[output(name = "load.torque", unit = "N.m")]
-        #[depends(drive_torque_n_m, load_speed_rad_s)]
-        /// Torque sent to the load side
-        load_torque_n_m: f64 = 0.0,
+        // drive.speed, load.torque, and the gear pair's equations
+        use super::coupling::shafts_out;
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(drive_torque_n_m, load_speed_rad_s)]
         /// Power lost in the reducer (>= 0 in both directions of power flow)
@@ -81,10 +75,7 @@ impl Block for SpeedReducer {
     }
 
     fn outputs(&mut self, _time: f64, _: &()) {
-        let t = coupling::gear_pair(self.ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
-        self.drive_speed_rad_s = t.drive_speed_rad_s;
-        self.load_torque_n_m = t.load_torque_n_m;
-        self.power_loss_w = t.power_loss_w;
+        self.transmit(self.ratio);
     }
 }
 
