@@ -12,10 +12,10 @@ Losses, by the usual separation:
   - stator copper 3/2 rs (iq^2 + id^2) (Krause et al. 2002, section 7.2);
   - iron, hysteresis ~ f psi^2 and eddy current ~ f^2 psi^2 with psi the
     stator flux linkage over lambda_m (Steinmetz's and the classical eddy
-    terms at constant flux-density shape), 1.2 kW at base speed and full flux;
+    terms at constant flux-density shape), 1.5 kW at base speed and full flux;
   - friction ~ w and windage ~ w^3 (0.15 kW and 0.08 kW at base speed);
-  - inverter conduction and switching, a + b I: 5.5 W/A and 0.012 W/A^2
-    of the rms phase current (about 2.5 kW, 1.6 %, at the rated current;
+  - inverter conduction and switching, a I + b I^2: 6.0 W/A and 0.012 W/A^2
+    of the rms phase current (2.6 kW, 1.8 %, at the rated current;
     N. Mohan, T. Undeland, W. Robbins, "Power Electronics", 3rd ed., 2003,
     ch. 7 and 8: switching losses ~ V_dc I f_s, conduction ~ V_on I + r I^2).
 The resulting map has the shape of the published maps of PM traction

@@ -385,8 +385,8 @@ pub const DEFAULT_DATA: &str = "The notional traction motor of the ~20 t vehicle
     result has the shape of published maps of PM traction drives (R. H. Staunton et al., Evaluation of 2004 \
     Toyota Prius Hybrid Electric Drive System, ORNL/TM-2006/423, 2006; T. A. Burress et al., Evaluation of the \
     2010 Toyota Prius Hybrid Synergy Drive System, ORNL/TM-2010/253, 2011): a peak of 96.1 % at 1.6 times base \
-    speed and 0.6 of rated torque, 94.8 % at the rated point (94.6 % generating), below 85 % under a tenth of \
-    rated torque at high speed and under a tenth of base speed, 21 % at 30 rpm and rated torque. Efficiency 0 \
+    speed and 0.6 of rated torque, 94.8 % at the rated point (94.5 % generating), 86 % at a tenth and 76 % at a \
+    twentieth of rated torque at top speed, 73 to 83 % at a tenth of base speed, 21 % at 30 rpm and rated torque. Efficiency 0 \
     at standstill (x = 0) by definition: a stalled machine holding rated torque draws 477.5 N.m * 314.16 rad/s \
     * 0.01 / 0.214 = 7.0 kW. The zero-torque row repeats the lightest motoring load; points beyond the \
     machine's voltage limit (outside the envelope, never reached) hold the values of the largest torque it \
