@@ -133,10 +133,8 @@ const EQ_INERTIA: Equation = Equation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{
-        Harness, WarningCount, after_the_default_experiment, init_map_err, rated_at, rated_torque,
-        switched_off_for_one_second,
-    };
+    use crate::testing::{Harness, WarningCount, init_map_err};
+    use crate::testing::{after_the_default_experiment, rated_at, rated_torque, switched_off_for_one_second};
     use fmu_runtime::Model;
 
     type E = Harness<EngineSpeedOut>;
