@@ -71,7 +71,7 @@ impl Block for ImGmtaTorque {
 mod tests {
     use super::*;
     use crate::im_rfo_torque::ImRfoTorque;
-    use crate::induction::chain::drive_induction;
+    use crate::induction::chain::{Random, drive_induction, drive_induction_with, real};
     use crate::induction_dq::InductionDq;
     use crate::testing::{Harness, Value};
 
@@ -104,6 +104,30 @@ mod tests {
             if t != 0.0 {
                 assert!((ws - (induction::ROTOR_RESISTANCE_OHM / lr).copysign(t)).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn random_constants_drive_their_machine_exactly_at_the_closed_form() {
+        let mut rng = Random(0x9e37_79b9_7f4a_7c15);
+        for _ in 0..100 {
+            let constants = rng.constants();
+            let (t, w) = (600.0 * (rng.next() - 0.5), 500.0 * (rng.next() - 0.3));
+            let mut values = constants.to_vec();
+            values.extend([("torque.command", Value::Real(t)), ("shaft.speed", Value::Real(w))]);
+            let mut c = B::init_with(&values);
+            let d = drive_induction_with(&mut c, &constants, w, 1e5);
+            assert!(!d.saturated);
+            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+            // Closed form: ids = |iqs| = sqrt(|T| / (3/2 P/2 Lm^2/Lr)), ws = sign(T) rr / Lr.
+            let (poles, lm) = (real(&constants, "poles"), real(&constants, "magnetizingInductance"));
+            let lr = lm + real(&constants, "rotorLeakageInductance");
+            let magnitude = (t.abs() / (1.5 * poles / 2.0 * lm * lm / lr)).sqrt();
+            assert!((c.get("ids.command") - magnitude).abs() < 1e-12 * magnitude.max(1.0));
+            assert!((c.get("iqs.command") - magnitude.copysign(t)).abs() < 1e-12 * magnitude.max(1.0));
+            assert!((d.ids_a - magnitude).abs() < 1e-9 * magnitude.max(1.0), "{d:?}");
+            let ws = (real(&constants, "rotorResistance") / lr).copysign(t);
+            assert!((c.get("omegaE") - poles / 2.0 * w - ws).abs() < 1e-9 * (1.0 + ws.abs()));
         }
     }
 

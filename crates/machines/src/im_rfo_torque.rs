@@ -66,7 +66,7 @@ impl Block for ImRfoTorque {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::induction::chain::drive_induction;
+    use crate::induction::chain::{Random, drive_induction, drive_induction_with, real};
     use crate::testing::{Harness, Value};
     use std::f64::consts::PI;
 
@@ -90,42 +90,26 @@ mod tests {
 
     #[test]
     fn random_constants_and_flux_drive_their_machine_exactly() {
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            s ^= s >> 12;
-            s ^= s << 25;
-            s ^= s >> 27;
-            (s.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = Random(0x2545_f491_4f6c_dd1d);
         for _ in 0..100 {
-            let poles = 2 * (1 + (next() * 4.0) as i32);
-            let lm = 1e-3 + 1e-2 * next();
-            let constants = [
-                ("poles", Value::Integer(poles)),
-                ("statorResistance", Value::Real(0.005 + 0.1 * next())),
-                ("rotorResistance", Value::Real(0.005 + 0.1 * next())),
-                ("statorLeakageInductance", Value::Real(lm * (0.02 + 0.08 * next()))),
-                ("rotorLeakageInductance", Value::Real(lm * (0.02 + 0.08 * next()))),
-                ("magnetizingInductance", Value::Real(lm)),
-            ];
-            let (flux, t, w) = (0.1 + 0.5 * next(), 400.0 * (next() - 0.5), 500.0 * (next() - 0.3));
-            let mut controller: Vec<(&str, Value)> = constants.to_vec();
-            controller.extend([("rotorFlux", Value::Real(flux)), ("torque.command", Value::Real(t)), ("shaft.speed", Value::Real(w))]);
-            let mut c = B::init_with(&controller);
-            let mut machine: Vec<(&str, Value)> = constants.to_vec();
-            machine.extend([
-                ("vqs", Value::Real(c.get("vqs.command"))),
-                ("vds", Value::Real(c.get("vds.command"))),
-                ("omegaE", Value::Real(c.get("omegaE"))),
-                ("shaft.speed", Value::Real(w)),
-            ]);
-            let mut m = Harness::<crate::induction_dq::InductionDq>::init_with(&machine);
-            assert!((m.get("shaft.torque") - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {}", m.get("shaft.torque"));
-            // Closed form: ids = flux / Lm, iqs = T / (3/2 P/2 Lm/Lr flux).
-            let lr = lm + match constants[4].1 { Value::Real(x) => x, _ => unreachable!() };
+            let constants = rng.constants();
+            let (flux, t, w) = (0.1 + 0.5 * rng.next(), 400.0 * (rng.next() - 0.5), 500.0 * (rng.next() - 0.3));
+            let mut values = constants.to_vec();
+            values.extend([("rotorFlux", Value::Real(flux)), ("torque.command", Value::Real(t)), ("shaft.speed", Value::Real(w))]);
+            let mut c = B::init_with(&values);
+            // A bus high enough never to saturate: the equations alone.
+            let d = drive_induction_with(&mut c, &constants, w, 1e5);
+            assert!(!d.saturated);
+            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+            // Closed form: ids = flux / Lm, iqs = T / (3/2 P/2 Lm/Lr flux), idr = 0.
+            let (poles, lm) = (real(&constants, "poles"), real(&constants, "magnetizingInductance"));
+            let lr = lm + real(&constants, "rotorLeakageInductance");
             assert!((c.get("ids.command") - flux / lm).abs() < 1e-12 * flux / lm);
-            let iqs = t / (1.5 * poles as f64 / 2.0 * lm / lr * flux);
+            let iqs = t / (1.5 * poles / 2.0 * lm / lr * flux);
             assert!((c.get("iqs.command") - iqs).abs() < 1e-12 * iqs.abs().max(1.0));
+            assert!((d.iqs_a - iqs).abs() < 1e-9 * iqs.abs().max(1.0) && d.idr_a.abs() < 1e-9 * iqs.abs().max(1.0));
+            let slip_frequency = real(&constants, "rotorResistance") * lm * iqs / (lr * flux);
+            assert!((c.get("omegaE") - poles / 2.0 * w - slip_frequency).abs() < 1e-9 * (1.0 + slip_frequency.abs()));
         }
     }
 

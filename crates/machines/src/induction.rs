@@ -625,7 +625,7 @@ pub(crate) mod chain {
     use loads::electrical::controlled_converter::ControlledConverter;
 
     use crate::induction_dq::InductionDq;
-    use crate::testing::Harness;
+    use crate::testing::{Harness, Value};
 
     /// What the machine and the converter do under the controller's commands.
     #[derive(Debug)]
@@ -646,6 +646,17 @@ pub(crate) mod chain {
     /// the controller) at `speed_rad_s` on a bus at `bus_voltage_v`, the
     /// converter's currents fed back from the machine.
     pub fn drive_induction<C: Block>(controller: &mut Harness<C>, speed_rad_s: f64, bus_voltage_v: f64) -> Driven {
+        drive_induction_with(controller, &[], speed_rad_s, bus_voltage_v)
+    }
+
+    /// [`drive_induction`] with the machine's constants `constants` (those
+    /// the controller was given, for a controller and machine that match).
+    pub fn drive_induction_with<C: Block>(
+        controller: &mut Harness<C>,
+        constants: &[(&str, Value<'_>)],
+        speed_rad_s: f64,
+        bus_voltage_v: f64,
+    ) -> Driven {
         let (vq, vd) = (controller.get("vqs.command"), controller.get("vds.command"));
         let mut converter = Harness::<ControlledConverter>::init(&[
             ("vqs.command", vq),
@@ -653,12 +664,14 @@ pub(crate) mod chain {
             ("bus.voltage", bus_voltage_v),
         ]);
         let (vq, vd) = (converter.get("vqs"), converter.get("vds"));
-        let mut machine = Harness::<InductionDq>::init(&[
-            ("vqs", vq),
-            ("vds", vd),
-            ("omegaE", controller.get("omegaE")),
-            ("shaft.speed", speed_rad_s),
+        let mut values = constants.to_vec();
+        values.extend([
+            ("vqs", Value::Real(vq)),
+            ("vds", Value::Real(vd)),
+            ("omegaE", Value::Real(controller.get("omegaE"))),
+            ("shaft.speed", Value::Real(speed_rad_s)),
         ]);
+        let mut machine = Harness::<InductionDq>::init_with(&values);
         converter.set("iqs", machine.get("iqs"));
         converter.set("ids", machine.get("ids"));
         Driven {
@@ -671,6 +684,43 @@ pub(crate) mod chain {
             saturated: converter.get_bool("saturated"),
             bus_current_a: converter.get("bus.current"),
             power_electric_w: machine.get("power.electric"),
+        }
+    }
+
+    /// A small deterministic generator (xorshift64*) for random constants.
+    pub struct Random(pub u64);
+
+    impl Random {
+        /// Uniform in [0, 1).
+        pub fn next(&mut self) -> f64 {
+            let s = &mut self.0;
+            *s ^= *s >> 12;
+            *s ^= *s << 25;
+            *s ^= *s >> 27;
+            (s.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        /// Random machine constants, by parameter name: a few poles, leakages
+        /// of 2 to 10 % of Lm.
+        pub fn constants(&mut self) -> [(&'static str, Value<'static>); 6] {
+            let lm = 1e-3 + 1e-2 * self.next();
+            [
+                ("poles", Value::Integer(2 * (1 + (self.next() * 4.0) as i32))),
+                ("statorResistance", Value::Real(0.005 + 0.1 * self.next())),
+                ("rotorResistance", Value::Real(0.005 + 0.1 * self.next())),
+                ("statorLeakageInductance", Value::Real(lm * (0.02 + 0.08 * self.next()))),
+                ("rotorLeakageInductance", Value::Real(lm * (0.02 + 0.08 * self.next()))),
+                ("magnetizingInductance", Value::Real(lm)),
+            ]
+        }
+    }
+
+    /// The Real value of a constant.
+    pub fn real(constants: &[(&str, Value<'_>)], name: &str) -> f64 {
+        match constants.iter().find(|(n, _)| *n == name) {
+            Some((_, Value::Real(x))) => *x,
+            Some((_, Value::Integer(x))) => *x as f64,
+            _ => panic!("no constant {name}"),
         }
     }
 }
