@@ -114,19 +114,12 @@ impl Block for InductionDq {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::induction::chain::Random;
     use crate::testing::{Harness, Value};
     use nalgebra::Complex;
     use std::f64::consts::PI;
 
     type B = Harness<InductionDq>;
-
-    /// A small deterministic generator (xorshift64*), for random parameters.
-    fn random(state: &mut u64) -> f64 {
-        *state ^= *state >> 12;
-        *state ^= *state << 25;
-        *state ^= *state >> 27;
-        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
 
     /// The machine's block with these constants and inputs.
     fn machine(constants: [f64; 6], inputs: [f64; 4]) -> B {
@@ -163,21 +156,21 @@ mod tests {
 
     #[test]
     fn random_machines_meet_the_closed_form_and_balance_power() {
-        let mut s = 0x9e37_79b9_7f4a_7c15;
+        let mut rng = Random(0x9e37_79b9_7f4a_7c15);
         for _ in 0..300 {
-            let poles = 2.0 * (1 + (random(&mut s) * 6.0) as i32) as f64;
-            let lm = 5e-4 + 2e-2 * random(&mut s);
+            let poles = 2.0 * (1 + (rng.next() * 6.0) as i32) as f64;
+            let lm = 5e-4 + 2e-2 * rng.next();
             let constants = [
                 poles,
-                0.002 + 0.3 * random(&mut s),
-                0.002 + 0.3 * random(&mut s),
-                lm * (0.01 + 0.1 * random(&mut s)),
-                lm * (0.01 + 0.1 * random(&mut s)),
+                0.002 + 0.3 * rng.next(),
+                0.002 + 0.3 * rng.next(),
+                lm * (0.01 + 0.1 * rng.next()),
+                lm * (0.01 + 0.1 * rng.next()),
                 lm,
             ];
-            let we = 1200.0 * (random(&mut s) - 0.3);
-            let w = we / (poles / 2.0) * (0.8 + 0.4 * random(&mut s));
-            let inputs = [600.0 * (random(&mut s) - 0.3), 400.0 * (random(&mut s) - 0.5), we, w];
+            let we = 1200.0 * (rng.next() - 0.3);
+            let w = we / (poles / 2.0) * (0.8 + 0.4 * rng.next());
+            let inputs = [600.0 * (rng.next() - 0.3), 400.0 * (rng.next() - 0.5), we, w];
             let mut b = machine(constants, inputs);
             let (is, ir) = phasors(constants, inputs);
             let scale = is.norm().max(ir.norm()).max(1e-3);
