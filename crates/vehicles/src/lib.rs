@@ -1,8 +1,24 @@
 //! IMPACT Vehicle Dynamics library (seed section 5): physics only; the FMI binary is
-//! `vehicles-fmu`. One file per block; what siblings share is declared once
-//! (variable groups and shared modules).
+//! `vehicles-fmu`. One file per block; what siblings share is declared once:
+//!
+//! - [`road_load`]: the road-load forces (drive, aerodynamic drag, rolling
+//!   resistance, grade, brake; Gillespie, Wong) and the ports and parameters
+//!   every vehicle declares, as variable groups;
+//! - [`motion`]: the stick-slip axis (a speed or yaw rate that stops at
+//!   exactly 0 against a Coulomb resistance and breaks away beyond it), and
+//!   the path state and outputs the vehicles share;
+//! - [`vehicle_2dof`]: the blocks.
 
-use fmu_runtime::BlockEntry;
+pub mod motion;
+pub mod road_load;
+pub mod vehicle_2dof;
+
+#[cfg(test)]
+mod testing;
+
+use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
-pub const BLOCKS: &[BlockEntry] = &[];
+pub const BLOCKS: &[BlockEntry] = &[
+    entry::<vehicle_2dof::Vehicle2Dof>(),
+];

@@ -82,6 +82,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::electrical::controlled_converter::ControlledConverter>(),
     physics::<missions::terrain::Terrain>(),
     physics::<missions::pulsed_weapon::PulsedWeapon>(),
+    physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 

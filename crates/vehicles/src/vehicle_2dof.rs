@@ -1,0 +1,286 @@
+//! Vehicle Dynamics (2 DOF) (IMPACT Toolbox v3.00, seed section 5): a point
+//! mass driven by the sum of the drive motors' torque at the sprocket and a
+//! proportional brake, against aerodynamic drag, rolling resistance and
+//! grade; its horizontal and vertical translation integrated from the speed.
+//! The road loads and ports it shares with the other vehicles are in
+//! [`crate::road_load`] and [`crate::motion`].
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+
+use crate::road_load;
+
+block_variables! {
+    /// A point-mass vehicle on a slope, driven at its sprockets.
+    pub struct Vehicle2Dof {
+        #[input(name = "drive.torque", unit = "N.m", display_unit = "kN.m")]
+        /// Torque at the sprocket(s), the sum of the drive motors through their reducers (positive drives forward)
+        drive_torque_n_m: f64 = 0.0,
+        // brake.command
+        use crate::road_load::brake_command;
+        // grade, rollingResistance, fuel.mass
+        use crate::road_load::road_inputs;
+
+        // massEmpty, sprocketRadius, dragCoefficient, frontalArea, airDensity, brakeForceMax, gravity,
+        // speedInitial, integrator.maxStep
+        use crate::road_load::vehicle_parameters;
+
+        // acceleration, speed, distance, position.x
+        use crate::motion::path_outputs {
+            inputs: (drive_torque_n_m, brake_command, grade_rad, rolling_resistance, fuel_mass_kg, speed_magnitude_m_s),
+        };
+        #[output(name = "position.z", unit = "m")]
+        #[depends(position_z_m)]
+        /// Elevation gained since the start (a continuous state)
+        position_z_m: f64 = 0.0,
+        #[output(name = "sprocket.speed", unit = "rad/s", display_unit = "rpm")]
+        #[depends(speed_magnitude_m_s)]
+        /// Sprocket speed, speed / sprocketRadius (to the drive's load.speed)
+        sprocket_speed_rad_s: f64 = 0.0,
+        #[output(name = "brake.available")]
+        #[depends(speed_magnitude_m_s)]
+        /// True while the vehicle moves, so the brake has something to stop
+        brake_available: bool = false,
+
+        // speed.magnitude and the derivatives of the path states
+        use crate::motion::longitudinal_state;
+        #[local(name = "der(position.z)", unit = "m/s", derivative_of = "position.z")]
+        /// Rate of change of the elevation, speed sin(grade)
+        der_position_z_m_s: f64 = 0.0,
+    }
+}
+
+impl Vehicle2Dof {
+    /// The forces along the path at the present state and inputs
+    /// (Gillespie ch. 2 and 4; [`crate::road_load`]).
+    #[inline]
+    fn path_forces(&self) -> road_load::PathForces {
+        let drive_n = road_load::drive_force_n(self.drive_torque_n_m, self.sprocket_radius_m);
+        self.land_path_forces(drive_n, self.speed_magnitude_effective_m_s())
+    }
+
+    /// Every output and derivative from the states and inputs; allocation-free.
+    #[inline]
+    fn evaluate(&mut self) {
+        let forces = self.path_forces();
+        let speed_m_s = self.advance_speed(forces, self.mass_kg());
+        // Kinematics on the slope (definition): dx/dt = v cos(grade), dz/dt = v sin(grade).
+        let grade_rad = self.grade_clamped_rad();
+        self.der_position_x_m_s = speed_m_s * grade_rad.cos();
+        self.der_position_z_m_s = speed_m_s * grade_rad.sin();
+        // No slip: the sprocket turns with the track, w = v / r (Gillespie ch. 2).
+        self.sprocket_speed_rad_s = speed_m_s / self.sprocket_radius_m;
+        self.brake_available = road_load::brake_available(self.speed_magnitude_m_s);
+    }
+}
+
+/// The notional vehicle's data, shared by the vehicles' documentation.
+pub const DEFAULT_DATA: &str = "A notional ~20 t hybrid-electric tracked vehicle (made up for this project): \
+    massEmpty 19.4 t plus 600 kg of fuel (the tank of EngineSpeedOut), sprocket radius 0.3 m, drag coefficient \
+    1.0 on a frontal area of 6 m2 (a box-shaped hull, about 3 m by 2 m), sea-level ISA air 1.225 kg/m3, brake \
+    force up to 120 kN (about 0.6 g), standard gravity 9.80665 m/s2; rolling resistance 0.04 (a track on firm \
+    ground) as the input's default, normally from the Terrain block.";
+
+pub const EQ_BRAKE_AVAILABLE: Equation = Equation {
+    text: "brake.available = (|speed| > 0)",
+    source: "seed section 5 (a braking-availability signal for vehicle controllers)",
+};
+
+impl Block for Vehicle2Dof {
+    const IDENTIFIER: &'static str = "Vehicle2Dof";
+    const DESCRIPTION: &'static str =
+        "Vehicle dynamics (2 DOF): point mass driven at the sprocket against drag, rolling resistance, grade and brake";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Vehicle Dynamics (2 DOF)",
+        purpose: "The two degree-of-freedom (horizontal and vertical translation) dynamics of a vehicle: the total \
+            torque of the drive motors at the sprocket, a proportional brake, aerodynamic drag, rolling resistance \
+            and grade are summed and divided by the vehicle's mass (which falls with the fuel on board) to give \
+            the acceleration, integrated once for the speed and again for the distance and the horizontal and \
+            vertical position. The sprocket takes the drive torque and answers with its speed (normal causality), \
+            so a traction motor and a SpeedReducer wire to it without glue. Tracked or wheeled vehicles differ \
+            by their rolling resistance and drag coefficient. No control is done here: a driver model closes the \
+            loop.",
+        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, road_load::EQ_PATH, EQ_BRAKE_AVAILABLE],
+        default_data: DEFAULT_DATA,
+        limitations: road_load::LIMITATIONS,
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
+
+    type Tables = ();
+
+    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
+        Ok(())
+    }
+
+    fn validate(&self, _: &()) -> Result<(), BlockError> {
+        self.check_vehicle()
+    }
+
+    fn initialize(&mut self, _: &()) {
+        self.start_path();
+        self.position_z_m = 0.0;
+        self.evaluate();
+    }
+
+    fn discrete_update(&mut self, _time: f64, _: &(), _log: &mut dyn fmu_runtime::Log) -> Result<(), BlockError> {
+        // The direction of motion over the step: kept while moving, breakaway
+        // or rest decided at rest (Karnopp 1985, crate::motion).
+        self.settle_speed_direction(self.path_forces());
+        Ok(())
+    }
+
+    fn derivatives(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+
+    fn outputs(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Harness, assert_close};
+    use fmu_runtime::Model;
+
+    type V = Harness<Vehicle2Dof>;
+
+    const G: f64 = road_load::STANDARD_GRAVITY_M_S2;
+
+    /// A vehicle of mass `m` (no fuel) without drag and rolling resistance, with `more` set.
+    fn bare(m: f64, more: &[(&str, f64)]) -> V {
+        let mut setup = vec![("massEmpty", m), ("fuel.mass", 0.0), ("dragCoefficient", 0.0), ("rollingResistance", 0.0)];
+        setup.extend_from_slice(more);
+        V::init(&setup)
+    }
+
+    #[test]
+    fn the_declaration_is_valid_and_the_states_are_the_path() {
+        let info = fmu_runtime::describe::<Vehicle2Dof>().unwrap();
+        let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        assert_eq!(names, ["speed.magnitude", "distance", "position.x", "position.z"]);
+        let first_input = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
+        assert_eq!(first_input.unwrap().spec.name, "drive.torque");
+        let speed = info.variable("sprocket.speed").unwrap();
+        assert_eq!(speed.depends_on.len(), 1, "the sprocket answers with a state: no feedthrough from the torque");
+    }
+
+    #[test]
+    fn a_constant_force_on_flat_ground_gives_v_equal_f_t_over_m() {
+        let (m, torque, r) = (15_000.0, 3000.0, 0.3);
+        let mut v = bare(m, &[("drive.torque", torque)]);
+        let a = torque / r / m;
+        for &t in &[1.0, 5.0, 10.0] {
+            v.run_to(t, 0.1);
+            assert_close(v.get("speed"), a * t, 1e-12);
+            assert_close(v.get("distance"), 0.5 * a * t * t, 1e-12);
+            assert_close(v.get("position.x"), 0.5 * a * t * t, 1e-12);
+            assert_close(v.get("acceleration"), a, 1e-12);
+            assert_close(v.get("sprocket.speed"), a * t / r, 1e-12);
+        }
+        assert!(v.get_bool("brake.available"));
+        assert_eq!(v.get("position.z"), 0.0);
+    }
+
+    #[test]
+    fn coasting_against_drag_alone_follows_v0_over_1_plus_k_v0_t() {
+        let (m, v0) = (20_000.0, 25.0);
+        let mut v = V::init(&[("massEmpty", m), ("fuel.mass", 0.0), ("rollingResistance", 0.0), ("speedInitial", v0)]);
+        let k = 0.5 * road_load::AIR_DENSITY_KG_M3 * road_load::DRAG_COEFFICIENT * road_load::FRONTAL_AREA_M2 / m;
+        for &t in &[10.0, 60.0, 200.0] {
+            v.run_to(t, 0.1);
+            assert_close(v.get("speed"), v0 / (1.0 + k * v0 * t), 1e-9);
+            assert_close(v.get("distance"), (1.0 + k * v0 * t).ln() / k, 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_braked_stop_lands_on_exactly_zero_and_stays_there() {
+        let (m, v0, f_b) = (20_000.0, 10.0, 40_000.0);
+        let mut v = bare(m, &[("speedInitial", v0), ("brake.command", f_b / road_load::BRAKE_FORCE_MAX_N)]);
+        let a = f_b / m;
+        v.run_to(4.0, 0.1);
+        assert_close(v.get("speed"), v0 - a * 4.0, 1e-12);
+        assert_close(v.get("acceleration"), -a, 1e-12);
+        v.run_to(30.0, 0.1);
+        assert_eq!(v.get("speed"), 0.0);
+        assert_eq!(v.get("acceleration"), 0.0);
+        assert!(!v.get_bool("brake.available"));
+        assert_close(v.get("distance"), v0 * v0 / (2.0 * a), 1e-9);
+        // Releasing the brake: nothing pushes the vehicle, it stays.
+        v.set("brake.command", 0.0);
+        v.run(5.0, 0.1);
+        assert_eq!(v.get("speed"), 0.0);
+    }
+
+    #[test]
+    fn rolling_resistance_and_grade_decelerate_at_g_times_crr_cos_plus_sin() {
+        let (m, v0, crr, theta) = (20_000.0, 12.0, 0.05, 0.03f64);
+        let mut v = bare(m, &[("speedInitial", v0), ("rollingResistance", crr), ("grade", theta)]);
+        let a = G * (crr * theta.cos() + theta.sin());
+        v.run_to(5.0, 0.1);
+        assert_close(v.get("speed"), v0 - a * 5.0, 1e-12);
+        assert_close(v.get("position.z"), (v0 * 5.0 - 0.5 * a * 25.0) * theta.sin(), 1e-12);
+        // Stopped on a slope the rolling resistance holds (crr > tan(grade)): it stays.
+        v.run_to(20.0, 0.1);
+        assert_eq!(v.get("speed"), 0.0);
+        v.run(5.0, 0.1);
+        assert_eq!(v.get("speed"), 0.0);
+    }
+
+    #[test]
+    fn on_a_slope_steeper_than_the_rolling_resistance_holds_it_rolls_back() {
+        let (m, crr, theta) = (20_000.0, 0.02, 0.1f64);
+        let mut v = bare(m, &[("rollingResistance", crr), ("grade", theta)]);
+        v.run_to(2.0, 0.1);
+        // It starts at the first communication point: a = -g (sin - crr cos).
+        let a = -G * (theta.sin() - crr * theta.cos());
+        assert_close(v.get("speed"), a * 2.0, 1e-12);
+        assert_close(v.get("distance"), -0.5 * a * 4.0, 1e-12);
+        assert_close(v.get("position.x"), 0.5 * a * 4.0 * theta.cos(), 1e-12);
+    }
+
+    #[test]
+    fn a_drive_torque_below_the_rolling_resistance_leaves_the_vehicle_at_rest() {
+        let m = 20_000.0;
+        let f_roll = 0.04 * m * G;
+        let mut v = bare(m, &[("rollingResistance", 0.04), ("drive.torque", 0.99 * f_roll * 0.3)]);
+        v.run(10.0, 0.1);
+        assert_eq!(v.get("speed"), 0.0);
+        v.set("drive.torque", 2.0 * f_roll * 0.3);
+        v.run(1.0, 0.1);
+        assert_close(v.get("speed"), f_roll / m * 1.0, 1e-12);
+    }
+
+    #[test]
+    fn the_mass_falls_with_the_fuel() {
+        let mut v = bare(19_000.0, &[("fuel.mass", 1000.0), ("drive.torque", 6000.0)]);
+        v.step(0.1);
+        assert_close(v.get("acceleration"), 20_000.0 / 20_000.0, 1e-12);
+        v.set("fuel.mass", 0.0);
+        v.step(0.1);
+        assert_close(v.get("acceleration"), 20_000.0 / 19_000.0, 1e-12);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_names() {
+        let mut i = V::fresh();
+        let e = i.set_real(&[V::vr("massEmpty")], &[-1.0]).unwrap_err().to_string();
+        assert!(e.contains("massEmpty") && e.contains("-1"), "{e}");
+        assert!(V::init_err(&[("massEmpty", 0.0)]).contains("\"massEmpty\" = 0 is invalid"));
+        assert!(V::init_err(&[("sprocketRadius", 0.0)]).contains("\"sprocketRadius\" = 0 is invalid"));
+        let e = i.set_real(&[V::vr("frontalArea")], &[-2.0]).unwrap_err().to_string();
+        assert!(e.contains("frontalArea") && e.contains("-2"), "{e}");
+        let mut v = V::init(&[]);
+        let e = v.instance.set_real(&[V::vr("drive.torque")], &[f64::NAN]).unwrap_err().to_string();
+        assert!(e.contains("drive.torque") && e.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_inputs_are_clamped() {
+        let mut v = bare(20_000.0, &[("speedInitial", 10.0), ("brake.command", 7.0), ("fuel.mass", -50.0)]);
+        v.step(0.1);
+        assert_close(v.get("acceleration"), -road_load::BRAKE_FORCE_MAX_N / 20_000.0, 1e-12);
+    }
+}
