@@ -7,10 +7,11 @@
 //! - [`motion`]: the stick-slip axis (a speed or yaw rate that stops at
 //!   exactly 0 against a Coulomb resistance and breaks away beyond it), and
 //!   the path state and outputs the vehicles share;
-//! - [`vehicle_2dof`]: the blocks.
+//! - [`vehicle_2dof`], [`tracked_vehicle_turning`]: the blocks.
 
 pub mod motion;
 pub mod road_load;
+pub mod tracked_vehicle_turning;
 pub mod vehicle_2dof;
 
 #[cfg(test)]
@@ -21,4 +22,5 @@ use fmu_runtime::{BlockEntry, entry};
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<vehicle_2dof::Vehicle2Dof>(),
+    entry::<tracked_vehicle_turning::TrackedVehicleTurning>(),
 ];

@@ -83,6 +83,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<missions::terrain::Terrain>(),
     physics::<missions::pulsed_weapon::PulsedWeapon>(),
     physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),
+    physics::<vehicles::tracked_vehicle_turning::TrackedVehicleTurning>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 

@@ -1,0 +1,495 @@
+//! Turning Tracked Vehicle Dynamics (IMPACT Toolbox v3.00, seed section 5):
+//! a skid-steered tracked vehicle driven by its left and right sprocket
+//! torques, with the longitudinal road loads of every vehicle
+//! ([`crate::road_load`]) and a yaw equation after Wong's kinetics of skid
+//! steering: the moment of the track thrust difference against the moment
+//! of turning resistance mu_t W L / 4.
+//!
+//! Source: Wong, J. Y., "Theory of Ground Vehicles" (Wiley), chapter
+//! "Steering of tracked vehicles", section "Simplified analysis of the
+//! kinetics of skid-steering": with a uniform ground pressure along each
+//! track of contact length L, the lateral resistance per unit length of
+//! both tracks is mu_t W / L and its moment about the vehicle's centre is
+//! M_r = mu_t W L / 4; the outer and inner track thrusts F_o, F_i satisfy
+//! F_o + F_i = R (longitudinal) and (F_o - F_i) B / 2 = M_r (yaw) in a
+//! steady turn. Here both equations carry the vehicle's inertia, and the
+//! turning resistance is a Coulomb moment (it holds the vehicle straight
+//! until the steering moment exceeds it; [`crate::motion`]).
+
+use fmu_runtime::block_variables;
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+
+use crate::motion;
+use crate::road_load;
+
+/// Default yaw inertia, kg.m2: about m (l^2 + w^2) / 12 for a 20 t hull of 6.5 m by 3.2 m.
+pub const YAW_INERTIA_KG_M2: f64 = 90_000.0;
+/// Default tread (track centre distance), m.
+pub const TREAD_M: f64 = 2.6;
+/// Default track contact length, m (L / B = 1.38, within the 1.0-1.8 of
+/// practical skid-steered vehicles Wong gives).
+pub const TRACK_LENGTH_M: f64 = 3.6;
+/// Default coefficient of lateral resistance mu_t: 0.5, the lower end of
+/// the values Wong tabulates for tracks on firm ground and soil.
+pub const LATERAL_RESISTANCE: f64 = 0.5;
+
+block_variables! {
+    /// A skid-steered tracked vehicle: longitudinal and yaw dynamics.
+    pub struct TrackedVehicleTurning {
+        #[input(name = "left.torque", unit = "N.m", display_unit = "kN.m")]
+        /// Torque at the left sprocket (from its drive's load.torque; positive drives forward)
+        left_torque_n_m: f64 = 0.0,
+        #[input(name = "right.torque", unit = "N.m", display_unit = "kN.m")]
+        /// Torque at the right sprocket (from its drive's load.torque; positive drives forward)
+        right_torque_n_m: f64 = 0.0,
+        // brake.command
+        use crate::road_load::brake_command;
+        // grade, rollingResistance, fuel.mass
+        use crate::road_load::road_inputs;
+
+        // massEmpty, sprocketRadius, dragCoefficient, frontalArea, airDensity, brakeForceMax, gravity,
+        // speedInitial, integrator.maxStep
+        use crate::road_load::vehicle_parameters;
+        #[parameter(name = "yawInertia", unit = "kg.m2", min = 0.0)]
+        /// Moment of inertia of the vehicle about its vertical axis
+        yaw_inertia_kg_m2: f64 = YAW_INERTIA_KG_M2,
+        #[parameter(name = "tread", unit = "m", min = 0.0)]
+        /// Tread B: distance between the centre lines of the two tracks
+        tread_m: f64 = TREAD_M,
+        #[parameter(name = "trackLength", unit = "m", min = 0.0)]
+        /// Contact length L of each track on the ground
+        track_length_m: f64 = TRACK_LENGTH_M,
+        #[parameter(name = "lateralResistance", unit = "1", min = 0.0)]
+        /// Coefficient of lateral resistance mu_t (Wong), taken constant
+        lateral_resistance: f64 = LATERAL_RESISTANCE,
+
+        // acceleration, speed, distance, position.x
+        use crate::motion::path_outputs {
+            inputs: (left_torque_n_m, right_torque_n_m, brake_command, grade_rad, rolling_resistance, fuel_mass_kg,
+                     speed_magnitude_m_s),
+        };
+        #[output(name = "position.y", unit = "m", display_unit = "km")]
+        #[depends(position_y_m)]
+        /// Horizontal position along y (a continuous state)
+        position_y_m: f64 = 0.0,
+        #[output(name = "yawAcceleration", unit = "rad/s2")]
+        #[depends(left_torque_n_m, right_torque_n_m, grade_rad, fuel_mass_kg, yaw_rate_magnitude_rad_s)]
+        /// Yaw (angular) acceleration, positive counter-clockwise seen from above (turning left)
+        yaw_acceleration_rad_s2: f64 = 0.0,
+        #[output(name = "yawRate", unit = "rad/s")]
+        #[depends(yaw_rate_magnitude_rad_s)]
+        /// Yaw rate, positive counter-clockwise seen from above (turning left)
+        yaw_rate_rad_s: f64 = 0.0,
+        #[output(name = "heading", unit = "rad", display_unit = "deg")]
+        #[depends(heading_rad)]
+        /// Heading: total angle turned from +x, counter-clockwise positive (a continuous state)
+        heading_rad: f64 = 0.0,
+        #[output(name = "left.sprocketSpeed", unit = "rad/s", display_unit = "rpm")]
+        #[depends(speed_magnitude_m_s, yaw_rate_magnitude_rad_s)]
+        /// Left sprocket speed, (speed - yawRate tread / 2) / sprocketRadius (to its drive's load.speed)
+        left_sprocket_speed_rad_s: f64 = 0.0,
+        #[output(name = "right.sprocketSpeed", unit = "rad/s", display_unit = "rpm")]
+        #[depends(speed_magnitude_m_s, yaw_rate_magnitude_rad_s)]
+        /// Right sprocket speed, (speed + yawRate tread / 2) / sprocketRadius (to its drive's load.speed)
+        right_sprocket_speed_rad_s: f64 = 0.0,
+        #[output(name = "stable")]
+        #[depends(speed_magnitude_m_s, yaw_rate_magnitude_rad_s, grade_rad)]
+        /// False while the turn asks for more lateral acceleration than the tracks' lateral resistance holds
+        stable: bool = true,
+        #[output(name = "brake.available")]
+        #[depends(speed_magnitude_m_s)]
+        /// True while the vehicle moves, so the brake has something to stop
+        brake_available: bool = false,
+
+        // speed.magnitude and the derivatives of the path states
+        use crate::motion::longitudinal_state;
+        #[local(name = "der(position.y)", unit = "m/s", derivative_of = "position.y")]
+        /// Rate of change of position.y
+        der_position_y_m_s: f64 = 0.0,
+        #[local(name = "yawRate.magnitude", unit = "rad/s", min = 0.0)]
+        /// |yawRate| (a continuous state, limited at 0)
+        yaw_rate_magnitude_rad_s: f64 = 0.0,
+        #[local(name = "der(yawRate.magnitude)", unit = "rad/s2", derivative_of = "yawRate.magnitude")]
+        /// Rate of change of |yawRate|
+        der_yaw_rate_magnitude_rad_s2: f64 = 0.0,
+        #[local(name = "yawRate.direction")]
+        /// Direction of the turn over the present step: 1 left (counter-clockwise), -1 right, 0 straight
+        yaw_direction: i32 = 0,
+        #[local(name = "der(heading)", unit = "rad/s", derivative_of = "heading")]
+        /// Rate of change of the heading, yawRate
+        der_heading_rad_s: f64 = 0.0,
+        #[local(name = "steeringMoment", unit = "N.m", display_unit = "kN.m")]
+        /// Yaw moment of the track thrusts, (F_right - F_left) tread / 2
+        steering_moment_n_m: f64 = 0.0,
+        #[local(name = "turningResistanceMoment", unit = "N.m", display_unit = "kN.m")]
+        /// Moment of turning resistance mu_t W L / 4 (Wong)
+        turning_resistance_moment_n_m: f64 = 0.0,
+        #[local(name = "lateralAcceleration", unit = "m/s2")]
+        /// Centripetal acceleration of the turn, speed * yawRate
+        lateral_acceleration_m_s2: f64 = 0.0,
+        #[local(name = "stable.warned")]
+        /// True once the unstable turn has been reported
+        stable_warned: bool = false,
+    }
+}
+
+/// The yaw moments of skid steering (Wong, kinetics of skid-steering).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YawMoments {
+    /// (F_right - F_left) B / 2, positive turning left.
+    pub steering_n_m: f64,
+    /// mu_t W L / 4, >= 0.
+    pub turning_resistance_n_m: f64,
+}
+
+/// M_s = (F_r - F_l) B / 2 with F = T / r; M_r = mu_t W L / 4 with the
+/// normal load W = m g cos(grade) (Wong, simplified kinetics of skid-steering).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn yaw_moments(
+    left_force_n: f64,
+    right_force_n: f64,
+    tread_m: f64,
+    lateral_resistance: f64,
+    normal_load_n: f64,
+    track_length_m: f64,
+) -> YawMoments {
+    YawMoments {
+        steering_n_m: (right_force_n - left_force_n) * tread_m / 2.0,
+        turning_resistance_n_m: lateral_resistance * normal_load_n * track_length_m / 4.0,
+    }
+}
+
+/// The turn the ground can hold: the centripetal force m v r of the turn
+/// within the largest lateral force of the tracks, mu_t W (Wong: the
+/// lateral resistance of the whole contact length; at high speed the
+/// centrifugal force must be balanced by it, beyond it the vehicle slides).
+#[inline]
+pub fn turn_is_held(lateral_acceleration_m_s2: f64, lateral_resistance: f64, gravity_m_s2: f64, grade_rad: f64) -> bool {
+    lateral_acceleration_m_s2.abs() <= lateral_resistance * gravity_m_s2 * grade_rad.cos()
+}
+
+impl TrackedVehicleTurning {
+    /// The track thrusts F = T / r (Gillespie ch. 2; no slip, no track losses).
+    #[inline]
+    fn track_forces_n(&self) -> (f64, f64) {
+        (
+            road_load::drive_force_n(self.left_torque_n_m, self.sprocket_radius_m),
+            road_load::drive_force_n(self.right_torque_n_m, self.sprocket_radius_m),
+        )
+    }
+
+    /// The path forces (both tracks' thrust) and the yaw moments.
+    #[inline]
+    fn forces(&self) -> (road_load::PathForces, YawMoments) {
+        let (left_n, right_n) = self.track_forces_n();
+        let path = self.land_path_forces(left_n + right_n, self.speed_magnitude_effective_m_s());
+        let normal_load_n = self.mass_kg() * self.gravity_m_s2 * self.grade_clamped_rad().cos();
+        let yaw = yaw_moments(left_n, right_n, self.tread_m, self.lateral_resistance, normal_load_n, self.track_length_m);
+        (path, yaw)
+    }
+
+    /// Every output and derivative from the states and inputs; allocation-free.
+    #[inline]
+    fn evaluate(&mut self) {
+        let (path, yaw) = self.forces();
+        // Longitudinal: m dv/dt = F_l + F_r - R - D_A - W sin(grade) - F_brake (Gillespie ch. 2; Wong).
+        let speed_m_s = self.advance_speed(path, self.mass_kg());
+        // Yaw: I dr/dt = (F_r - F_l) B / 2 - sign(r) mu_t W L / 4 (Wong), on the stick-slip axis.
+        let yaw_magnitude = self.yaw_rate_magnitude_rad_s.max(0.0);
+        let yaw_rate = motion::magnitude_rate(
+            self.yaw_direction,
+            self.yaw_rate_magnitude_rad_s,
+            yaw.steering_n_m,
+            yaw.turning_resistance_n_m,
+            0.0,
+            self.yaw_inertia_kg_m2,
+        );
+        let turn = self.yaw_direction as f64;
+        self.der_yaw_rate_magnitude_rad_s2 = yaw_rate;
+        self.yaw_acceleration_rad_s2 = turn * yaw_rate;
+        self.yaw_rate_rad_s = turn * yaw_magnitude;
+        self.der_heading_rad_s = self.yaw_rate_rad_s;
+        self.steering_moment_n_m = yaw.steering_n_m;
+        self.turning_resistance_moment_n_m = yaw.turning_resistance_n_m;
+        // Kinematics in the horizontal plane (definition): the path's horizontal
+        // projection v cos(grade) along the heading.
+        let grade_rad = self.grade_clamped_rad();
+        let horizontal_m_s = speed_m_s * grade_rad.cos();
+        self.der_position_x_m_s = horizontal_m_s * self.heading_rad.cos();
+        self.der_position_y_m_s = horizontal_m_s * self.heading_rad.sin();
+        // Track speeds of a rigid body turning about its centre, v -/+ r B / 2 (Wong, kinematics of
+        // skid-steering without slip), over the sprocket radius.
+        let half_tread_speed_m_s = self.yaw_rate_rad_s * self.tread_m / 2.0;
+        self.left_sprocket_speed_rad_s = (speed_m_s - half_tread_speed_m_s) / self.sprocket_radius_m;
+        self.right_sprocket_speed_rad_s = (speed_m_s + half_tread_speed_m_s) / self.sprocket_radius_m;
+        // Centripetal acceleration v r, within mu_t g cos(grade) (Wong, skid-steering at high speeds).
+        self.lateral_acceleration_m_s2 = speed_m_s * self.yaw_rate_rad_s;
+        self.stable = turn_is_held(self.lateral_acceleration_m_s2, self.lateral_resistance, self.gravity_m_s2, grade_rad);
+        self.brake_available = road_load::brake_available(self.speed_magnitude_m_s);
+    }
+
+    /// The seed warns that a large torque difference at high speed makes the
+    /// yaw rate grow without bound. Say so once, the first time the turn
+    /// leaves what the tracks can hold.
+    fn warn_once_when_unstable(&mut self, time: f64, log: &mut dyn Log) {
+        if !self.stable && !self.stable_warned {
+            self.stable_warned = true;
+            log.warning(format_args!(
+                "TrackedVehicleTurning: unstable turn at t = {time} s: lateral acceleration speed * yawRate = {} m/s2 \
+                 exceeds lateralResistance * gravity * cos(grade) = {} m/s2 at speed {} m/s and yawRate {} rad/s \
+                 (steering moment {} N.m against a turning resistance of {} N.m); the tracks cannot hold this turn, \
+                 so the yaw rate from here on is not physical (the torque difference is too large for the speed)",
+                self.lateral_acceleration_m_s2,
+                self.lateral_resistance * self.gravity_m_s2 * self.grade_clamped_rad().cos(),
+                self.speed_m_s,
+                self.yaw_rate_rad_s,
+                self.steering_moment_n_m,
+                self.turning_resistance_moment_n_m,
+            ));
+        }
+    }
+}
+
+pub const EQ_TRACKS: Equation = Equation {
+    text: "F_left = left.torque / sprocketRadius, F_right = right.torque / sprocketRadius; the longitudinal \
+           equation of Vehicle2Dof with F_drive = F_left + F_right",
+    source: "Wong, Theory of Ground Vehicles, steering of tracked vehicles (kinetics of skid-steering: \
+             F_o + F_i = R); Gillespie, Fundamentals of Vehicle Dynamics, ch. 2",
+};
+
+pub const EQ_YAW: Equation = Equation {
+    text: "yawInertia d(yawRate)/dt = (F_right - F_left) tread / 2 - sign(yawRate) M_r, \
+           M_r = lateralResistance W trackLength / 4, W = m gravity cos(grade); at yawRate = 0 the vehicle keeps \
+           straight while |(F_right - F_left) tread / 2| <= M_r",
+    source: "Wong, Theory of Ground Vehicles, steering of tracked vehicles, simplified analysis of the kinetics of \
+             skid-steering (moment of turning resistance mu_t W l / 4 for a uniform pressure along the track); \
+             Karnopp (1985) for the stick at yawRate = 0",
+};
+
+pub const EQ_KINEMATICS: Equation = Equation {
+    text: "d(heading)/dt = yawRate; d(position.x)/dt = speed cos(grade) cos(heading); \
+           d(position.y)/dt = speed cos(grade) sin(heading); left.sprocketSpeed = (speed - yawRate tread / 2) / \
+           sprocketRadius, right.sprocketSpeed = (speed + yawRate tread / 2) / sprocketRadius",
+    source: "Wong, Theory of Ground Vehicles, kinematics of skid-steering (track speeds of a rigid body turning \
+             about its centre, no slip); planar kinematics (definition)",
+};
+
+pub const EQ_STABLE: Equation = Equation {
+    text: "lateralAcceleration = speed yawRate; stable = |lateralAcceleration| <= lateralResistance gravity \
+           cos(grade); the first time stable turns false a warning is logged",
+    source: "seed section 5 (a torque difference too high at high speed makes the rotation unstable); Wong, \
+             skid-steering at high speeds (the centrifugal force must be balanced by the tracks' lateral \
+             resistance, at most mu_t W)",
+};
+
+impl Block for TrackedVehicleTurning {
+    const IDENTIFIER: &'static str = "TrackedVehicleTurning";
+    const DESCRIPTION: &'static str =
+        "Turning tracked vehicle: skid-steer longitudinal and yaw dynamics from the left and right sprocket torques";
+    const DOCUMENTATION: Documentation = Documentation {
+        impact_name: "Turning Tracked Vehicle Dynamics",
+        purpose: "The dynamics and kinematics of a skid-steered tracked vehicle. The left and right sprockets take \
+            the torques of their drives and answer with their speeds (normal causality); the sum of the track \
+            thrusts drives the vehicle against the road loads of Vehicle2Dof, their difference turns it against \
+            the moment of turning resistance of the tracks skidding sideways (Wong). Outputs: acceleration, speed \
+            and path length; yaw acceleration, yaw rate and heading; the position in the horizontal plane. The \
+            seed warns that a torque difference too high at high speed makes the rotation unstable, the turning \
+            rate growing without bound: when the turn asks for more centripetal acceleration than the tracks' \
+            lateral resistance can give, `stable` turns false and the logger says so once.",
+        equations: &[road_load::EQ_NEWTON, EQ_TRACKS, EQ_YAW, road_load::EQ_STICTION, EQ_KINEMATICS, EQ_STABLE],
+        default_data: "The notional ~20 t tracked vehicle of Vehicle2Dof (mass, sprocket, drag, brake), with a \
+            yaw inertia of 90 000 kg.m2 (about m (l^2 + w^2) / 12 for a 6.5 m by 3.2 m hull), a tread of 2.6 m, \
+            a track contact length of 3.6 m (L / B = 1.38) and a coefficient of lateral resistance of 0.5 (the \
+            lower end of Wong's values for tracks on firm ground and soil): a turning-resistance moment of about \
+            88 kN.m, broken by a sprocket torque difference of about 20 kN.m. Made up for this project.",
+        limitations: "The coefficient of lateral resistance is a constant: Wong's dependence of mu_t on the turn \
+            radius (it grows as the radius shrinks) is not modelled, so a steering moment above the turning \
+            resistance makes the yaw rate grow without bound (the seed's instability), which `stable` flags \
+            once the centripetal acceleration exceeds what the tracks hold. No track slip (the sprocket speeds \
+            are the kinematic ones), no shift of the turning centres under centrifugal force, no side slip, no \
+            lateral dynamics; the brake acts on the vehicle as in Vehicle2Dof and makes no yaw moment. The grade \
+            acts along the heading whatever the heading. Otherwise as Vehicle2Dof.",
+    };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
+
+    type Tables = ();
+
+    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
+        Ok(())
+    }
+
+    fn validate(&self, _: &()) -> Result<(), BlockError> {
+        self.check_vehicle()?;
+        if self.yaw_inertia_kg_m2 <= 0.0 {
+            return Err(BlockError::InvalidParameter {
+                name: "yawInertia",
+                value: self.yaw_inertia_kg_m2,
+                reason: "must be > 0 (the yaw acceleration is the yaw moment over it)",
+            });
+        }
+        if self.tread_m <= 0.0 {
+            return Err(BlockError::InvalidParameter {
+                name: "tread",
+                value: self.tread_m,
+                reason: "must be > 0 (the track thrust difference turns the vehicle through it)",
+            });
+        }
+        Ok(())
+    }
+
+    fn initialize(&mut self, _: &()) {
+        self.start_path();
+        self.position_y_m = 0.0;
+        self.heading_rad = 0.0;
+        self.yaw_rate_magnitude_rad_s = 0.0;
+        self.yaw_direction = 0;
+        self.stable_warned = false;
+        self.evaluate();
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_once_when_unstable(time, log);
+        // The directions of motion and of the turn over the step: kept while
+        // moving, breakaway or rest decided at rest (Karnopp 1985, crate::motion).
+        let (path, yaw) = self.forces();
+        self.settle_speed_direction(path);
+        self.yaw_direction = motion::direction_over_step(
+            self.yaw_direction,
+            self.yaw_rate_magnitude_rad_s,
+            yaw.steering_n_m,
+            yaw.turning_resistance_n_m,
+        );
+        Ok(())
+    }
+
+    fn derivatives(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+
+    fn outputs(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{Harness, WarningCount, assert_close};
+    use crate::vehicle_2dof::Vehicle2Dof;
+
+    type T = Harness<TrackedVehicleTurning>;
+
+    const G: f64 = road_load::STANDARD_GRAVITY_M_S2;
+    const M: f64 = road_load::MASS_EMPTY_KG + road_load::FUEL_MASS_KG;
+
+    /// The default moment of turning resistance, mu_t m g L / 4 on flat ground.
+    fn turning_resistance() -> f64 {
+        LATERAL_RESISTANCE * M * G * TRACK_LENGTH_M / 4.0
+    }
+
+    #[test]
+    fn the_declaration_is_valid() {
+        let info = fmu_runtime::describe::<TrackedVehicleTurning>().unwrap();
+        let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        assert_eq!(names, ["speed.magnitude", "distance", "position.x", "position.y", "yawRate.magnitude", "heading"]);
+    }
+
+    #[test]
+    fn driving_straight_it_is_vehicle2dof() {
+        let setup = [("speedInitial", 3.0), ("grade", 0.02), ("rollingResistance", 0.03)];
+        let mut tracked = T::init(&setup);
+        let mut plain = Harness::<Vehicle2Dof>::init(&setup);
+        for (k, torque) in [12_000.0, 4000.0, -2000.0, 0.0].into_iter().enumerate() {
+            tracked.set("left.torque", torque / 2.0);
+            tracked.set("right.torque", torque / 2.0);
+            plain.set("drive.torque", torque);
+            for _ in 0..100 {
+                tracked.step(0.1);
+                plain.step(0.1);
+                for name in ["speed", "acceleration", "distance", "position.x"] {
+                    assert_close(tracked.get(name), plain.get(name), 1e-12);
+                }
+                assert_eq!(tracked.get("yawRate"), 0.0, "leg {k}");
+                assert_eq!(tracked.get("position.y"), 0.0);
+                assert_close(tracked.get("left.sprocketSpeed"), plain.get("sprocket.speed"), 1e-12);
+                assert_close(tracked.get("right.sprocketSpeed"), plain.get("sprocket.speed"), 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn a_pivot_turn_follows_the_yaw_moment_balance() {
+        // At rest, equal and opposite thrusts: I dr/dt = F B - M_r (F = |T| / r on each side).
+        let m_r = turning_resistance();
+        let torque = 15_000.0;
+        let steering = 2.0 * torque / road_load::SPROCKET_RADIUS_M * TREAD_M / 2.0;
+        assert!(steering > m_r);
+        let mut t = T::init(&[("left.torque", -torque), ("right.torque", torque), ("rollingResistance", 0.0)]);
+        let alpha = (steering - m_r) / YAW_INERTIA_KG_M2;
+        for &time in &[0.5, 1.0, 2.0] {
+            t.run_to(time, 0.1);
+            assert_close(t.get("yawRate"), alpha * time, 1e-12);
+            assert_close(t.get("heading"), 0.5 * alpha * time * time, 1e-12);
+            assert_close(t.get("yawAcceleration"), alpha, 1e-12);
+            assert_eq!(t.get("speed"), 0.0);
+            let track = alpha * time * TREAD_M / 2.0 / road_load::SPROCKET_RADIUS_M;
+            assert_close(t.get("right.sprocketSpeed"), track, 1e-12);
+            assert_close(t.get("left.sprocketSpeed"), -track, 1e-12);
+        }
+        assert!(t.get_bool("stable"), "a pivot turn has no lateral acceleration");
+        // Torques off: the turning resistance stops the turn at exactly 0, and it stays.
+        t.set("left.torque", 0.0);
+        t.set("right.torque", 0.0);
+        let r0 = t.get("yawRate");
+        t.run(0.5, 0.1);
+        assert_close(t.get("yawRate"), r0 - m_r / YAW_INERTIA_KG_M2 * 0.5, 1e-12);
+        t.run(10.0, 0.1);
+        assert_eq!(t.get("yawRate"), 0.0);
+        assert_eq!(t.get("yawAcceleration"), 0.0);
+    }
+
+    #[test]
+    fn a_steering_moment_below_the_turning_resistance_keeps_it_straight() {
+        let m_r = turning_resistance();
+        let delta_force = 0.99 * 2.0 * m_r / TREAD_M;
+        let torque = delta_force * road_load::SPROCKET_RADIUS_M / 2.0;
+        let mut t = T::init(&[("left.torque", 5000.0 - torque), ("right.torque", 5000.0 + torque)]);
+        t.run(5.0, 0.1);
+        assert_eq!(t.get("yawRate"), 0.0);
+        assert_close(t.get("turningResistanceMoment"), m_r, 1e-12);
+        assert_close(t.get("steeringMoment"), 0.99 * m_r, 1e-12);
+        assert!(t.get("speed") > 0.0);
+    }
+
+    #[test]
+    fn a_large_torque_difference_at_speed_is_flagged_and_said_once() {
+        let mut t = T::init(&[("speedInitial", 15.0), ("rollingResistance", 0.0), ("dragCoefficient", 0.0)]);
+        t.set("left.torque", -12_000.0);
+        t.set("right.torque", 12_000.0);
+        let mut log = WarningCount::default();
+        let mut flagged_at = None;
+        for k in 0..100 {
+            t.step_logged(0.1, &mut log);
+            let held = (t.get("speed") * t.get("yawRate")).abs() <= LATERAL_RESISTANCE * G;
+            assert_eq!(t.get_bool("stable"), held, "step {k}");
+            if !held && flagged_at.is_none() {
+                flagged_at = Some(k);
+            }
+        }
+        let k = flagged_at.expect("the turn runs away");
+        assert!(k > 0);
+        assert_eq!(log.warnings, 1, "{:?}", log.messages);
+        assert!(log.messages[0].starts_with("TrackedVehicleTurning: unstable turn at t = "), "{}", log.messages[0]);
+        assert!(log.messages[0].contains("lateralResistance"));
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_names() {
+        assert!(T::init_err(&[("yawInertia", 0.0)]).contains("\"yawInertia\" = 0 is invalid"));
+        assert!(T::init_err(&[("tread", 0.0)]).contains("\"tread\" = 0 is invalid"));
+        assert!(T::init_err(&[("massEmpty", 0.0)]).contains("\"massEmpty\" = 0 is invalid"));
+        let e = T::init_err(&[("lateralResistance", -0.5)]);
+        assert!(e.contains("lateralResistance") && e.contains("-0.5"), "{e}");
+    }
+}
