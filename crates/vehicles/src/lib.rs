@@ -7,8 +7,9 @@
 //! - [`motion`]: the stick-slip axis (a speed or yaw rate that stops at
 //!   exactly 0 against a Coulomb resistance and breaks away beyond it), and
 //!   the path state and outputs the vehicles share;
-//! - [`vehicle_2dof`], [`tracked_vehicle_turning`]: the blocks.
+//! - [`vehicle_2dof`], [`tracked_vehicle_turning`], [`amphibious_vehicle`]: the blocks.
 
+pub mod amphibious_vehicle;
 pub mod motion;
 pub mod road_load;
 pub mod tracked_vehicle_turning;
@@ -23,4 +24,5 @@ use fmu_runtime::{BlockEntry, entry};
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<vehicle_2dof::Vehicle2Dof>(),
     entry::<tracked_vehicle_turning::TrackedVehicleTurning>(),
+    entry::<amphibious_vehicle::AmphibiousVehicle>(),
 ];

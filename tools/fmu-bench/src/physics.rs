@@ -84,6 +84,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<missions::pulsed_weapon::PulsedWeapon>(),
     physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),
     physics::<vehicles::tracked_vehicle_turning::TrackedVehicleTurning>(),
+    physics::<vehicles::amphibious_vehicle::AmphibiousVehicle>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
