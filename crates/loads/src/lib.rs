@@ -38,4 +38,5 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
     // Electrical couplings (seed section 7).
     entry::<electrical::controlled_converter::ControlledConverter>(),
+    entry::<electrical::dc_dc_converter::DcDcConverter>(),
 ];

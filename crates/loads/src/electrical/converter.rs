@@ -68,6 +68,160 @@ pub fn check_modulation(name: &'static str, modulation_max: f64) -> Result<(), B
     }
 }
 
+/// What a two-bus converter (DcDcConverter, AcAcConverter) moves for its
+/// `power.command` P, the power drawn from the sending bus (positive from
+/// the high bus to the low bus, negative back): the power drawn from the
+/// high bus and the power delivered into the low bus. The efficiency is
+/// applied in the direction of flow: (P, eta P) when P > 0, (eta P, P)
+/// when P < 0, so the loss (1 - eta) |P| is never negative. The same
+/// balance as the machine side's ([`dc_power_w`], [`machine_power_w`]),
+/// with the high bus in the role of the DC bus.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBusPowers {
+    /// Power drawn from the high bus (negative: delivered into it).
+    pub from_high_w: f64,
+    /// Power delivered into the low bus (negative: drawn from it).
+    pub into_low_w: f64,
+}
+
+impl TwoBusPowers {
+    #[inline]
+    pub fn of(power_command_w: f64, efficiency: f64) -> TwoBusPowers {
+        if power_command_w > 0.0 {
+            // High bus sending: it gives P, the low bus receives eta P.
+            TwoBusPowers { from_high_w: power_command_w, into_low_w: machine_power_w(power_command_w, efficiency) }
+        } else {
+            // Low bus sending: it gives |P|, the high bus receives eta |P|.
+            TwoBusPowers { from_high_w: dc_power_w(power_command_w, efficiency), into_low_w: power_command_w }
+        }
+    }
+
+    /// Power lost in the converter: drawn minus delivered, (1 - eta) |P| >= 0.
+    #[inline]
+    pub fn loss_w(&self) -> f64 {
+        self.from_high_w - self.into_low_w
+    }
+}
+
+/// P = k V I on a DC bus: k = 1.
+pub const DC_WATTS_PER_VOLT_AMPERE: f64 = 1.0;
+/// P = k V I on a balanced three-phase bus at unity power factor, V the rms
+/// line-to-line voltage and I the rms line current: k = sqrt(3).
+pub const THREE_PHASE_WATTS_PER_VOLT_AMPERE: f64 = 1.732_050_807_568_877_2;
+
+fmu_runtime::variable_group! {
+    /// The ports, the efficiency and the outputs of a converter between two
+    /// buses (DcDcConverter, AcAcConverter): the siblings differ only in what
+    /// their voltages and currents are (the `*_doc` slots), the default
+    /// voltages (`high_voltage`, `low_voltage`) and efficiency
+    /// (`efficiency`), and k in P = k V I (the argument of `transfer`).
+    pub(crate) group two_bus_converter(
+        high_voltage_doc, high_voltage, low_voltage_doc, low_voltage, efficiency,
+        high_current_doc, low_current_doc
+    ) {
+        #[input(name = "power.command", unit = "W", display_unit = "kW")]
+        /// Power drawn from the sending bus: from the high bus to the low bus when positive, back when negative
+        power_command_w: f64 = 0.0,
+        #[input(name = "high.voltage", unit = "V", min = 0.0)]
+        #[doc = $high_voltage_doc]
+        high_voltage_v: f64 = $high_voltage,
+        #[input(name = "low.voltage", unit = "V", min = 0.0)]
+        #[doc = $low_voltage_doc]
+        low_voltage_v: f64 = $low_voltage,
+
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
+        /// Constant efficiency, applied in the direction of power flow (the receiving bus gets efficiency * |power.command|)
+        efficiency: f64 = $efficiency,
+
+        #[output(name = "high.current", unit = "A")]
+        #[depends(power_command_w, high_voltage_v, low_voltage_v)]
+        #[doc = $high_current_doc]
+        high_current_a: f64 = 0.0,
+        #[output(name = "low.current", unit = "A")]
+        #[depends(power_command_w, high_voltage_v, low_voltage_v)]
+        #[doc = $low_current_doc]
+        low_current_a: f64 = 0.0,
+        #[output(name = "power.loss", unit = "W", display_unit = "kW")]
+        #[depends(power_command_w, high_voltage_v, low_voltage_v)]
+        /// Power lost in the converter, (1 - efficiency) |power.command| (>= 0 in both directions)
+        power_loss_w: f64 = 0.0,
+        #[output(name = "blocked")]
+        #[depends(power_command_w, high_voltage_v, low_voltage_v)]
+        /// True while power.command is not 0 and a bus is at or below 0 V: no power is moved, no current drawn
+        blocked: bool = false,
+
+        #[local(name = "blocked.warned")]
+        /// True once the blocked warning has been sent (re-armed when both buses are up again)
+        blocked_warned: bool = false,
+    }
+    impl {
+        /// Whether the commanded power cannot move: a bus at or below 0 V
+        /// carries no current (and P / V has no finite value).
+        #[inline]
+        fn transfer_blocked(&self) -> bool {
+            self.power_command_w != 0.0 && !(self.high_voltage_v > 0.0 && self.low_voltage_v > 0.0)
+        }
+
+        /// The currents and the loss of `power.command` through the
+        /// efficiency ([`crate::electrical::converter::TwoBusPowers`]), each
+        /// current the power on its bus over k V, k = `watts_per_volt_ampere`
+        /// (P = k V I): each drawn from its bus, so the receiving side's is
+        /// negative. Nothing moves while [`Self::transfer_blocked`].
+        #[inline]
+        fn transfer(&mut self, watts_per_volt_ampere: f64) {
+            self.blocked = self.transfer_blocked();
+            if self.blocked || self.power_command_w == 0.0 {
+                self.high_current_a = 0.0;
+                self.low_current_a = 0.0;
+                self.power_loss_w = 0.0;
+                return;
+            }
+            let powers = crate::electrical::converter::TwoBusPowers::of(self.power_command_w, self.efficiency);
+            // Both voltages > 0 here (not blocked): the divisions are defined.
+            self.high_current_a = powers.from_high_w / (watts_per_volt_ampere * self.high_voltage_v);
+            self.low_current_a = -powers.into_low_w / (watts_per_volt_ampere * self.low_voltage_v);
+            self.power_loss_w = powers.loss_w();
+        }
+
+        /// Says once, through the logger, that the command cannot move
+        /// (re-armed when it can again).
+        fn warn_when_blocked(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
+            let blocked = self.transfer_blocked();
+            if blocked && !self.blocked_warned {
+                log.warning(format_args!(
+                    "{}: power.command = {} W cannot move between high.voltage = {} V and low.voltage = {} V at \
+                     t = {time} s: a bus at or below 0 V carries no current, so no power is moved (both currents \
+                     0) until both buses are above 0 V",
+                    <Self as fmu_runtime::Block>::IDENTIFIER,
+                    self.power_command_w,
+                    self.high_voltage_v,
+                    self.low_voltage_v
+                ));
+            }
+            self.blocked_warned = blocked;
+        }
+
+        /// The efficiency in (0, 1] ([`crate::electrical::converter::check_efficiency`]).
+        fn check_two_bus(&self) -> Result<(), fmu_runtime::BlockError> {
+            crate::electrical::converter::check_efficiency("efficiency", self.efficiency)
+        }
+    }
+}
+
+pub const EQ_TWO_BUS_BALANCE: Equation = Equation {
+    text: "P = power.command; P > 0 (high bus sending): P_high = P, P_low = efficiency * P; P < 0 (low bus \
+           sending): P_low = P, P_high = efficiency * P; power.loss = P_high - P_low = (1 - efficiency) |P| \
+           (P_high drawn from the high bus, P_low delivered into the low bus)",
+    source: "seed section 7 (DC to DC and AC to AC Converter: a power transformer with an efficiency that accounts \
+             for the direction of power flow); conservation of energy across a lossy two-port",
+};
+pub const EQ_TWO_BUS_BLOCKED: Equation = Equation {
+    text: "blocked = (power.command != 0 and (high.voltage <= 0 or low.voltage <= 0)); while blocked: \
+           high.current = low.current = power.loss = 0",
+    source: "definition: a bus at or below 0 V can neither give nor take power at a finite current (the seed: \
+             \"the currents ... may become large as voltages are decreased\")",
+};
+
 pub const EQ_VOLTAGE_LIMIT: Equation = Equation {
     text: "vLimit = modulationMax * bus.voltage / sqrt(3) (peak phase voltage, space-vector PWM's linear range)",
     source: "Mohan, Undeland, Robbins, Power Electronics, 3rd ed. (2003), section 8-6-3; Krause, Wasynczuk, \

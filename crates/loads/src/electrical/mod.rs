@@ -6,3 +6,4 @@
 
 pub mod controlled_converter;
 pub mod converter;
+pub mod dc_dc_converter;
