@@ -39,4 +39,5 @@ pub const BLOCKS: &[BlockEntry] = &[
     // Electrical couplings (seed section 7).
     entry::<electrical::controlled_converter::ControlledConverter>(),
     entry::<electrical::dc_dc_converter::DcDcConverter>(),
+    entry::<electrical::ac_ac_converter::AcAcConverter>(),
 ];

@@ -81,6 +81,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::mechanical::flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
     physics::<loads::electrical::controlled_converter::ControlledConverter>(),
     physics::<loads::electrical::dc_dc_converter::DcDcConverter>(),
+    physics::<loads::electrical::ac_ac_converter::AcAcConverter>(),
     physics::<missions::terrain::Terrain>(),
     physics::<missions::pulsed_weapon::PulsedWeapon>(),
     physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),

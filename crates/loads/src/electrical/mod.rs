@@ -4,6 +4,7 @@
 //! machine controllers of the machines library) share is written once in
 //! [`converter`].
 
+pub mod ac_ac_converter;
 pub mod controlled_converter;
 pub mod converter;
 pub mod dc_dc_converter;
