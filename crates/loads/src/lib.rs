@@ -40,4 +40,6 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<electrical::controlled_converter::ControlledConverter>(),
     entry::<electrical::dc_dc_converter::DcDcConverter>(),
     entry::<electrical::ac_ac_converter::AcAcConverter>(),
+    // Electrical loads (seed section 7).
+    entry::<electrical::dc_dump_resistor::DcDumpResistor>(),
 ];

@@ -82,6 +82,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::electrical::controlled_converter::ControlledConverter>(),
     physics::<loads::electrical::dc_dc_converter::DcDcConverter>(),
     physics::<loads::electrical::ac_ac_converter::AcAcConverter>(),
+    physics::<loads::electrical::dc_dump_resistor::DcDumpResistor>(),
     physics::<missions::terrain::Terrain>(),
     physics::<missions::pulsed_weapon::PulsedWeapon>(),
     physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),

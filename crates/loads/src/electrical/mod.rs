@@ -8,3 +8,5 @@ pub mod ac_ac_converter;
 pub mod controlled_converter;
 pub mod converter;
 pub mod dc_dc_converter;
+pub mod dc_dump_resistor;
+pub mod passive;
