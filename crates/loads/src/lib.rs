@@ -42,4 +42,5 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<electrical::ac_ac_converter::AcAcConverter>(),
     // Electrical loads (seed section 7).
     entry::<electrical::dc_dump_resistor::DcDumpResistor>(),
+    entry::<electrical::ac_dump_resistor::AcDumpResistor>(),
 ];

@@ -5,6 +5,7 @@
 //! [`converter`].
 
 pub mod ac_ac_converter;
+pub mod ac_dump_resistor;
 pub mod controlled_converter;
 pub mod converter;
 pub mod dc_dc_converter;
