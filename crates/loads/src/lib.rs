@@ -43,4 +43,5 @@ pub const BLOCKS: &[BlockEntry] = &[
     // Electrical loads (seed section 7).
     entry::<electrical::dc_dump_resistor::DcDumpResistor>(),
     entry::<electrical::ac_dump_resistor::AcDumpResistor>(),
+    entry::<electrical::filter_capacitor::FilterCapacitor>(),
 ];

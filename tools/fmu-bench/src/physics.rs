@@ -84,6 +84,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<loads::electrical::ac_ac_converter::AcAcConverter>(),
     physics::<loads::electrical::dc_dump_resistor::DcDumpResistor>(),
     physics::<loads::electrical::ac_dump_resistor::AcDumpResistor>(),
+    physics::<loads::electrical::filter_capacitor::FilterCapacitor>(),
     physics::<missions::terrain::Terrain>(),
     physics::<missions::pulsed_weapon::PulsedWeapon>(),
     physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),

@@ -10,4 +10,5 @@ pub mod controlled_converter;
 pub mod converter;
 pub mod dc_dc_converter;
 pub mod dc_dump_resistor;
+pub mod filter_capacitor;
 pub mod passive;
