@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="AmphibiousVehicle"
-  guid="{99d78320-1bd9-d80a-21b7-8576b84991ab}"
+  guid="{2457176d-abed-53f5-7194-4b44f79ef686}"
   description="Amphibious vehicle: sprocket drive and road loads on land, pumpjet thrust (table) and hull drag afloat"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
@@ -64,6 +64,16 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+      <DisplayUnit name="kJ" factor="0.001"/>
+      <DisplayUnit name="MJ" factor="1e-6"/>
+      <DisplayUnit name="kWh" factor="2.7777777777777776e-7"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+      <DisplayUnit name="kW" factor="0.001"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -184,48 +194,78 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="speed.magnitude" valueReference="27" description="|speed| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" displayUnit="km/h" min="0"/>
+    <ScalarVariable name="energy.drag" valueReference="27" description="Work against the aerodynamic drag (afloat: the hull drag), the integral of drag |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="der(speed.magnitude)" valueReference="28" description="Rate of change of |speed|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="28"/>
+    <ScalarVariable name="energy.rollingResistance" valueReference="28" description="Work against the rolling resistance, the integral of its force times |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="speed.direction" valueReference="29" description="Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest" causality="local" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="energy.brake" valueReference="29" description="Work done by the brake, the integral of the brake force times |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="der(distance)" valueReference="30" description="Rate of change of the distance, |speed|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="23"/>
+    <ScalarVariable name="speed.magnitude" valueReference="30" description="|speed| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" displayUnit="km/h" min="0"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="der(position.x)" valueReference="31" description="Rate of change of position.x" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="24"/>
+    <ScalarVariable name="der(speed.magnitude)" valueReference="31" description="Rate of change of |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="31"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="thrust" valueReference="32" description="Pumpjet thrust (0 on land)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N" displayUnit="kN"/>
+    <ScalarVariable name="speed.direction" valueReference="32" description="Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest" causality="local" variability="discrete" initial="calculated">
+      <Integer/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="hullDrag" valueReference="33" description="Hull drag afloat, 1/2 waterDensity hullDragCoefficient hullArea speed^2 (0 on land)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(distance)" valueReference="33" description="Rate of change of the distance, |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="23"/>
+    </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="der(position.x)" valueReference="34" description="Rate of change of position.x" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="24"/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="der(energy.drag)" valueReference="35" description="Power taken by the drag, drag |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="28"/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="der(energy.rollingResistance)" valueReference="36" description="Power taken by the rolling resistance, its force times |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="29"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="der(energy.brake)" valueReference="37" description="Power taken by the brake, its force times |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="30"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="thrust" valueReference="38" description="Pumpjet thrust (0 on land)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="hullDrag" valueReference="39" description="Hull drag afloat, 1/2 waterDensity hullDragCoefficient hullArea speed^2 (0 on land)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N" displayUnit="kN"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="21" dependencies="1 2 3 4 5 6 7 28"/>
-      <Unknown index="22" dependencies="28"/>
+      <Unknown index="21" dependencies="1 2 3 4 5 6 7 31"/>
+      <Unknown index="22" dependencies="31"/>
       <Unknown index="23" dependencies="23"/>
       <Unknown index="24" dependencies="24"/>
-      <Unknown index="25" dependencies="3 28"/>
+      <Unknown index="25" dependencies="3 31"/>
       <Unknown index="26" dependencies="2 3"/>
-      <Unknown index="27" dependencies="3 28"/>
+      <Unknown index="27" dependencies="3 31"/>
+      <Unknown index="28" dependencies="28"/>
+      <Unknown index="29" dependencies="29"/>
+      <Unknown index="30" dependencies="30"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="29"/>
-      <Unknown index="31"/>
       <Unknown index="32"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="21"/>
@@ -237,8 +277,14 @@
       <Unknown index="27"/>
       <Unknown index="28"/>
       <Unknown index="29"/>
+      <Unknown index="30"/>
       <Unknown index="31"/>
       <Unknown index="32"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="TrackedVehicleTurning"
-  guid="{d71abd13-1645-92ad-d671-4d9c6fc15ffa}"
+  guid="{10768dd9-53a0-4202-4999-a1d5e0c610c7}"
   description="Turning tracked vehicle: skid-steer longitudinal and yaw dynamics from the left and right sprocket torques"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
@@ -70,6 +70,16 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+      <DisplayUnit name="kJ" factor="0.001"/>
+      <DisplayUnit name="MJ" factor="1e-6"/>
+      <DisplayUnit name="kWh" factor="2.7777777777777776e-7"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+      <DisplayUnit name="kW" factor="0.001"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -206,84 +216,114 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="speed.magnitude" valueReference="31" description="|speed| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" displayUnit="km/h" min="0"/>
+    <ScalarVariable name="energy.drag" valueReference="31" description="Work against the aerodynamic drag (afloat: the hull drag), the integral of drag |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="der(speed.magnitude)" valueReference="32" description="Rate of change of |speed|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="32"/>
+    <ScalarVariable name="energy.rollingResistance" valueReference="32" description="Work against the rolling resistance, the integral of its force times |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="speed.direction" valueReference="33" description="Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest" causality="local" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="energy.brake" valueReference="33" description="Work done by the brake, the integral of the brake force times |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="der(distance)" valueReference="34" description="Rate of change of the distance, |speed|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="22"/>
+    <ScalarVariable name="speed.magnitude" valueReference="34" description="|speed| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" displayUnit="km/h" min="0"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="der(position.x)" valueReference="35" description="Rate of change of position.x" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="23"/>
+    <ScalarVariable name="der(speed.magnitude)" valueReference="35" description="Rate of change of |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="35"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="der(position.y)" valueReference="36" description="Rate of change of position.y" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="24"/>
-    </ScalarVariable>
-    <!-- index 38 -->
-    <ScalarVariable name="yawRate.magnitude" valueReference="37" description="|yawRate| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s" min="0"/>
-    </ScalarVariable>
-    <!-- index 39 -->
-    <ScalarVariable name="der(yawRate.magnitude)" valueReference="38" description="Rate of change of |yawRate|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s2" derivative="38"/>
-    </ScalarVariable>
-    <!-- index 40 -->
-    <ScalarVariable name="yawRate.direction" valueReference="39" description="Direction of the turn over the present step: 1 left (counter-clockwise), -1 right, 0 straight" causality="local" variability="discrete" initial="calculated">
+    <ScalarVariable name="speed.direction" valueReference="36" description="Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest" causality="local" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="der(distance)" valueReference="37" description="Rate of change of the distance, |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="22"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="der(position.x)" valueReference="38" description="Rate of change of position.x" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="23"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="der(energy.drag)" valueReference="39" description="Power taken by the drag, drag |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="32"/>
+    </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="der(heading)" valueReference="40" description="Rate of change of the heading, yawRate" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s" derivative="27"/>
+    <ScalarVariable name="der(energy.rollingResistance)" valueReference="40" description="Power taken by the rolling resistance, its force times |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="33"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="steeringMoment" valueReference="41" description="Yaw moment of the track thrusts, (F_right - F_left) tread / 2" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N.m" displayUnit="kN.m"/>
+    <ScalarVariable name="der(energy.brake)" valueReference="41" description="Power taken by the brake, its force times |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="34"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="turningResistanceMoment" valueReference="42" description="Moment of turning resistance mu_t W L / 4 (Wong)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N.m" displayUnit="kN.m"/>
+    <ScalarVariable name="der(position.y)" valueReference="42" description="Rate of change of position.y" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="24"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="lateralAcceleration" valueReference="43" description="Centripetal acceleration of the turn, speed * yawRate" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2"/>
+    <ScalarVariable name="yawRate.magnitude" valueReference="43" description="|yawRate| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" min="0"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="stable.warned" valueReference="44" description="True once the unstable turn has been reported" causality="local" variability="discrete" initial="calculated">
+    <ScalarVariable name="der(yawRate.magnitude)" valueReference="44" description="Rate of change of |yawRate|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="44"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="yawRate.direction" valueReference="45" description="Direction of the turn over the present step: 1 left (counter-clockwise), -1 right, 0 straight" causality="local" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="der(heading)" valueReference="46" description="Rate of change of the heading, yawRate" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="27"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="steeringMoment" valueReference="47" description="Yaw moment of the track thrusts, (F_right - F_left) tread / 2" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="turningResistanceMoment" valueReference="48" description="Moment of turning resistance mu_t W L / 4 (Wong)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" displayUnit="kN.m"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="lateralAcceleration" valueReference="49" description="Centripetal acceleration of the turn, speed * yawRate" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="stable.warned" valueReference="50" description="True once the unstable turn has been reported" causality="local" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="20" dependencies="1 2 3 4 5 6 32"/>
-      <Unknown index="21" dependencies="32"/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 35"/>
+      <Unknown index="21" dependencies="35"/>
       <Unknown index="22" dependencies="22"/>
       <Unknown index="23" dependencies="23"/>
       <Unknown index="24" dependencies="24"/>
-      <Unknown index="25" dependencies="1 2 4 6 38"/>
-      <Unknown index="26" dependencies="38"/>
+      <Unknown index="25" dependencies="1 2 4 6 44"/>
+      <Unknown index="26" dependencies="44"/>
       <Unknown index="27" dependencies="27"/>
-      <Unknown index="28" dependencies="32 38"/>
-      <Unknown index="29" dependencies="32 38"/>
-      <Unknown index="30" dependencies="4 32 38"/>
-      <Unknown index="31" dependencies="32"/>
+      <Unknown index="28" dependencies="35 44"/>
+      <Unknown index="29" dependencies="35 44"/>
+      <Unknown index="30" dependencies="4 35 44"/>
+      <Unknown index="31" dependencies="35"/>
+      <Unknown index="32" dependencies="32"/>
+      <Unknown index="33" dependencies="33"/>
+      <Unknown index="34" dependencies="34"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="33"/>
-      <Unknown index="35"/>
       <Unknown index="36"/>
-      <Unknown index="37"/>
+      <Unknown index="38"/>
       <Unknown index="39"/>
+      <Unknown index="40"/>
       <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="45"/>
+      <Unknown index="47"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="20"/>
@@ -300,12 +340,18 @@
       <Unknown index="31"/>
       <Unknown index="32"/>
       <Unknown index="33"/>
+      <Unknown index="34"/>
       <Unknown index="35"/>
       <Unknown index="36"/>
-      <Unknown index="37"/>
       <Unknown index="38"/>
       <Unknown index="39"/>
+      <Unknown index="40"/>
       <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="47"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

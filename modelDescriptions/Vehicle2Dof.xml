@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Vehicle2Dof"
-  guid="{c99eb659-0f4f-86b1-d341-45c7f06f890c}"
+  guid="{0a43b010-5090-1222-b6e4-dca2fb8c076d}"
   description="Vehicle dynamics (2 DOF): point mass driven at the sprocket against drag, rolling resistance, grade and brake"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
@@ -64,6 +64,16 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+      <DisplayUnit name="kJ" factor="0.001"/>
+      <DisplayUnit name="MJ" factor="1e-6"/>
+      <DisplayUnit name="kWh" factor="2.7777777777777776e-7"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+      <DisplayUnit name="kW" factor="0.001"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -160,45 +170,75 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 22 -->
-    <ScalarVariable name="speed.magnitude" valueReference="21" description="|speed| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" displayUnit="km/h" min="0"/>
+    <ScalarVariable name="energy.drag" valueReference="21" description="Work against the aerodynamic drag (afloat: the hull drag), the integral of drag |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 23 -->
-    <ScalarVariable name="der(speed.magnitude)" valueReference="22" description="Rate of change of |speed|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="22"/>
+    <ScalarVariable name="energy.rollingResistance" valueReference="22" description="Work against the rolling resistance, the integral of its force times |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="speed.direction" valueReference="23" description="Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest" causality="local" variability="discrete" initial="calculated">
-      <Integer/>
+    <ScalarVariable name="energy.brake" valueReference="23" description="Work done by the brake, the integral of the brake force times |speed| (a state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J" displayUnit="kWh"/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="der(distance)" valueReference="24" description="Rate of change of the distance, |speed|" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="17"/>
+    <ScalarVariable name="speed.magnitude" valueReference="24" description="|speed| (a continuous state, limited at 0)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" displayUnit="km/h" min="0"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="der(position.x)" valueReference="25" description="Rate of change of position.x" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="18"/>
+    <ScalarVariable name="der(speed.magnitude)" valueReference="25" description="Rate of change of |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="25"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="der(position.z)" valueReference="26" description="Rate of change of the elevation, speed sin(grade)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="speed.direction" valueReference="26" description="Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest" causality="local" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="der(distance)" valueReference="27" description="Rate of change of the distance, |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="17"/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="der(position.x)" valueReference="28" description="Rate of change of position.x" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="18"/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="der(energy.drag)" valueReference="29" description="Power taken by the drag, drag |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="22"/>
+    </ScalarVariable>
+    <!-- index 31 -->
+    <ScalarVariable name="der(energy.rollingResistance)" valueReference="30" description="Power taken by the rolling resistance, its force times |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="23"/>
+    </ScalarVariable>
+    <!-- index 32 -->
+    <ScalarVariable name="der(energy.brake)" valueReference="31" description="Power taken by the brake, its force times |speed|" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW" derivative="24"/>
+    </ScalarVariable>
+    <!-- index 33 -->
+    <ScalarVariable name="der(position.z)" valueReference="32" description="Rate of change of the elevation, speed sin(grade)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="19"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="15" dependencies="1 2 3 4 5 22"/>
-      <Unknown index="16" dependencies="22"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 25"/>
+      <Unknown index="16" dependencies="25"/>
       <Unknown index="17" dependencies="17"/>
       <Unknown index="18" dependencies="18"/>
       <Unknown index="19" dependencies="19"/>
-      <Unknown index="20" dependencies="22"/>
-      <Unknown index="21" dependencies="22"/>
+      <Unknown index="20" dependencies="25"/>
+      <Unknown index="21" dependencies="25"/>
+      <Unknown index="22" dependencies="22"/>
+      <Unknown index="23" dependencies="23"/>
+      <Unknown index="24" dependencies="24"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="23"/>
-      <Unknown index="25"/>
       <Unknown index="26"/>
-      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="15"/>
@@ -210,9 +250,15 @@
       <Unknown index="21"/>
       <Unknown index="22"/>
       <Unknown index="23"/>
+      <Unknown index="24"/>
       <Unknown index="25"/>
       <Unknown index="26"/>
-      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

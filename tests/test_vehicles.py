@@ -125,6 +125,10 @@ def test_coasting_against_drag_alone_follows_v0_over_1_plus_k_v0_t(fmus, name):
             t = k_step * H
             assert s.get("speed") == pytest.approx(v0 / (1 + k * v0 * t), rel=1e-6)
             assert s.get("distance") == pytest.approx(math.log(1 + k * v0 * t) / k, rel=1e-6)
+            # The drag took the kinetic energy lost.
+            v = s.get("speed")
+            assert s.get("energy.drag") == pytest.approx(0.5 * mass(u) * (v0 * v0 - v * v), rel=1e-6)
+    assert s.get("energy.rollingResistance") == 0.0 and s.get("energy.brake") == 0.0
     s.free()
 
 
@@ -151,6 +155,8 @@ def test_rolling_resistance_and_grade_decelerate_at_g_crr_cos_plus_g_sin(fmus, n
     run(s, t_stopped - s.time)
     assert s.get("speed") == 0.0 and s.get("acceleration") == 0.0
     assert s.get("distance") == pytest.approx(v0 * v0 / (2 * decel), rel=1e-6)
+    assert s.get("energy.rollingResistance") == pytest.approx(
+        crr * mass(u) * G * math.cos(grade) * s.get("distance"), rel=1e-12)
     if crr > math.tan(grade):
         # The rolling resistance holds it on this slope: it stays.
         run(s, 20.0)
@@ -180,6 +186,8 @@ def test_a_braked_stop_lands_on_exactly_zero_and_stays_stopped(fmus, name):
     assert not s.get("brake.available")
     distance = s.get("distance")
     assert distance == pytest.approx(v0 * v0 / (2 * decel), rel=1e-6)
+    # The brake took all the kinetic energy.
+    assert s.get("energy.brake") == pytest.approx(0.5 * mass(u) * v0 * v0, rel=1e-6)
     # Held on a slope by the brake (brake force above the grade force), then released with no slope: it stays.
     s.set({"grade": 0.1})
     run(s, 5.0)

@@ -127,9 +127,13 @@ block_variables! {
         #[depends(water, speed_magnitude_m_s)]
         /// True while the vehicle moves on land, so the brake has something to stop
         brake_available: bool = false,
+        // energy.drag, energy.rollingResistance, energy.brake
+        use crate::road_load::road_load_energies;
 
         // speed.magnitude and the derivatives of the path states
         use crate::motion::longitudinal_state;
+        // der(energy.drag), der(energy.rollingResistance), der(energy.brake)
+        use crate::road_load::road_load_powers;
         #[local(name = "thrust", unit = "N", display_unit = "kN")]
         /// Pumpjet thrust (0 on land)
         thrust_n: f64 = 0.0,
@@ -157,7 +161,7 @@ impl AmphibiousVehicle {
                 self.hull_area_m2,
                 speed_m_s,
             );
-            PathForces { active_n: self.thrust_n, coulomb_n: 0.0, drag_n: self.hull_drag_n }
+            PathForces { active_n: self.thrust_n, rolling_n: 0.0, brake_n: 0.0, drag_n: self.hull_drag_n }
         } else {
             self.thrust_n = 0.0;
             self.hull_drag_n = 0.0;
@@ -213,7 +217,7 @@ impl Block for AmphibiousVehicle {
             its speed from the table (normal causality), the thrust comes from the table over the pump torque \
             and the speed through the water, and the hull drag 1/2 rho_w Cd_w A_w v^2 resists. The propulsor \
             not in use is disengaged (its shaft speed 0), and the brake is available only on land.",
-        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, EQ_LAND, EQ_AFLOAT],
+        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, EQ_LAND, EQ_AFLOAT, road_load::EQ_ENERGIES],
         default_data: "The notional ~20 t tracked vehicle of Vehicle2Dof; afloat fresh water 1000 kg/m3, hull drag \
             coefficient 0.5 on a hull area of 4 m2 (about 3 m by 1.3 m of draught). NOTIONAL pumpjet \
             pumpjet_notional.json (made up for this project, resources/make_pumpjet.py): pump torque k_q w^2 \

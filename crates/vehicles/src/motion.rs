@@ -116,6 +116,7 @@ variable_group! {
             self.speed_direction = crate::motion::sign_of(self.speed_initial_m_s);
             self.distance_m = 0.0;
             self.position_x_m = 0.0;
+            self.start_road_load_energies();
         }
 
         /// At a communication point: the direction of motion over the step
@@ -126,13 +127,13 @@ variable_group! {
                 self.speed_direction,
                 self.speed_magnitude_m_s,
                 forces.active_n,
-                forces.coulomb_n,
+                forces.coulomb_n(),
             );
         }
 
         /// Newton's second law along the path (Gillespie ch. 2) on the
-        /// stick-slip axis: writes der(speed.magnitude), speed, acceleration
-        /// and der(distance); returns the signed speed.
+        /// stick-slip axis: writes der(speed.magnitude), speed, acceleration,
+        /// der(distance) and the road-load powers; returns the signed speed.
         #[inline]
         fn advance_speed(&mut self, forces: crate::road_load::PathForces, mass_kg: f64) -> f64 {
             let magnitude = self.speed_magnitude_m_s.max(0.0);
@@ -140,7 +141,7 @@ variable_group! {
                 self.speed_direction,
                 self.speed_magnitude_m_s,
                 forces.active_n,
-                forces.coulomb_n,
+                forces.coulomb_n(),
                 forces.drag_n,
                 mass_kg,
             );
@@ -149,6 +150,7 @@ variable_group! {
             self.acceleration_m_s2 = direction * rate;
             self.speed_m_s = direction * magnitude;
             self.der_distance_m_s = magnitude;
+            self.account_road_load_powers(forces, magnitude);
             self.speed_m_s
         }
 

@@ -48,13 +48,22 @@ pub struct PathForces {
     /// Forces that act whether the vehicle moves or not and push either way:
     /// the drive force (or thrust) minus the grade force.
     pub active_n: f64,
-    /// Resistances that oppose the motion with their full value once the
-    /// vehicle moves and hold it at rest up to that value: rolling
-    /// resistance and brake (>= 0).
-    pub coulomb_n: f64,
+    /// Rolling resistance (>= 0): opposes the motion with its full value once
+    /// the vehicle moves, holds it at rest up to that value.
+    pub rolling_n: f64,
+    /// Brake force (>= 0), Coulomb-like as the rolling resistance.
+    pub brake_n: f64,
     /// Resistances that grow with speed from zero at rest: aerodynamic
     /// (or hull) drag at the present speed (>= 0).
     pub drag_n: f64,
+}
+
+impl PathForces {
+    /// The Coulomb-like resistances together: rolling resistance and brake.
+    #[inline]
+    pub fn coulomb_n(&self) -> f64 {
+        self.rolling_n + self.brake_n
+    }
 }
 
 /// Drag of a bluff body, 1/2 rho Cd A v^2 (Gillespie ch. 4, aerodynamic
@@ -101,7 +110,8 @@ pub fn land_forces(
 ) -> PathForces {
     PathForces {
         active_n: drive_n - grade_force_n(mass_kg, gravity_m_s2, grade_rad),
-        coulomb_n: rolling_resistance_n(rolling_coefficient, mass_kg, gravity_m_s2, grade_rad) + brake_n,
+        rolling_n: rolling_resistance_n(rolling_coefficient, mass_kg, gravity_m_s2, grade_rad),
+        brake_n,
         drag_n: air_drag_n,
     }
 }
@@ -132,6 +142,12 @@ pub const EQ_PATH: Equation = Equation {
     text: "d(distance)/dt = |speed|; d(position.x)/dt = speed cos(grade); d(position.z)/dt = speed sin(grade); \
            acceleration = d(speed)/dt",
     source: "kinematics of a point moving along a slope (definition)",
+};
+
+pub const EQ_ENERGIES: Equation = Equation {
+    text: "d(energy.drag)/dt = D |speed|; d(energy.rollingResistance)/dt = F_roll |speed|; \
+           d(energy.brake)/dt = F_brake |speed|",
+    source: "mechanical power P = F v (definition); Gillespie, Fundamentals of Vehicle Dynamics, ch. 4",
 };
 
 /// The limitations every vehicle shares.
@@ -249,6 +265,59 @@ variable_group! {
     }
 }
 
+variable_group! {
+    /// The work done against the road loads since the start: what a
+    /// drive-cycle energy balance needs (Gillespie ch. 4: the power a road
+    /// load takes is the force times the speed).
+    pub(crate) group road_load_energies {
+        #[output(name = "energy.drag", unit = "J", display_unit = "kWh")]
+        #[depends(energy_drag_j)]
+        /// Work against the aerodynamic drag (afloat: the hull drag), the integral of drag |speed| (a state)
+        energy_drag_j: f64 = 0.0,
+        #[output(name = "energy.rollingResistance", unit = "J", display_unit = "kWh")]
+        #[depends(energy_rolling_resistance_j)]
+        /// Work against the rolling resistance, the integral of its force times |speed| (a state)
+        energy_rolling_resistance_j: f64 = 0.0,
+        #[output(name = "energy.brake", unit = "J", display_unit = "kWh")]
+        #[depends(energy_brake_j)]
+        /// Work done by the brake, the integral of the brake force times |speed| (a state)
+        energy_brake_j: f64 = 0.0,
+    }
+}
+
+variable_group! {
+    /// The powers the road loads take, the derivatives of their energies.
+    pub(crate) group road_load_powers {
+        #[local(name = "der(energy.drag)", unit = "W", display_unit = "kW", derivative_of = "energy.drag")]
+        /// Power taken by the drag, drag |speed|
+        der_energy_drag_w: f64 = 0.0,
+        #[local(name = "der(energy.rollingResistance)", unit = "W", display_unit = "kW",
+                derivative_of = "energy.rollingResistance")]
+        /// Power taken by the rolling resistance, its force times |speed|
+        der_energy_rolling_resistance_w: f64 = 0.0,
+        #[local(name = "der(energy.brake)", unit = "W", display_unit = "kW", derivative_of = "energy.brake")]
+        /// Power taken by the brake, its force times |speed|
+        der_energy_brake_w: f64 = 0.0,
+    }
+    impl {
+        /// The road-load energies at the start: none spent yet.
+        fn start_road_load_energies(&mut self) {
+            self.energy_drag_j = 0.0;
+            self.energy_rolling_resistance_j = 0.0;
+            self.energy_brake_j = 0.0;
+        }
+
+        /// P = F |v| for each road load (definition of mechanical power): the
+        /// resistances oppose the motion whichever way it goes.
+        #[inline]
+        fn account_road_load_powers(&mut self, forces: crate::road_load::PathForces, speed_magnitude_m_s: f64) {
+            self.der_energy_drag_w = forces.drag_n * speed_magnitude_m_s;
+            self.der_energy_rolling_resistance_w = forces.rolling_n * speed_magnitude_m_s;
+            self.der_energy_brake_w = forces.brake_n * speed_magnitude_m_s;
+        }
+    }
+}
+
 /// massEmpty > 0, sprocketRadius > 0.
 pub fn check_vehicle(mass_empty_kg: f64, sprocket_radius_m: f64) -> Result<(), BlockError> {
     if mass_empty_kg <= 0.0 {
@@ -287,7 +356,8 @@ mod tests {
         assert!((grade_force_n(m, 10.0, theta) - 1e4 * theta.sin()).abs() < 1e-9);
         assert_eq!(drive_force_n(600.0, 0.3), 2000.0);
         let f = land_forces(2000.0, m, 10.0, 0.0, 0.02, 300.0, 15.0);
-        assert_eq!(f, PathForces { active_n: 2000.0, coulomb_n: 500.0, drag_n: 15.0 });
+        assert_eq!(f, PathForces { active_n: 2000.0, rolling_n: 200.0, brake_n: 300.0, drag_n: 15.0 });
+        assert_eq!(f.coulomb_n(), 500.0);
     }
 
     #[test]

@@ -100,9 +100,13 @@ block_variables! {
         #[depends(speed_magnitude_m_s)]
         /// True while the vehicle moves, so the brake has something to stop
         brake_available: bool = false,
+        // energy.drag, energy.rollingResistance, energy.brake
+        use crate::road_load::road_load_energies;
 
         // speed.magnitude and the derivatives of the path states
         use crate::motion::longitudinal_state;
+        // der(energy.drag), der(energy.rollingResistance), der(energy.brake)
+        use crate::road_load::road_load_powers;
         #[local(name = "der(position.y)", unit = "m/s", derivative_of = "position.y")]
         /// Rate of change of position.y
         der_position_y_m_s: f64 = 0.0,
@@ -297,7 +301,7 @@ impl Block for TrackedVehicleTurning {
             seed warns that a torque difference too high at high speed makes the rotation unstable, the turning \
             rate growing without bound: when the turn asks for more centripetal acceleration than the tracks' \
             lateral resistance can give, `stable` turns false and the logger says so once.",
-        equations: &[road_load::EQ_NEWTON, EQ_TRACKS, EQ_YAW, road_load::EQ_STICTION, EQ_KINEMATICS, EQ_STABLE],
+        equations: &[road_load::EQ_NEWTON, EQ_TRACKS, EQ_YAW, road_load::EQ_STICTION, EQ_KINEMATICS, EQ_STABLE, road_load::EQ_ENERGIES],
         default_data: "The notional ~20 t tracked vehicle of Vehicle2Dof (mass, sprocket, drag, brake), with a \
             yaw inertia of 90 000 kg.m2 (about m (l^2 + w^2) / 12 for a 6.5 m by 3.2 m hull), a tread of 2.6 m, \
             a track contact length of 3.6 m (L / B = 1.38) and a coefficient of lateral resistance of 0.5 (the \
@@ -392,7 +396,11 @@ mod tests {
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<TrackedVehicleTurning>().unwrap();
         let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
-        assert_eq!(names, ["speed.magnitude", "distance", "position.x", "position.y", "yawRate.magnitude", "heading"]);
+        let expected = [
+            "speed.magnitude", "distance", "position.x", "energy.drag", "energy.rollingResistance", "energy.brake",
+            "position.y", "yawRate.magnitude", "heading",
+        ];
+        assert_eq!(names, expected);
     }
 
     #[test]

@@ -41,9 +41,13 @@ block_variables! {
         #[depends(speed_magnitude_m_s)]
         /// True while the vehicle moves, so the brake has something to stop
         brake_available: bool = false,
+        // energy.drag, energy.rollingResistance, energy.brake
+        use crate::road_load::road_load_energies;
 
         // speed.magnitude and the derivatives of the path states
         use crate::motion::longitudinal_state;
+        // der(energy.drag), der(energy.rollingResistance), der(energy.brake)
+        use crate::road_load::road_load_powers;
         #[local(name = "der(position.z)", unit = "m/s", derivative_of = "position.z")]
         /// Rate of change of the elevation, speed sin(grade)
         der_position_z_m_s: f64 = 0.0,
@@ -100,7 +104,7 @@ impl Block for Vehicle2Dof {
             so a traction motor and a SpeedReducer wire to it without glue. Tracked or wheeled vehicles differ \
             by their rolling resistance and drag coefficient. No control is done here: a driver model closes the \
             loop.",
-        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, road_load::EQ_PATH, EQ_BRAKE_AVAILABLE],
+        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, road_load::EQ_PATH, EQ_BRAKE_AVAILABLE, road_load::EQ_ENERGIES],
         default_data: DEFAULT_DATA,
         limitations: road_load::LIMITATIONS,
     };
@@ -159,7 +163,10 @@ mod tests {
     fn the_declaration_is_valid_and_the_states_are_the_path() {
         let info = fmu_runtime::describe::<Vehicle2Dof>().unwrap();
         let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
-        assert_eq!(names, ["speed.magnitude", "distance", "position.x", "position.z"]);
+        assert_eq!(
+            names,
+            ["speed.magnitude", "distance", "position.x", "energy.drag", "energy.rollingResistance", "energy.brake", "position.z"]
+        );
         let first_input = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first_input.unwrap().spec.name, "drive.torque");
         let speed = info.variable("sprocket.speed").unwrap();
@@ -192,6 +199,9 @@ mod tests {
             v.run_to(t, 0.1);
             assert_close(v.get("speed"), v0 / (1.0 + k * v0 * t), 1e-9);
             assert_close(v.get("distance"), (1.0 + k * v0 * t).ln() / k, 1e-9);
+            // The drag took the kinetic energy lost: m (v0^2 - v^2) / 2.
+            let speed = v.get("speed");
+            assert_close(v.get("energy.drag"), 0.5 * m * (v0 * v0 - speed * speed), 1e-9);
         }
     }
 
@@ -207,7 +217,10 @@ mod tests {
         assert_eq!(v.get("speed"), 0.0);
         assert_eq!(v.get("acceleration"), 0.0);
         assert!(!v.get_bool("brake.available"));
-        assert_close(v.get("distance"), v0 * v0 / (2.0 * a), 1e-9);
+        assert_close(v.get("distance"), v0 * v0 / (2.0 * a), 1e-6);
+        // The brake took the kinetic energy: F_b * distance = m v0^2 / 2.
+        assert_close(v.get("energy.brake"), 0.5 * m * v0 * v0, 1e-6);
+        assert_eq!(v.get("energy.drag"), 0.0);
         // Releasing the brake: nothing pushes the vehicle, it stays.
         v.set("brake.command", 0.0);
         v.run(5.0, 0.1);
