@@ -1,8 +1,17 @@
 //! IMPACT Pulsed Power library (seed section 8): physics only; the FMI binary is
-//! `pulsedpower-fmu`. One file per block; what siblings share is declared once
-//! (variable groups and shared modules).
+//! `pulsedpower-fmu`. One file per block; what siblings share is declared once:
+//! [`storage`] (a capacitor's energy, the bus current, a discharge, the
+//! checks) for every block.
 
-use fmu_runtime::BlockEntry;
+pub mod pulsed_alternator;
+pub mod storage;
+
+#[cfg(test)]
+mod testing;
+
+use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
-pub const BLOCKS: &[BlockEntry] = &[];
+pub const BLOCKS: &[BlockEntry] = &[
+    entry::<pulsed_alternator::PulsedAlternator>(),
+];

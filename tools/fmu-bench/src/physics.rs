@@ -90,6 +90,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),
     physics::<vehicles::tracked_vehicle_turning::TrackedVehicleTurning>(),
     physics::<vehicles::amphibious_vehicle::AmphibiousVehicle>(),
+    physics::<pulsedpower::pulsed_alternator::PulsedAlternator>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
