@@ -3,6 +3,7 @@
 //! [`storage`] (a capacitor's energy, the bus current, a discharge, the
 //! checks) for every block.
 
+pub mod pulse_forming_network;
 pub mod pulsed_alternator;
 pub mod storage;
 
@@ -14,4 +15,5 @@ use fmu_runtime::{BlockEntry, entry};
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<pulsed_alternator::PulsedAlternator>(),
+    entry::<pulse_forming_network::PulseFormingNetwork>(),
 ];

@@ -91,6 +91,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<vehicles::tracked_vehicle_turning::TrackedVehicleTurning>(),
     physics::<vehicles::amphibious_vehicle::AmphibiousVehicle>(),
     physics::<pulsedpower::pulsed_alternator::PulsedAlternator>(),
+    physics::<pulsedpower::pulse_forming_network::PulseFormingNetwork>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
