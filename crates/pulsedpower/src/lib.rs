@@ -3,6 +3,7 @@
 //! [`storage`] (a capacitor's energy, the bus current, a discharge, the
 //! checks) for every block.
 
+pub mod high_power_microwave;
 pub mod pulse_forming_network;
 pub mod pulsed_alternator;
 pub mod storage;
@@ -16,4 +17,5 @@ use fmu_runtime::{BlockEntry, entry};
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<pulsed_alternator::PulsedAlternator>(),
     entry::<pulse_forming_network::PulseFormingNetwork>(),
+    entry::<high_power_microwave::HighPowerMicrowave>(),
 ];

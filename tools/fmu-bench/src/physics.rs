@@ -92,6 +92,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<vehicles::amphibious_vehicle::AmphibiousVehicle>(),
     physics::<pulsedpower::pulsed_alternator::PulsedAlternator>(),
     physics::<pulsedpower::pulse_forming_network::PulseFormingNetwork>(),
+    physics::<pulsedpower::high_power_microwave::HighPowerMicrowave>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
