@@ -93,6 +93,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<pulsedpower::pulsed_alternator::PulsedAlternator>(),
     physics::<pulsedpower::pulse_forming_network::PulseFormingNetwork>(),
     physics::<pulsedpower::high_power_microwave::HighPowerMicrowave>(),
+    physics::<pulsedpower::em_armor_dc_charger::EmArmorDcCharger>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
