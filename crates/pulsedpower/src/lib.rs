@@ -5,6 +5,7 @@
 //! electromagnetic-armor blocks, as variable groups).
 
 pub mod armor;
+pub mod em_armor;
 pub mod em_armor_dc_charger;
 pub mod high_power_microwave;
 pub mod pulse_forming_network;
@@ -22,4 +23,5 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<pulse_forming_network::PulseFormingNetwork>(),
     entry::<high_power_microwave::HighPowerMicrowave>(),
     entry::<em_armor_dc_charger::EmArmorDcCharger>(),
+    entry::<em_armor::EmArmor>(),
 ];

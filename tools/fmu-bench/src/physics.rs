@@ -94,6 +94,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<pulsedpower::pulse_forming_network::PulseFormingNetwork>(),
     physics::<pulsedpower::high_power_microwave::HighPowerMicrowave>(),
     physics::<pulsedpower::em_armor_dc_charger::EmArmorDcCharger>(),
+    physics::<pulsedpower::em_armor::EmArmor>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
