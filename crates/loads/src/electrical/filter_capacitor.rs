@@ -89,12 +89,13 @@ block_variables! {
 /// C dv/dt = -i - v/R, v(t) = v0 e^(-t/tau) - i R (1 - e^(-t/tau)),
 /// tau = R C (the first-order linear ODE's solution by an integrating
 /// factor; Boyce and DiPrima, Elementary Differential Equations, section
-/// 2.1). 1 - e^(-t/tau) is written with `exp_m1`, so that for t << tau the
-/// charge term keeps its digits (-> i t / C).
+/// 2.1), written as v0 + (v0 + i R) (e^(-t/tau) - 1) with one `exp_m1`, so
+/// that for t << tau the change keeps its digits (-> -(i + v0/R) t / C)
+/// and for t >> tau the result is -i R.
 #[inline]
 pub fn rc_voltage_v(voltage_start_v: f64, current_a: f64, elapsed_s: f64, resistance_ohm: f64, capacitance_f: f64) -> f64 {
-    let x = -elapsed_s / (resistance_ohm * capacitance_f);
-    voltage_start_v * x.exp() + current_a * resistance_ohm * x.exp_m1()
+    let decay_minus_one = (-elapsed_s / (resistance_ohm * capacitance_f)).exp_m1();
+    voltage_start_v + (voltage_start_v + current_a * resistance_ohm) * decay_minus_one
 }
 
 /// Whether holding the current over a step of `step_s` cannot follow a
@@ -109,8 +110,13 @@ pub fn rc_voltage_v(voltage_start_v: f64, current_a: f64, elapsed_s: f64, resist
 /// 0 V any current is too much for any step.
 #[inline]
 pub fn coupling_unstable(current_a: f64, voltage_v: f64, step_s: f64, resistance_ohm: f64, capacitance_f: f64) -> bool {
-    let tanh = (step_s / (2.0 * resistance_ohm * capacitance_f)).tanh();
-    current_a.abs() * resistance_ohm * tanh >= voltage_v.abs() && current_a != 0.0
+    let half_steps_per_tau = step_s / (2.0 * resistance_ohm * capacitance_f);
+    let load_v = current_a.abs() * resistance_ohm;
+    // tanh(y) <= min(y, 1): the common case is settled without the tanh.
+    if load_v * half_steps_per_tau.min(1.0) < voltage_v.abs() {
+        return false;
+    }
+    load_v * half_steps_per_tau.tanh() >= voltage_v.abs() && current_a != 0.0
 }
 
 const EQ_RC: Equation = Equation {
