@@ -8,6 +8,7 @@
 //!   (format: `docs/mission-format.md`), and the weapon trigger at the start
 //!   of each leg that carries a weapon event.
 
+pub mod mission_mobility;
 pub mod pulsed_weapon;
 pub mod terrain;
 
@@ -20,4 +21,5 @@ use fmu_runtime::{BlockEntry, entry};
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<terrain::Terrain>(),
     entry::<pulsed_weapon::PulsedWeapon>(),
+    entry::<mission_mobility::MissionMobility>(),
 ];

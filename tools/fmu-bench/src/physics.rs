@@ -95,6 +95,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<pulsedpower::high_power_microwave::HighPowerMicrowave>(),
     physics::<pulsedpower::em_armor_dc_charger::EmArmorDcCharger>(),
     physics::<pulsedpower::em_armor::EmArmor>(),
+    physics::<missions::mission_mobility::MissionMobility>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
