@@ -5,9 +5,9 @@
 //!   transmission) and mechanical loads (bearings, windage, active
 //!   suspension, flywheels);
 //! - [`electrical`]: power-electronic couplings between the DC bus and
-//!   machines or other buses (the controlled converter today; the DC-DC and
-//!   AC-AC converters, rectifier, inverters, dump resistors and filter
-//!   capacitor join it).
+//!   machines or other buses (controlled converter, DC-DC and AC-AC
+//!   converters; the rectifier and inverters join them) and electrical
+//!   loads (DC and AC dump resistors, filter capacitor).
 
 pub mod electrical;
 pub mod mechanical;

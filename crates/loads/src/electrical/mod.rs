@@ -1,8 +1,11 @@
 //! The electrical half of the IMPACT Loads and Couplings library (seed
 //! section 7): power-electronic couplings between the DC bus and machines
-//! or other buses. One file per block; what several blocks (and the
-//! machine controllers of the machines library) share is written once in
-//! [`converter`].
+//! or other buses (ControlledConverter, DcDcConverter, AcAcConverter) and
+//! the electrical loads (DcDumpResistor, AcDumpResistor, FilterCapacitor).
+//! One file per block; what several blocks share is written once: in
+//! [`converter`] the power balance (also inverted by the machine
+//! controllers of the machines library) and the two-bus converters'
+//! variable group, in [`passive`] the checks of the passive loads.
 
 pub mod ac_ac_converter;
 pub mod ac_dump_resistor;
