@@ -84,7 +84,7 @@
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 3 -->
-    <ScalarVariable name="shaft.torque" valueReference="2" description="Load torque of the driven side, opposing positive speed" causality="input" variability="continuous">
+    <ScalarVariable name="shaft.torque" valueReference="2" description="Torque the driven side applies to the engine&apos;s shaft, positive in the direction of positive speed (negative while it loads the engine)" causality="input" variability="continuous">
       <Real unit="N.m" start="0"/>
     </ScalarVariable>
     <!-- index 4 -->

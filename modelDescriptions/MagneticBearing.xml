@@ -71,7 +71,7 @@
       <Real unit="1" min="0" max="1" start="0.6"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="shaft.torque" valueReference="5" description="Drag torque on the shaft, opposing its rotation (0 at rest)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.torque" valueReference="5" description="Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while it turns forward; 0 at rest)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 7 -->

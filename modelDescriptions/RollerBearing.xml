@@ -86,7 +86,7 @@
       <Real unit="N.m.s/rad" min="0" start="0.002"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="shaft.torque" valueReference="7" description="Drag torque on the shaft, opposing its rotation (0 at rest)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.torque" valueReference="7" description="Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while the shaft turns forward; 0 at rest)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 9 -->

@@ -59,7 +59,7 @@
       <String start="torque_converter_300kW.json"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="pump.torque" valueReference="3" description="Torque the pump takes from the engine (a load torque, opposing positive pump speed)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pump.torque" valueReference="3" description="Torque the pump applies to the engine&apos;s shaft, positive in the direction of positive speed (negative while it loads the engine)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 5 -->

@@ -94,7 +94,7 @@
       <Real unit="kg/m3"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="shaft.torque" valueReference="7" description="Windage drag torque, opposing the rotation" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.torque" valueReference="7" description="Windage drag torque applied to the shaft, positive in the direction of positive speed (so negative while it turns forward)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 9 -->

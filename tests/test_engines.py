@@ -183,7 +183,7 @@ def test_speed_out_settles_where_developed_torque_balances_load_and_drag(speed_o
     expected = 0.5 * (lo + hi)
 
     s = Slave(speed_out).initialize({"throttle": throttle, "throttleInitial": 1.0, "on": True,
-                                     "shaft.torque": load, "speedInitial": 0.8 * rated_speed})
+                                     "shaft.torque": -load, "speedInitial": 0.8 * rated_speed})
     s.step(0.01, 3000)
     assert s.get("shaft.speed") == pytest.approx(expected, rel=1e-9)
     assert s.get("der(shaft.speed)") == pytest.approx(0.0, abs=1e-8)

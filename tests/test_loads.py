@@ -248,14 +248,14 @@ def test_torque_converter_stall_and_coupling_points_match_the_tables(fmus):
     for w_p in (120.0, 188.5, 240.0):
         s.set({"pump.speed": w_p, "turbine.speed": 0.0})
         s.step(0.01)
-        assert s.get("pump.torque") == pytest.approx((w_p / k_tab["y"][0]) ** 2, rel=1e-14)
-        assert s.get("turbine.torque") == pytest.approx(tr_tab["y"][0] * s.get("pump.torque"), rel=1e-14)
+        assert -s.get("pump.torque") == pytest.approx((w_p / k_tab["y"][0]) ** 2, rel=1e-14)
+        assert s.get("turbine.torque") == pytest.approx(tr_tab["y"][0] * -s.get("pump.torque"), rel=1e-14)
         s.set({"turbine.speed": sr_c * w_p})
         s.step(0.01)
         assert s.get("speedRatio") == pytest.approx(sr_c, rel=1e-14)
         k_c = interp(k_tab["x"], k_tab["y"], sr_c)
-        assert s.get("pump.torque") == pytest.approx((w_p / k_c) ** 2, rel=1e-14)
-        assert s.get("turbine.torque") == pytest.approx(s.get("pump.torque"), rel=1e-14)
+        assert -s.get("pump.torque") == pytest.approx((w_p / k_c) ** 2, rel=1e-14)
+        assert s.get("turbine.torque") == pytest.approx(-s.get("pump.torque"), rel=1e-14)
     s.free()
 
 
@@ -270,10 +270,10 @@ def test_torque_converter_turbine_torque_is_torque_ratio_times_pump_torque(fmus)
         s.step(0.01)
         k_sr = interp(data["capacityFactor"]["x"], data["capacityFactor"]["y"], sr)
         tr = interp(data["torqueRatio"]["x"], data["torqueRatio"]["y"], sr)
-        assert s.get("pump.torque") == pytest.approx((w_p / k_sr) ** 2, rel=1e-12)
-        assert s.get("turbine.torque") == pytest.approx(tr * s.get("pump.torque"), rel=1e-12)
+        assert -s.get("pump.torque") == pytest.approx((w_p / k_sr) ** 2, rel=1e-12)
+        assert s.get("turbine.torque") == pytest.approx(tr * -s.get("pump.torque"), rel=1e-12)
         # Efficiency SR * TR <= 1: the fluid never makes power.
-        assert s.get("power.loss") == pytest.approx(s.get("pump.torque") * w_p * (1 - sr * tr), rel=1e-9, abs=1e-9)
+        assert s.get("power.loss") == pytest.approx(-s.get("pump.torque") * w_p * (1 - sr * tr), rel=1e-9, abs=1e-9)
         assert s.get("power.loss") >= 0.0
     s.free()
 
@@ -334,7 +334,8 @@ def test_roller_bearing_follows_half_mu_f_d_plus_viscous(fmus):
         s.set({"shaft.speed": w, "load.radial": radial, "load.thrust": thrust})
         s.step(0.01)
         m = 0.5 * d * (mu_r * radial + mu_a * thrust)
-        expected = math.copysign(m, w) * (w != 0) + b * w
+        # The drag applied to the shaft opposes its rotation (one sign rule for every shaft port).
+        expected = -(math.copysign(m, w) * (w != 0) + b * w)
         assert s.get("shaft.torque") == pytest.approx(expected, rel=1e-14, abs=1e-15)
         assert s.get("power.loss") == pytest.approx(m * abs(w) + b * w * w, rel=1e-14, abs=1e-15)
     s.free()
@@ -351,7 +352,7 @@ def test_magnetic_bearing_eddy_scales_with_speed_squared_and_hysteresis_with_spe
         assert s.get("power.eddy") == pytest.approx(eddy, rel=1e-13)
         assert s.get("power.hysteresis") == pytest.approx(hyst, rel=1e-13)
         assert s.get("power.loss") == pytest.approx(eddy + hyst, rel=1e-13)
-        assert s.get("shaft.torque") * w == pytest.approx(eddy + hyst, rel=1e-13)
+        assert -s.get("shaft.torque") * w == pytest.approx(eddy + hyst, rel=1e-13)
         assert s.get("power.electric") == pytest.approx(electric, rel=1e-14)
         rows[w] = (s.get("power.eddy"), s.get("power.hysteresis"))
     assert rows[400.0][0] / rows[100.0][0] == pytest.approx(16.0, rel=1e-13)
@@ -372,7 +373,7 @@ def test_windage_is_the_enclosed_disk_moment_and_goes_with_pressure_times_speed_
         for w in (300.0, 600.0, -600.0):
             s.set({"shaft.speed": w})
             s.step(0.01)
-            assert s.get("shaft.torque") == pytest.approx(0.5 * c_m * rho * r ** 5 * w * abs(w), rel=1e-14)
+            assert s.get("shaft.torque") == pytest.approx(-0.5 * c_m * rho * r ** 5 * w * abs(w), rel=1e-14)
             losses[p, w] = s.get("power.loss")
         s.free()
     assert losses[5.0, 600.0] / losses[5.0, 300.0] == pytest.approx(8.0, rel=1e-13)

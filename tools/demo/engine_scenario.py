@@ -62,7 +62,8 @@ def main():
     for k in range(int(round(t_end / h))):
         t = k * h
         speed = fmu.getReal([vr["shaft.speed"]])[0]
-        fmu.setReal([vr["throttle"], vr["shaft.torque"]], [throttle_at(t), load_coefficient * speed**2])
+        # The load's torque on the engine's shaft opposes its rotation: negative (one sign rule for every shaft port).
+        fmu.setReal([vr["throttle"], vr["shaft.torque"]], [throttle_at(t), -load_coefficient * speed**2])
         fmu.setBoolean([vr["on"]], [t < 50.0])
         fmu.doStep(t, h)
         values = fmu.getReal([vr[n] for n in names])

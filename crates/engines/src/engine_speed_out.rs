@@ -1,5 +1,7 @@
 //! Scalable Engine with Speed Output (IMPACT Toolbox v3.00, seed section 2):
-//! throttle, on/off and the load torque of the driven side in; shaft speed
+//! throttle, on/off and the torque the driven side applies to the shaft in
+//! (negative while it loads the engine: the one sign rule of every shaft
+//! port, ../shared/blocks.md); shaft speed
 //! (integrated over the engine's own inertia), developed torque, SFC and
 //! fuel mass out. The variables and equations shared with the speed-input
 //! engine are in [`crate::engine`] (physics in [`crate::map`]); this file
@@ -19,8 +21,8 @@ block_variables! {
         // throttle, on
         use crate::engine::commands;
         #[input(name = "shaft.torque", unit = "N.m")]
-        /// Load torque of the driven side, opposing positive speed
-        load_torque_n_m: f64 = 0.0,
+        /// Torque the driven side applies to the engine's shaft, positive in the direction of positive speed (negative while it loads the engine)
+        shaft_torque_n_m: f64 = 0.0,
 
         // ratedPower, ratedSpeed, throttleTimeConstant, throttleInitial, fuelMassInitial, dragCoulomb, dragViscous
         use crate::engine::engine_parameters;
@@ -62,8 +64,9 @@ impl EngineSpeedOut {
     fn evaluate(&mut self, engine_map: &EngineMap) {
         let shaft = self.evaluate_engine(engine_map);
         self.drag_torque_n_m = shaft.drag_n_m;
-        // Newton's second law for rotation: J dw/dt = T_dev - T_drag - T_load.
-        let net_n_m = shaft.developed.torque_n_m - shaft.drag_n_m - self.load_torque_n_m;
+        // Newton's second law for rotation: J dw/dt = T_dev - T_drag + T_shaft,
+        // T_shaft the torque the driven side applies (negative while it loads).
+        let net_n_m = shaft.developed.torque_n_m - shaft.drag_n_m + self.shaft_torque_n_m;
         // A shaft at rest pushed backwards stays at rest (speed >= 0, seed
         // section 2: the engine does not run below zero rpm); holding the
         // derivative at 0 there is Simulink's limited-integrator rule and
@@ -80,7 +83,10 @@ impl Block for EngineSpeedOut {
     const DOCUMENTATION: Documentation = crate::engine::documentation(
         "Scalable Engine with Speed Output",
         "A quasi-steady engine with its own shaft inertia, loaded by the torque the driven side \
-            (a coupling, transmission or generator model) sends, and sending back the shaft speed. The \
+            (a coupling, transmission or generator model) applies to its shaft, and sending back the shaft \
+            speed. Sign rule of every shaft port: shaft.torque is the torque applied to the engine's shaft, \
+            positive in the direction of positive speed, so a generator or any other load sends a negative \
+            torque and connects without a sign change. The \
             developed torque comes from a normalized speed x throttle map scaled by rated power and speed; \
             Coulomb and viscous drag act while the shaft turns; the throttle passes through a first-order lag \
             limited to 0..1. Fuel is drawn from the tank at sfc x developed power; the remaining fuel mass is \
@@ -125,7 +131,7 @@ impl Block for EngineSpeedOut {
 }
 
 const EQ_INERTIA: Equation = Equation {
-    text: "inertia * d(shaft.speed)/dt = T_dev - T_drag - shaft.torque (load); shaft.speed >= 0, held at 0 \
+    text: "inertia * d(shaft.speed)/dt = T_dev - T_drag + shaft.torque (negative while loaded); shaft.speed >= 0, held at 0 \
            while the net torque at rest is negative",
     source: "Newton's second law for rotation (J dw/dt = sum of torques); seed section 2 (speed output)",
 };
@@ -147,7 +153,7 @@ mod tests {
     fn at_the_rated_point_under_its_load(more: &[(&str, f64)]) -> E {
         let w = map::RATED_SPEED_RAD_S;
         let load = rated_torque() - (C + B * w);
-        let mut setup = vec![("throttle", 1.0), ("throttleInitial", 1.0), ("speedInitial", w), ("shaft.torque", load)];
+        let mut setup = vec![("throttle", 1.0), ("throttleInitial", 1.0), ("speedInitial", w), ("shaft.torque", -load)];
         setup.extend_from_slice(more);
         E::init(&setup)
     }
@@ -196,7 +202,7 @@ mod tests {
                 ("throttle", theta),
                 ("throttleInitial", theta),
                 ("speedInitial", map::RATED_SPEED_RAD_S),
-                ("shaft.torque", load),
+                ("shaft.torque", -load),
             ]);
             e.run(20.0, 0.01);
             let w_ss = steady_speed(e.tables(), theta, load, 0.9 * map::RATED_SPEED_RAD_S, 1.15 * map::RATED_SPEED_RAD_S);
@@ -212,7 +218,7 @@ mod tests {
         // Throttle 0, load L: J dw/dt = -(C + L) - B w, so
         // w(t) = (w0 + k) exp(-B t / J) - k with k = (C + L) / B, until w = 0.
         let (j, l, w0) = (5.0, 100.0, map::RATED_SPEED_RAD_S);
-        let mut e = E::init(&[("inertia", j), ("speedInitial", w0), ("shaft.torque", l)]);
+        let mut e = E::init(&[("inertia", j), ("speedInitial", w0), ("shaft.torque", -l)]);
         let k = (C + l) / B;
         for &t in &[0.5, 1.0, 2.0, 3.0] {
             e.run_to(t, 0.01);

@@ -9,8 +9,10 @@ use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation,
 use super::magnetic_losses::{self as mb, BearingLosses};
 
 const EQ_POWERS: Equation = Equation {
-    text: "shaft.torque = T_bearing; power.loss = P_rot = shaft.torque * shaft.speed; power.electric = P_el",
-    source: "P = T w (definition); seed section 7 (electric and rotating losses)",
+    text: "shaft.torque = -T_bearing (the drag applied to the shaft, opposing its rotation); power.loss = P_rot = \
+           -shaft.torque * shaft.speed; power.electric = P_el",
+    source: "P = T w (definition); seed section 7 (electric and rotating losses); the one sign rule of every shaft \
+             port (../shared/blocks.md)",
 };
 
 block_variables! {
@@ -31,7 +33,7 @@ block_variables! {
 
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s, force_n)]
-        /// Drag torque on the shaft, opposing its rotation (0 at rest)
+        /// Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while it turns forward; 0 at rest)
         shaft_torque_n_m: f64 = 0.0,
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, force_n)]
@@ -62,7 +64,10 @@ impl Block for MagneticBearing {
             and force. The electric losses and the rotating losses are interpolated linearly over the bearing \
             force at the base speed; the rotating losses, eddy currents and hysteresis in the rotor core, are \
             scaled with the speed (eddy with speed squared, hysteresis with speed) and returned as a drag torque \
-            on the shaft. The shaft's speed comes in, the drag torque goes back (normal causality).",
+            on the shaft. The shaft's speed comes in, the drag torque goes back (normal causality). Sign rule of every shaft port: shaft.torque is the \
+            torque applied to the shaft, positive in the direction of positive speed, so the drag of a \
+            forward-turning shaft is negative and connects to a flywheel's or an engine's shaft.torque input \
+            without a sign change.",
         equations: &[mb::EQ_INTERPOLATION, mb::EQ_SEPARATION, mb::EQ_TORQUE, EQ_POWERS],
         default_data: mb::DEFAULT_DATA,
         limitations: "Quasi-static: no rotor dynamics, no control loop, no gyroscopic loads; the force is an \
@@ -84,7 +89,8 @@ impl Block for MagneticBearing {
 
     fn outputs(&mut self, _time: f64, losses: &BearingLosses) {
         let p = losses.at(self.bearing(), self.force_n, self.shaft_speed_rad_s);
-        self.shaft_torque_n_m = p.torque_n_m;
+        // The drag applied to the shaft: negative for a forward-turning shaft (blocks.md sign rule).
+        self.shaft_torque_n_m = -p.torque_n_m;
         self.power_loss_w = p.rotating_w;
         self.power_electric_w = p.electric_w;
         self.power_eddy_w = p.eddy_w;
@@ -113,7 +119,7 @@ mod tests {
         assert_close(el, 137.5, 1e-14);
         assert_close(eddy, 0.6 * 332.0, 1e-14);
         assert_close(hyst, 0.4 * 332.0, 1e-14);
-        assert_close(t * 1000.0, loss, 1e-14);
+        assert_close(-t * 1000.0, loss, 1e-14);
     }
 
     #[test]
@@ -123,7 +129,7 @@ mod tests {
         assert_close(eddy_b / eddy_a, 9.0, 1e-13);
         assert_close(hyst_b / hyst_a, 3.0, 1e-13);
         assert_eq!(el_a, el_b, "the electric loss does not depend on speed");
-        assert_close(t_b * 750.0, loss_b, 1e-13);
+        assert_close(-t_b * 750.0, loss_b, 1e-13);
         // 598 W at base speed: 0.6 * 598 * 0.75^2 + 0.4 * 598 * 0.75.
         assert_close(loss_b, 0.6 * 598.0 * 0.5625 + 0.4 * 598.0 * 0.75, 1e-13);
         // Reverse rotation: the torque changes sign, the losses do not.

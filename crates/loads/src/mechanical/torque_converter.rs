@@ -156,21 +156,23 @@ const EQ_SPEED_RATIO: Equation = Equation {
     source: "Gillespie, Fundamentals of Vehicle Dynamics (1992), ch. 2, torque converter (speed ratio)",
 };
 const EQ_CAPACITY: Equation = Equation {
-    text: "pump.torque = (pump.speed / K(SR))^2, K = capacityFactor table",
+    text: "T_p = (pump.speed / K(SR))^2, K = capacityFactor table, the torque the pump absorbs; pump.torque = -T_p, \
+           the torque applied to the engine's shaft (negative while the pump loads it)",
     source: "Gillespie (1992), ch. 2: capacity factor K = N_e / sqrt(T_e)",
 };
 const EQ_TORQUE_RATIO: Equation = Equation {
-    text: "turbine.torque = TR(SR) * pump.torque, TR = torqueRatio table; efficiency = SR * TR(SR) <= 1 (checked)",
+    text: "turbine.torque = TR(SR) * T_p, TR = torqueRatio table; efficiency = SR * TR(SR) <= 1 (checked)",
     source: "Gillespie (1992), ch. 2: torque ratio and efficiency of the torque converter",
 };
 const EQ_OVERRUN: Equation = Equation {
     text: "turbine.speed > pump.speed: T = (turbine.speed / K(pump.speed / turbine.speed))^2, \
-           pump.torque = turbine.torque = -T",
+           T_p = turbine.torque = -T (pump.torque = T drives the engine)",
     source: "modelling choice stated here: in overrun the converter is a fluid coupling driven from the turbine \
              (stator freewheeling, torque ratio 1; Gillespie ch. 2: above the coupling point TR = 1)",
 };
 const EQ_LOSS: Equation = Equation {
-    text: "power.loss = pump.torque * pump.speed - turbine.torque * turbine.speed (>= 0)",
+    text: "power.loss = T_p * pump.speed - turbine.torque * turbine.speed = -pump.torque * pump.speed - \
+           turbine.torque * turbine.speed (>= 0)",
     source: "conservation of energy (P = T w)",
 };
 
@@ -190,7 +192,7 @@ block_variables! {
 
         #[output(name = "pump.torque", unit = "N.m")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
-        /// Torque the pump takes from the engine (a load torque, opposing positive pump speed)
+        /// Torque the pump applies to the engine's shaft, positive in the direction of positive speed (negative while it loads the engine)
         pump_torque_n_m: f64 = 0.0,
         #[output(name = "turbine.torque", unit = "N.m")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
@@ -218,8 +220,11 @@ impl Block for TorqueConverter {
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Torque Converter",
         purpose: "A hydrodynamic torque converter between an engine (pump side) and a transmission (turbine side), \
-            multiplying the engine's torque at low speed ratio. Both shaft speeds come in; the pump's load torque \
-            on the engine and the turbine's torque on the transmission go out. The capacity factor K (pump \
+            multiplying the engine's torque at low speed ratio. Both shaft speeds come in; the torque the pump \
+            applies to the engine's shaft and the turbine's torque on the transmission go out, both under the one \
+            sign rule of every shaft port (positive in the direction of positive speed: pump.torque is negative \
+            while the pump loads the engine, so it connects to EngineSpeedOut's shaft.torque without a sign \
+            change). The capacity factor K (pump \
             speed / sqrt(pump torque)) and the torque ratio are tables over the speed ratio, so the efficiency \
             (speed ratio x torque ratio) varies with the operating point; there is no separate efficiency and no \
             compliance.",
@@ -249,7 +254,8 @@ impl Block for TorqueConverter {
 
     fn outputs(&mut self, _time: f64, c: &Characteristics) {
         let p = c.at(self.pump_speed_rad_s, self.turbine_speed_rad_s);
-        self.pump_torque_n_m = p.pump_torque_n_m;
+        // Applied to the engine's shaft: the negative of what the pump absorbs (blocks.md sign rule).
+        self.pump_torque_n_m = -p.pump_torque_n_m;
         self.turbine_torque_n_m = p.turbine_torque_n_m;
         self.speed_ratio = p.speed_ratio;
         self.torque_ratio = p.torque_ratio;
@@ -273,10 +279,10 @@ mod tests {
         // 1800 rpm at stall: T_p = (188.5 / 5)^2, T_t = 2.2 T_p.
         let w = 1800.0 * std::f64::consts::PI / 30.0;
         let mut t = at(w, 0.0);
-        assert_close(t.get("pump.torque"), (w / 5.0).powi(2), 1e-14);
-        assert_close(t.get("turbine.torque"), 2.2 * t.get("pump.torque"), 1e-14);
-        assert!((t.get("pump.torque") - 1421.2).abs() < 0.1, "{}", t.get("pump.torque"));
-        assert_eq!(t.get("power.loss"), t.get("pump.torque") * w, "at stall all pump power is lost");
+        assert_close(-t.get("pump.torque"), (w / 5.0).powi(2), 1e-14);
+        assert_close(t.get("turbine.torque"), 2.2 * -t.get("pump.torque"), 1e-14);
+        assert!((-t.get("pump.torque") - 1421.2).abs() < 0.1, "{}", -t.get("pump.torque"));
+        assert_eq!(t.get("power.loss"), -t.get("pump.torque") * w, "at stall all pump power is lost");
     }
 
     #[test]
@@ -284,10 +290,10 @@ mod tests {
         let mut t = at(200.0, 170.0);
         assert_close(t.get("speedRatio"), 0.85, 1e-15);
         assert_eq!(t.get("torqueRatio"), 1.0);
-        assert_close(t.get("pump.torque"), (200.0 / 6.6f64).powi(2), 1e-14);
-        assert_eq!(t.get("turbine.torque"), t.get("pump.torque"));
+        assert_close(-t.get("pump.torque"), (200.0 / 6.6f64).powi(2), 1e-14);
+        assert_eq!(t.get("turbine.torque"), -t.get("pump.torque"));
         // Efficiency SR * TR = 0.85: loss = 0.15 of the pump power.
-        assert_close(t.get("power.loss"), 0.15 * t.get("pump.torque") * 200.0, 1e-12);
+        assert_close(t.get("power.loss"), 0.15 * -t.get("pump.torque") * 200.0, 1e-12);
     }
 
     #[test]
@@ -297,8 +303,8 @@ mod tests {
             t.set("turbine.speed", 250.0 * sr);
             let c = t.tables().clone();
             let (k, tr) = (c.capacity_factor.eval(sr), c.torque_ratio.eval(sr));
-            assert_close(t.get("pump.torque"), (250.0 / k).powi(2), 1e-13);
-            assert_close(t.get("turbine.torque"), tr * t.get("pump.torque"), 1e-13);
+            assert_close(-t.get("pump.torque"), (250.0 / k).powi(2), 1e-13);
+            assert_close(t.get("turbine.torque"), tr * -t.get("pump.torque"), 1e-13);
             assert!(t.get("power.loss") >= 0.0);
         }
     }
@@ -307,13 +313,13 @@ mod tests {
     fn in_overrun_the_turbine_drives_the_pump_and_power_is_still_lost() {
         let mut t = at(100.0, 200.0);
         let k = t.tables().capacity_factor.eval(0.5);
-        assert_close(t.get("pump.torque"), -(200.0 / k).powi(2), 1e-14);
-        assert_eq!(t.get("turbine.torque"), t.get("pump.torque"));
+        assert_close(-t.get("pump.torque"), -(200.0 / k).powi(2), 1e-14);
+        assert_eq!(t.get("turbine.torque"), -t.get("pump.torque"));
         assert_close(t.get("power.loss"), (200.0 / k).powi(2) * 100.0, 1e-13);
         assert_close(t.get("speedRatio"), 2.0, 1e-15);
         // At rest: nothing.
         let mut t = at(0.0, 0.0);
-        assert_eq!((t.get("pump.torque"), t.get("turbine.torque")), (0.0, 0.0));
+        assert_eq!((-t.get("pump.torque"), t.get("turbine.torque")), (0.0, 0.0));
     }
 
     #[test]

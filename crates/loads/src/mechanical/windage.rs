@@ -24,12 +24,13 @@ const EQ_DENSITY: Equation = Equation {
     source: "ideal gas law (p = rho R T)",
 };
 const EQ_MOMENT: Equation = Equation {
-    text: "shaft.torque = 0.5 * momentCoefficient * gasDensity * rotorRadius^5 * w * |w|",
+    text: "shaft.torque = -0.5 * momentCoefficient * gasDensity * rotorRadius^5 * w * |w| (applied to the shaft, \
+           opposing its rotation)",
     source: "enclosed rotating disk friction moment M = C_M rho w^2 r^5 / 2 (Daily & Nece, ASME J. Basic Eng. 82, \
-             1960), opposing the rotation",
+             1960), opposing the rotation; the one sign rule of every shaft port (../shared/blocks.md)",
 };
 const EQ_LOSS: Equation = Equation {
-    text: "power.loss = shaft.torque * w = 0.5 * momentCoefficient * gasDensity * rotorRadius^5 * |w|^3 (~ pressure * w^3)",
+    text: "power.loss = -shaft.torque * w = 0.5 * momentCoefficient * gasDensity * rotorRadius^5 * |w|^3 (~ pressure * w^3)",
     source: "P = T w (definition)",
 };
 
@@ -62,7 +63,7 @@ block_variables! {
 
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s)]
-        /// Windage drag torque, opposing the rotation
+        /// Windage drag torque applied to the shaft, positive in the direction of positive speed (so negative while it turns forward)
         shaft_torque_n_m: f64 = 0.0,
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s)]
@@ -86,12 +87,15 @@ impl Block for Windage {
         purpose: "The windage loss of a rotating machine as a function of speed at a constant vacuum pressure in \
             its housing: the friction moment of a disk rotating in an enclosure, with a constant moment \
             coefficient and the gas density of the ideal gas law, so that the loss grows with the pressure and \
-            with the cube of the speed. The rotor's speed comes in, the drag torque goes back (normal causality).",
+            with the cube of the speed. The rotor's speed comes in, the drag torque goes back (normal causality). Sign rule of every shaft port: shaft.torque is the \
+            torque applied to the shaft, positive in the direction of positive speed, so the drag of a \
+            forward-turning shaft is negative and connects to a flywheel's or an engine's shaft.torque input \
+            without a sign change.",
         equations: &[EQ_DENSITY, EQ_MOMENT, EQ_LOSS],
         default_data: "Notional vacuum housing of the 10 kg.m2 flywheel (Flywheel default data): rotor radius \
             0.45 m, air at 10 Pa (a rough vacuum) and 300 K, so gasDensity = 1.161e-4 kg/m3; momentCoefficient \
             0.1, of the order of the laminar enclosed-disk values at the low Reynolds numbers of such a vacuum. \
-            At 1000 rad/s: 0.107 N.m and 107 W.",
+            At 1000 rad/s: -0.107 N.m (a drag) and 107 W.",
         limitations: "The moment coefficient is constant, whereas it depends on the Reynolds number (w r^2 / nu) and \
             on the clearance to the housing walls (Daily & Nece's four flow regimes); fit it at the operating \
             speed and pressure. At very low pressure, where the mean free path of the gas exceeds the clearance, \
@@ -126,10 +130,11 @@ impl Block for Windage {
         let w = self.shaft_speed_rad_s;
         let rho = self.density();
         self.gas_density_kg_m3 = rho;
-        // Daily & Nece: M = C_M rho w^2 r^5 / 2, opposing the rotation.
-        self.shaft_torque_n_m = 0.5 * self.moment_coefficient * rho * self.rotor_radius_m.powi(5) * w * w * sign(w);
-        // P = T w.
-        self.power_loss_w = self.shaft_torque_n_m * w;
+        // Daily & Nece: M = C_M rho w^2 r^5 / 2, opposing the rotation: applied to the
+        // shaft it is negative for a forward-turning shaft (blocks.md sign rule).
+        self.shaft_torque_n_m = -0.5 * self.moment_coefficient * rho * self.rotor_radius_m.powi(5) * w * w * sign(w);
+        // P = T w: the power the drag takes from the shaft.
+        self.power_loss_w = -self.shaft_torque_n_m * w;
     }
 }
 
@@ -146,7 +151,7 @@ mod tests {
         let rho = 10.0 / (287.05 * 300.0);
         assert_close(w.get("gasDensity"), rho, 1e-15);
         let t = 0.5 * 0.1 * rho * 0.45f64.powi(5) * 1.0e6;
-        assert_close(w.get("shaft.torque"), t, 1e-14);
+        assert_close(w.get("shaft.torque"), -t, 1e-14);
         assert_close(w.get("power.loss"), t * 1000.0, 1e-14);
         assert!((w.get("power.loss") - 107.14).abs() < 0.01, "{}", w.get("power.loss"));
     }
@@ -160,9 +165,9 @@ mod tests {
         assert_close(loss(10.0, 600.0) / loss(10.0, 300.0), 8.0, 1e-13);
         assert_close(loss(40.0, 300.0) / loss(10.0, 300.0), 4.0, 1e-13);
         assert_eq!(loss(0.0, 300.0), 0.0);
-        // Reverse rotation: same loss, torque of the other sign.
+        // Reverse rotation: same loss, torque of the other sign (positive: it opposes a backward rotation).
         let mut w = W::init(&[("shaft.speed", -500.0)]);
-        assert!(w.get("shaft.torque") < 0.0);
+        assert!(w.get("shaft.torque") > 0.0);
         assert_close(w.get("power.loss"), loss(10.0, 500.0), 1e-14);
     }
 
