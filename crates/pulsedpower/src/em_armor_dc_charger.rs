@@ -238,6 +238,17 @@ mod tests {
     }
 
     #[test]
+    fn a_hit_triggered_at_a_charged_point_restarts_the_draw_there() {
+        let mut a = A::init(&[("voltageInitial", 10.0e3)]);
+        a.set_bool("charge", true);
+        assert_eq!(a.get("bus.current"), 0.0, "ready: the charger is idle");
+        a.set_bool("hit", true);
+        assert_close(a.get("bus.current"), CHARGER_POWER_W / 600.0, 1e-15);
+        a.step(0.01);
+        assert_close(a.get("energy.fromBus"), CHARGER_POWER_W * 0.01, 1e-15);
+    }
+
+    #[test]
     fn the_dump_resistor_empties_the_capacitor_with_rc() {
         let mut a = A::init(&[("voltageInitial", 10.0e3)]);
         a.set_bool("dump", true);

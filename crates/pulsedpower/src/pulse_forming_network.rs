@@ -268,6 +268,18 @@ mod tests {
     }
 
     #[test]
+    fn at_a_shot_the_draw_from_then_on_starts_at_zero_volts() {
+        let mut n = N::init(&[("voltageInitial", 5.0e3)]);
+        n.set("charge.current", 50.0);
+        assert_close(n.get("bus.current"), 5.0e3 * 50.0 / 0.95 / 600.0, 1e-14);
+        n.set_bool("fire", true);
+        assert_eq!(n.get("bus.current"), 0.0);
+        assert_eq!(n.get("voltage"), 5.0e3, "the shot happens in the step");
+        n.step(0.01);
+        assert_close(n.get("voltage"), 50.0 * 0.01 / 0.04, 1e-14);
+    }
+
+    #[test]
     fn charging_goes_on_past_full_and_is_flagged() {
         let mut n = N::init(&[("voltageInitial", 10.0e3)]);
         n.set("charge.current", 10.0);

@@ -340,6 +340,21 @@ mod tests {
     }
 
     #[test]
+    fn the_bus_current_reported_is_the_one_drawn_over_the_next_step() {
+        // At speedMax without drag nothing is drawn; a discharge triggered
+        // here brings it below, so the step that follows charges at full power.
+        let mut p = P::init(&[("viscousDrag", 0.0)]);
+        p.set("charge.command", 1.0);
+        assert_eq!(p.get("bus.current"), 0.0);
+        p.set_bool("discharge", true);
+        let reported_a = p.get("bus.current");
+        assert_close(reported_a, CHARGER_POWER_W / 600.0, 1e-15);
+        let before = p.get("energy.fromBus");
+        p.step(0.01);
+        assert_close(p.get("energy.fromBus") - before, 600.0 * reported_a * 0.01, 1e-12);
+    }
+
+    #[test]
     fn the_drag_alone_decays_the_energy_exponentially() {
         let mut p = P::init(&[("viscousDrag", 0.5)]);
         p.run(2.0, 0.01);
