@@ -76,7 +76,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<Battery>().unwrap();
-        let states: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        let states = B::state_names();
         assert_eq!(states, ["soc"]);
         // The first Real input is the current (the generic tests' NaN target).
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);

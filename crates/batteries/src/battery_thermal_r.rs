@@ -88,7 +88,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<BatteryThermalR>().unwrap();
-        let states: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        let states = B::state_names();
         assert_eq!(states, ["soc"]);
         let t = info.variable("temperature").unwrap();
         assert_eq!((t.spec.min, t.spec.max), (233.15, 333.15));

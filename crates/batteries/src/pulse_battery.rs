@@ -75,7 +75,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<PulseBattery>().unwrap();
-        let states: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        let states = B::state_names();
         assert_eq!(states, ["soc", "rc.charge"]);
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first.unwrap().spec.name, "bus.current");

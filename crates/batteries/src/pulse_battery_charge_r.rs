@@ -68,7 +68,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<PulseBatteryChargeR>().unwrap();
-        let states: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        let states = B::state_names();
         assert_eq!(states, ["soc", "rc.charge"]);
         assert_eq!(info.variable("chargeResistance").unwrap().spec.unit, "Ohm");
     }
@@ -125,17 +125,7 @@ mod tests {
         let values = [("socInitial", 0.55), ("temperature", 278.15)];
         let mut a = B::init(&[values[0], values[1], ("chargeResistance", 0.0)]);
         let mut p = Harness::<PulseBattery>::init(&values);
-        for (i, n) in [(250.0, 30), (-80.0, 50), (0.0, 40)] {
-            a.set("bus.current", i);
-            p.set("bus.current", i);
-            for _ in 0..n {
-                a.run(0.1, 0.1);
-                p.run(0.1, 0.1);
-                for name in ["bus.voltage", "soc", "rc.voltage", "power.loss", "energy.stored"] {
-                    assert_eq!(a.get(name), p.get(name), "{name}");
-                }
-            }
-        }
+        crate::testing::assert_same_under_profile(&mut a, &mut p, &[(250.0, 30), (-80.0, 50), (0.0, 40)]);
     }
 
     #[test]

@@ -277,17 +277,7 @@ mod tests {
         let values = [("socInitial", 0.4), ("temperature", 283.15)];
         let mut a = B::init(&values);
         let mut c = Harness::<PulseBatteryChargeR>::init(&values);
-        for (i, n) in [(300.0, 40), (-120.0, 30)] {
-            a.set("bus.current", i);
-            c.set("bus.current", i);
-            for _ in 0..n {
-                a.run(0.1, 0.1);
-                c.run(0.1, 0.1);
-                for name in ["bus.voltage", "soc", "rc.voltage", "power.loss", "energy.stored"] {
-                    assert_eq!(a.get(name), c.get(name), "{name}");
-                }
-            }
-        }
+        crate::testing::assert_same_under_profile(&mut a, &mut c, &[(300.0, 40), (-120.0, 30)]);
     }
 
     #[test]

@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+use fmu_runtime::Block;
+
 use crate::cell::{self, CellData, Resistances};
 
 pub use fmu_runtime::testing::{Harness, Value, WarningCount, temp_file};
@@ -28,4 +30,21 @@ pub fn shipped_with(name: &str, from: &str, to: &str) -> PathBuf {
     let text = cell::CELL_RESOURCE.contents;
     assert!(text.contains(from), "the shipped file has no {from:?}");
     temp_file(name, &text.replacen(from, to, 1))
+}
+
+/// Drives two pulse batteries through the same current profile, `(current,
+/// steps of 0.1 s)` legs, and asserts that their terminal quantities are
+/// equal at every step: for the blocks that reduce to a sibling.
+pub fn assert_same_under_profile<A: Block, B: Block>(a: &mut Harness<A>, b: &mut Harness<B>, profile: &[(f64, usize)]) {
+    for &(i, n) in profile {
+        a.set("bus.current", i);
+        b.set("bus.current", i);
+        for _ in 0..n {
+            a.run(0.1, 0.1);
+            b.run(0.1, 0.1);
+            for name in ["bus.voltage", "soc", "rc.voltage", "power.loss", "energy.stored"] {
+                assert_eq!(a.get(name), b.get(name), "{name}");
+            }
+        }
+    }
 }

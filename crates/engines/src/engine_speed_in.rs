@@ -97,7 +97,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<EngineSpeedIn>().unwrap();
-        let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        let names = E::state_names();
         assert_eq!(names, ["fuel.mass", "throttleLagged"]);
         let torque = info.variable("shaft.torque").unwrap();
         // No direct feedthrough from the throttle command: it acts through the lag.

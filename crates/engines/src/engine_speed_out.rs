@@ -174,7 +174,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<EngineSpeedOut>().unwrap();
-        let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
+        let names = E::state_names();
         assert_eq!(names, ["shaft.speed", "fuel.mass", "throttleLagged"]);
         // The speed output is a state: no direct feedthrough from the load torque.
         let speed = info.variable("shaft.speed").unwrap();

@@ -30,6 +30,12 @@ pub struct Harness<B: Block> {
 }
 
 impl<B: Block> Harness<B> {
+    /// The FMI names of the block's continuous states, in state order.
+    pub fn state_names() -> Vec<&'static str> {
+        let info = crate::model_info::describe::<B>().unwrap_or_else(|e| panic!("{}: {e}", B::IDENTIFIER));
+        info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect()
+    }
+
     /// The value reference of the variable named `name`.
     pub fn vr(name: &str) -> u32 {
         B::VARIABLES
