@@ -9,6 +9,7 @@
 //!   converters; the rectifier and inverters join them) and electrical
 //!   loads (DC and AC dump resistors, filter capacitor).
 
+pub mod efficiency;
 pub mod electrical;
 pub mod mechanical;
 

@@ -42,18 +42,7 @@ pub fn machine_power_w(dc_power_w: f64, efficiency: f64) -> f64 {
     if dc_power_w > 0.0 { dc_power_w * efficiency } else { dc_power_w / efficiency }
 }
 
-/// An efficiency the balance can use: in (0, 1].
-pub fn check_efficiency(name: &'static str, efficiency: f64) -> Result<(), BlockError> {
-    if efficiency > 0.0 && efficiency <= 1.0 {
-        Ok(())
-    } else {
-        Err(BlockError::InvalidParameter {
-            name,
-            value: efficiency,
-            reason: "must be in (0, 1] (a converter cannot create power, and 0 passes none)",
-        })
-    }
-}
+pub use crate::efficiency::check_efficiency;
 
 /// A modulation limit in (0, 1] of the linear range.
 pub fn check_modulation(name: &'static str, modulation_max: f64) -> Result<(), BlockError> {

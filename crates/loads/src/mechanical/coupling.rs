@@ -10,7 +10,7 @@
 //! the drivetrain relations T_out = T_in * N * eta and w_in = N * w_out for a
 //! gear ratio N and a mechanical efficiency eta).
 
-use fmu_runtime::{BlockError, Equation, variable_group};
+use fmu_runtime::{Equation, variable_group};
 
 /// What the gear pair sends back: the speed to the drive side, the torque
 /// to the load side, and the power lost in the mesh.
@@ -44,19 +44,7 @@ pub fn gear_pair(ratio: f64, efficiency: f64, drive_torque_n_m: f64, load_speed_
     Transfer { drive_speed_rad_s, load_torque_n_m, power_loss_w: drive_power_w - load_power_w }
 }
 
-/// `efficiency` must be > 0 (its declared range [0, 1] is checked by the
-/// runtime; 0 would make the backward branch divide by zero).
-pub fn check_efficiency(name: &'static str, efficiency: f64) -> Result<(), BlockError> {
-    if efficiency > 0.0 && efficiency <= 1.0 {
-        Ok(())
-    } else {
-        Err(BlockError::InvalidParameter {
-            name,
-            value: efficiency,
-            reason: "must be in (0, 1] (a coupling cannot create power, and 0 transmits none)",
-        })
-    }
-}
+pub use crate::efficiency::check_efficiency;
 
 variable_group! {
     /// The gear pair's inputs in normal causality: the drive side sends its
