@@ -96,6 +96,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<pulsedpower::em_armor_dc_charger::EmArmorDcCharger>(),
     physics::<pulsedpower::em_armor::EmArmor>(),
     physics::<missions::mission_mobility::MissionMobility>(),
+    physics::<thermal::radiator::Radiator>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
