@@ -147,3 +147,118 @@ def test_radiator_reverse_flow_is_an_error_naming_the_input():
         s.step(0.1)
     assert '"coolant.massFlow" = -0.5: is negative' in s.log.text()
     s.fmu.freeInstance()
+
+
+# --- SolidLiquidHx ----------------------------------------------------------
+
+
+def interp(xs, ys, x):
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
+    w = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return (1 - w) * ys[i] + w * ys[i + 1]
+
+
+def hx_convection(u, solid_k, inlet_k, flow, table):
+    """hA, heat to the coolant, outlet temperature and pressure drop, written independently: Dittus-Boelter
+    scaling (Incropera eq. 8.60) with the viscosity at the bulk mean temperature (once corrected from the
+    inlet), isothermal wall (eq. 8.42b), Blasius pressure drop (eqs. 8.20b, 8.22a)."""
+    ha_ref, m_ref, t_ref, dp_ref, cp = (start(u, n) for n in (
+        "hA.reference", "massFlow.reference", "temperature.reference", "pressureDrop.reference",
+        "coolant.specificHeat"))
+    mu = lambda t: interp(table["temperature"], table["viscosity"], t)
+    mean = inlet_k
+    for _ in range(2):
+        ratio = mu(mean) / mu(t_ref)
+        ha = ha_ref * (flow / m_ref) ** 0.8 * ratio ** -0.4
+        eps = 1 - math.exp(-ha / (flow * cp))
+        outlet = inlet_k + eps * (solid_k - inlet_k)
+        q = eps * flow * cp * (solid_k - inlet_k)
+        dp = dp_ref * (flow / m_ref) ** 1.75 * ratio ** 0.25
+        mean = 0.5 * (inlet_k + outlet)
+    return ha, q, outlet, dp
+
+
+def test_hx_at_steady_state_gives_the_coolant_all_the_heat_put_into_the_solid():
+    u = fmu("SolidLiquidHx")
+    table = json.loads(pathlib.Path(u.directory, "resources", u.var["viscosityFile"].start).read_text())
+    cp = start(u, "coolant.specificHeat")
+    for heat, inlet, flow in [(5000.0, 333.15, 0.5), (12000.0, 318.15, 0.9), (2000.0, 350.0, 0.2)]:
+        s = Slave(u).initialize({"heat": heat, "coolant.inletTemperature": inlet, "coolant.massFlow": flow})
+        s.step(5.0, 1200)  # 6000 s, some 80 time constants
+        q = s.get("heat.toCoolant")
+        assert q == pytest.approx(heat, rel=1e-9)
+        # The coolant's gain is the heat it takes (at every instant, by construction).
+        assert flow * cp * (s.get("coolant.outletTemperature") - inlet) == pytest.approx(q, rel=1e-12)
+        ha, q_ind, outlet, dp = hx_convection(u, s.get("solid.temperature"), inlet, flow, table)
+        assert s.get("hA") == pytest.approx(ha, rel=1e-12)
+        assert q == pytest.approx(q_ind, rel=1e-12)
+        assert s.get("coolant.outletTemperature") == pytest.approx(outlet, rel=1e-14)
+        assert s.get("coolant.pressureDrop") == pytest.approx(dp, rel=1e-12)
+        s.free()
+
+
+def test_hx_with_a_constant_viscosity_follows_the_lumped_closed_form(tmp_path):
+    flat = tmp_path / "flat_viscosity.json"
+    flat.write_text(json.dumps({"temperature": [250.0, 450.0], "viscosity": [8e-4, 8e-4]}))
+    u = fmu("SolidLiquidHx")
+    cs, ha, m, cp, heat, tin, t0 = 30000.0, 1200.0, 0.4, 4180.0, 6000.0, 325.0, 300.0
+    s = Slave(u).initialize({"viscosityFile": str(flat), "solid.heatCapacity": cs, "hA.reference": ha,
+                             "massFlow.reference": m, "coolant.massFlow": m, "heat": heat,
+                             "coolant.inletTemperature": tin, "solid.temperatureInitial": t0,
+                             "integrator.maxStep": 0.25})
+    k = (1 - math.exp(-ha / (m * cp))) * m * cp
+    t_inf = tin + heat / k
+    h = 1.0
+    for n in range(1, 301):
+        s.step(h)
+        assert s.get("solid.temperature") == pytest.approx(t_inf + (t0 - t_inf) * math.exp(-k * n * h / cs), rel=1e-11)
+    # The calibration point, then Dittus-Boelter and Blasius scaling with the flow alone.
+    assert s.get("hA") == pytest.approx(ha, rel=1e-15)
+    assert s.get("coolant.pressureDrop") == pytest.approx(start(u, "pressureDrop.reference"), rel=1e-15)
+    for factor in (0.25, 2.0, 3.0):
+        s.set({"coolant.massFlow": factor * m})
+        s.step(h)
+        assert s.get("hA") == pytest.approx(ha * factor ** 0.8, rel=1e-14)
+        assert s.get("coolant.pressureDrop") == pytest.approx(start(u, "pressureDrop.reference") * factor ** 1.75,
+                                                              rel=1e-14)
+    s.free()
+
+
+def test_hx_zero_flow_removes_nothing():
+    u = fmu("SolidLiquidHx")
+    cs, heat = start(u, "solid.heatCapacity"), start(u, "heat")
+    s = Slave(u).initialize({"coolant.massFlow": 0.0})
+    s.step(1.0, 20)
+    assert (s.get("heat.toCoolant"), s.get("coolant.pressureDrop"), s.get("hA")) == (0.0, 0.0, 0.0)
+    assert s.get("solid.temperature") == pytest.approx(start(u, "solid.temperatureInitial") + heat * 20 / cs, rel=1e-13)
+    assert s.get("coolant.outletTemperature") == s.get("solid.temperature")
+    s.free()
+
+
+@pytest.mark.parametrize("name, value, text", [
+    ("solid.heatCapacity", -75000.0, '"solid.heatCapacity" set to -75000: outside its range'),
+    ("solid.heatCapacity", 0.0, '"solid.heatCapacity" = 0 is invalid'),
+    ("coolant.specificHeat", -1.0, '"coolant.specificHeat" set to -1: outside its range'),
+    ("massFlow.reference", 0.0, '"massFlow.reference" = 0 is invalid'),
+    ("hA.reference", -10.0, '"hA.reference" set to -10: outside its range'),
+])
+def test_hx_bad_parameters_are_refused_naming_them(name, value, text):
+    refused(fmu("SolidLiquidHx"), {name: value}, text)
+
+
+@pytest.mark.parametrize("text, expected", [
+    ('{"temperature": [300, 350], "viscosity": [0.001]}', '"viscosity" has 1 values for 2 points of "temperature"'),
+    ('{"temperature": [300, 350], "viscosity": [0.001, 0]}', '"viscosity[1]" = 0 Pa.s: a viscosity is > 0'),
+    ('{"temperature": [300, 350], "viscosity": [0.001, ', "malformed JSON"),
+    ('{"temperature": [300, 350]}', "missing field `viscosity`"),
+])
+def test_hx_bad_viscosity_file_is_an_error_naming_the_file_and_the_fault(tmp_path, text, expected):
+    path = tmp_path / "bad_viscosity.json"
+    path.write_text(text)
+    refused(fmu("SolidLiquidHx"), {"viscosityFile": str(path)}, f'table file "{path}": ')
+    refused(fmu("SolidLiquidHx"), {"viscosityFile": str(path)}, expected)
+    refused(fmu("SolidLiquidHx"), {"viscosityFile": "no_such_viscosity.json"}, "cannot be read")

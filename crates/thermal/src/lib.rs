@@ -8,6 +8,7 @@
 //! - [`insulated_sump`]: a perfectly mixed control volume fed by two loops.
 
 pub mod radiator;
+pub mod solid_liquid_hx;
 
 #[cfg(test)]
 mod testing;
@@ -17,4 +18,5 @@ use fmu_runtime::{BlockEntry, entry};
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<radiator::Radiator>(),
+    entry::<solid_liquid_hx::SolidLiquidHx>(),
 ];

@@ -97,6 +97,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<pulsedpower::em_armor::EmArmor>(),
     physics::<missions::mission_mobility::MissionMobility>(),
     physics::<thermal::radiator::Radiator>(),
+    physics::<thermal::solid_liquid_hx::SolidLiquidHx>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
