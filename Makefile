@@ -22,6 +22,7 @@ xml: deps
 demo: fmus
 	$(PY) tools/demo/engine_scenario.py --out out
 	$(PY) tools/demo/pm_efficiency_map.py --out out
+	$(PY) tools/demo/pulsed_power_sequence.py --out out
 
 test-rust: deps
 	cargo test --workspace --release
