@@ -37,7 +37,11 @@ fn list_names_every_block_with_its_guid() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     for block in all_blocks(LIBRARIES) {
         let info = fmu_pack::describe(&block).unwrap();
-        let line = stdout.lines().find(|l| l.starts_with(block.identifier())).expect("a line per block");
+        // The identifier is the first column (EmArmor's line is not EmArmorDcCharger's).
+        let line = stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(block.identifier()))
+            .expect("a line per block");
         assert!(line.contains(block.library.name) && line.contains(&info.guid), "{line}");
     }
 }
