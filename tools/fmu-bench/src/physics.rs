@@ -98,6 +98,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<missions::mission_mobility::MissionMobility>(),
     physics::<thermal::radiator::Radiator>(),
     physics::<thermal::solid_liquid_hx::SolidLiquidHx>(),
+    physics::<controls::dc_bus_junction::DcBusJunction>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 

@@ -34,6 +34,7 @@ pub const LIBRARIES: &[Library] = &[
     Library { name: "loads", blocks: loads::BLOCKS, cdylib_package: "loads-fmu" },
     Library { name: "pulsedpower", blocks: pulsedpower::BLOCKS, cdylib_package: "pulsedpower-fmu" },
     Library { name: "missions", blocks: missions::BLOCKS, cdylib_package: "missions-fmu" },
+    Library { name: "controls", blocks: controls::BLOCKS, cdylib_package: "controls-fmu" },
 ];
 
 /// One block and the library it belongs to.

@@ -1,0 +1,21 @@
+//! IMPACT-FMU controls library: the blocks the demonstration vehicle (issue
+//! 15) needs between the IMPACT blocks, each an FMU like any other. Control
+//! laws and bookkeeping only; the FMI binary is `controls-fmu`.
+//!
+//! - [`dc_bus_junction`]: Kirchhoff's current law at a DC bus node, so that
+//!   the one `bus.current` input of the voltage-holding block (Battery,
+//!   FilterCapacitor) takes the currents of up to eight loads;
+//! - the HybridController (to come): the sample control system of the
+//!   series-hybrid tracked vehicle.
+
+pub mod dc_bus_junction;
+
+#[cfg(test)]
+mod testing;
+
+use fmu_runtime::{BlockEntry, entry};
+
+/// Every block of the library, one line each.
+pub const BLOCKS: &[BlockEntry] = &[
+    entry::<dc_bus_junction::DcBusJunction>(),
+];
