@@ -262,3 +262,103 @@ def test_hx_bad_viscosity_file_is_an_error_naming_the_file_and_the_fault(tmp_pat
     refused(fmu("SolidLiquidHx"), {"viscosityFile": str(path)}, f'table file "{path}": ')
     refused(fmu("SolidLiquidHx"), {"viscosityFile": str(path)}, expected)
     refused(fmu("SolidLiquidHx"), {"viscosityFile": "no_such_viscosity.json"}, "cannot be read")
+
+
+# --- InsulatedSump ----------------------------------------------------------
+
+
+def sump_closed_form(m0, t0, in1, temp1, in2, temp2, out, t):
+    """Perfectly mixed volume, constant flows, written independently: m = m0 + (in - out) t and
+    T_mix - T = (T_mix - T0) (m / m0)^(-in / (in - out)) (exp(-in t / m0) for in = out)."""
+    inflow = in1 + in2
+    t_mix = (in1 * temp1 + in2 * temp2) / inflow
+    net = inflow - out
+    m = m0 + net * t
+    decay = math.exp(-inflow * t / m0) if net == 0 else (m / m0) ** (-inflow / net)
+    return m, t_mix - (t_mix - t0) * decay
+
+
+def simpson(f, a, b, n=20000):
+    h = (b - a) / n
+    return h / 3 * (f(a) + f(b) + sum((4 if k % 2 else 2) * f(a + k * h) for k in range(1, n)))
+
+
+@pytest.mark.parametrize("flows", [
+    # loop1 in, T1, loop1 out, loop2 in, T2, loop2 out
+    (0.5, 353.15, 0.5, 0.3, 323.15, 0.3),   # level holds
+    (0.9, 360.0, 0.2, 0.4, 310.0, 0.3),     # filling
+    (0.2, 365.0, 0.6, 0.1, 300.0, 0.3),     # draining
+])
+def test_sump_with_constant_flows_follows_its_closed_form_and_balances_energy(flows):
+    u = fmu("InsulatedSump")
+    in1, temp1, out1, in2, temp2, out2 = flows
+    m0, t0, cp = start(u, "massInitial"), start(u, "temperatureInitial"), start(u, "specificHeat")
+    rho, area = start(u, "density"), start(u, "area")
+    s = Slave(u).initialize({"loop1.massFlowIn": in1, "loop1.inletTemperature": temp1, "loop1.massFlowOut": out1,
+                             "loop2.massFlowIn": in2, "loop2.inletTemperature": temp2, "loop2.massFlowOut": out2})
+    e0 = s.get("energy")
+    assert e0 == pytest.approx(m0 * cp * t0, rel=1e-15)
+    h = 0.5
+    for n in range(1, 121):
+        s.step(h)
+        m, temp = sump_closed_form(m0, t0, in1, temp1, in2, temp2, out1 + out2, n * h)
+        assert s.get("mass") == pytest.approx(m, rel=1e-12)
+        assert s.get("temperature") == pytest.approx(temp, rel=1e-12)
+        assert s.get("level") == pytest.approx(m / (rho * area), rel=1e-12)
+    # First law over the 60 s: E - E0 = cp (sum m_in T_in t - m_out int T dt).
+    t_end = 120 * h
+    outflow_heat = (out1 + out2) * simpson(
+        lambda t: sump_closed_form(m0, t0, in1, temp1, in2, temp2, out1 + out2, t)[1], 0.0, t_end)
+    expected = cp * ((in1 * temp1 + in2 * temp2) * t_end - outflow_heat)
+    assert s.get("energy") - e0 == pytest.approx(expected, rel=1e-9)
+    s.free()
+
+
+def test_sump_that_runs_dry_is_held_at_empty_with_a_warning():
+    u = fmu("InsulatedSump")
+    s = Slave(u).initialize({"massInitial": 6.0, "loop1.massFlowOut": 1.1})
+    warned = []
+    for k in range(20):
+        s.step(1.0)
+        assert s.get("mass") >= 0.0
+        warned.append(any(m[1] == 1 for m in s.log.messages))
+    # Out 1.4, in 0.8: empty at 6 / 0.6 = 10 s.
+    assert s.get("mass") == 0.0 and s.get("level") == 0.0 and s.get("dry")
+    assert s.get("temperature") == pytest.approx((0.5 * 353.15 + 0.3 * 323.15) / 0.8, rel=1e-14)
+    warnings = [m for m in s.log.messages if m[1] == 1]
+    assert len(warnings) == 1, s.log.messages
+    assert "the sump ran dry at t = 10 s" in warnings[0][3] and warnings[0][2] == "logStatusWarning"
+    assert all(math.isfinite(x) for x in s.outputs())
+    s.free()
+
+
+@pytest.mark.parametrize("name, value, text", [
+    ("massInitial", -1.0, '"massInitial" set to -1: outside its range'),
+    ("area", -0.2, '"area" set to -0.2: outside its range'),
+    ("area", 0.0, '"area" = 0 is invalid'),
+    ("specificHeat", -4180.0, '"specificHeat" set to -4180: outside its range'),
+    ("density", 0.0, '"density" = 0 is invalid'),
+])
+def test_sump_bad_parameters_are_refused_naming_them(name, value, text):
+    refused(fmu("InsulatedSump"), {name: value}, text)
+
+
+def test_a_motor_loop_closes_through_exchanger_radiator_and_sump():
+    """SolidLiquidHx -> Radiator -> InsulatedSump -> back to SolidLiquidHx, one loop at 0.5 kg/s: at steady
+    state the radiator rejects the motor's heat and every block balances."""
+    hx = Slave(fmu("SolidLiquidHx"), name="motor").initialize({"heat": 8000.0})
+    rad = Slave(fmu("Radiator"), name="radiator").initialize({"coolant.massFlow": 0.5, "hA": 1500.0})
+    sump = Slave(fmu("InsulatedSump"), name="sump").initialize(
+        {"loop1.massFlowIn": 0.5, "loop1.massFlowOut": 0.5, "loop2.massFlowIn": 0.0, "loop2.massFlowOut": 0.0})
+    h = 2.0
+    for _ in range(3000):
+        hx.set({"coolant.inletTemperature": sump.get("temperature"), "coolant.massFlow": 0.5})
+        rad.set({"coolant.inletTemperature": hx.get("coolant.outletTemperature")})
+        sump.set({"loop1.inletTemperature": rad.get("coolant.outletTemperature")})
+        for s in (hx, rad, sump):
+            s.step(h)
+    assert hx.get("heat.toCoolant") == pytest.approx(8000.0, rel=1e-6)
+    assert rad.get("heat") == pytest.approx(8000.0, rel=1e-6)
+    assert sump.get("mass") == start(fmu("InsulatedSump"), "massInitial")
+    for s in (hx, rad, sump):
+        s.free()

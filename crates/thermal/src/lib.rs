@@ -7,6 +7,7 @@
 //!   from a calibration point;
 //! - [`insulated_sump`]: a perfectly mixed control volume fed by two loops.
 
+pub mod insulated_sump;
 pub mod radiator;
 pub mod solid_liquid_hx;
 
@@ -19,4 +20,5 @@ use fmu_runtime::{BlockEntry, entry};
 pub const BLOCKS: &[BlockEntry] = &[
     entry::<radiator::Radiator>(),
     entry::<solid_liquid_hx::SolidLiquidHx>(),
+    entry::<insulated_sump::InsulatedSump>(),
 ];

@@ -99,6 +99,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<thermal::radiator::Radiator>(),
     physics::<thermal::solid_liquid_hx::SolidLiquidHx>(),
     physics::<controls::dc_bus_junction::DcBusJunction>(),
+    physics::<thermal::insulated_sump::InsulatedSump>(),
     physics::<bench_floor::BenchPassThrough>(),
 ];
 
