@@ -24,6 +24,10 @@ pub const CURRENT_MAX_A: f64 = 100.0;
 /// Default charging efficiency of the step-up charger.
 pub const CHARGE_EFFICIENCY: f64 = 0.95;
 
+/// Relative margin above soc = 1 before `overcharged` is set: a few ulps of
+/// q / C at the rated voltage are rounding, not a charge beyond the rating.
+const OVERCHARGE_TOLERANCE: f64 = 1e-12;
+
 block_variables! {
     /// A capacitor charged from the bus by a bounded current and emptied by a shot.
     pub struct PulseFormingNetwork {
@@ -103,7 +107,7 @@ block_variables! {
 
 const EQ_CHARGE: Equation = Equation {
     text: "i = clamp(charge.current, 0, currentMax); d(charge)/dt = i, voltage = charge / capacitance; energy = \
-           capacitance * voltage^2 / 2; soc = energy / (capacitance * voltageRated^2 / 2); overcharged = soc > 1",
+           capacitance * voltage^2 / 2; soc = energy / (capacitance * voltageRated^2 / 2); overcharged = soc > 1 + 1e-12 (rounding at the rated voltage is not an overcharge)",
     source: "seed section 8 (a linear capacitance law, a bounding current on the charge); Hayt, Kemmerly, Durbin, \
              Engineering Circuit Analysis, 8th ed. (2012), section 7.1",
 };
@@ -145,7 +149,9 @@ impl PulseFormingNetwork {
         self.der_energy_from_bus_w = self.power_bus_w;
         self.energy_j = storage::capacitor_energy_j(self.capacitance_f, v);
         self.soc = self.energy_j / storage::capacitor_energy_j(self.capacitance_f, self.voltage_rated_v);
-        self.overcharged = self.soc > 1.0;
+        // Beyond the rating by more than rounding: a charge that lands on the
+        // rated voltage (q / C rounds a few ulps either side) is full, not over.
+        self.overcharged = self.soc > 1.0 + OVERCHARGE_TOLERANCE;
         self.bus_current_a = storage::bus_current_a(self.power_bus_w, self.bus_voltage_v);
     }
 }
@@ -277,6 +283,15 @@ mod tests {
         assert_eq!(n.get("voltage"), 5.0e3, "the shot happens in the step");
         n.step(0.01);
         assert_close(n.get("voltage"), 50.0 * 0.01 / 0.04, 1e-14);
+    }
+
+    #[test]
+    fn a_charge_that_lands_on_the_rating_is_full_not_over() {
+        // The rated 10 kV a few ulps high, as a charge q = C v rounds: soc 1 + 2e-15.
+        let mut n = N::init(&[("voltageInitial", 10.0e3 * (1.0 + 1e-15))]);
+        assert!(n.get("soc") > 1.0);
+        assert!((n.get("soc") - 1.0).abs() < 1e-14);
+        assert!(!n.get_bool("overcharged"));
     }
 
     #[test]
