@@ -11,12 +11,14 @@
 //! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
+pub mod abc_to_qd0;
 pub mod im_gmta_dc_current;
 pub mod im_gmta_torque;
 pub mod im_rfo_dc_current;
 pub mod im_rfo_torque;
 pub mod induction;
 pub mod induction_dq;
+pub mod park;
 pub mod pm;
 pub mod pm_sfo_dc_current;
 pub mod pm_sfo_dc_current_fw;
@@ -24,7 +26,9 @@ pub mod pm_sfo_torque;
 pub mod pm_sfo_torque_fw;
 pub mod pmsm_dq;
 pub mod pmsm_scalable;
+pub mod qd0_to_abc;
 pub mod sfo;
+pub mod voltage_source_3ph;
 
 #[cfg(test)]
 mod chain;
@@ -48,4 +52,8 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<im_gmta_torque::ImGmtaTorque>(),
     entry::<im_rfo_dc_current::ImRfoDcCurrent>(),
     entry::<im_gmta_dc_current::ImGmtaDcCurrent>(),
+    // Miscellaneous (seed section 3).
+    entry::<voltage_source_3ph::VoltageSource3Ph>(),
+    entry::<abc_to_qd0::AbcToQd0>(),
+    entry::<qd0_to_abc::Qd0ToAbc>(),
 ];
