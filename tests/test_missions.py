@@ -104,9 +104,9 @@ def test_terrain_reads_a_replaced_map(tmp_path):
     ('{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 0]]}', "missing field `rollingResistance`"),
     ('{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0', "malformed JSON"),
     ('{"x": [0, 0], "y": [0, 1], "grade": [[0, 0], [0, 0]], "rollingResistance": [[0, 0], [0, 0]]}',
-     "not strictly increasing"),
+     'axis "x" is not strictly increasing'),
     ('{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 0]], "rollingResistance": [[0, 0, 1], [0, 0]]}',
-     'row 0 of "rollingResistance.z" has 3 values for 2 points'),
+     'row 0 of "rollingResistance" has 3 values for 2 points of "y"'),
     ('{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 12]], "rollingResistance": [[0, 0], [0, 0]]}',
      '"grade[1][1]" = 12 rad is not a slope angle'),
 ])

@@ -54,9 +54,12 @@ impl TerrainMaps {
 
     /// Shape and physical range of both maps; the message names the map.
     pub fn check(&self) -> Result<(), String> {
-        // Table2D::check names the axes after the map: "grade.x" means the file's "x".
-        self.grade_rad.check("grade")?;
-        self.rolling_resistance.check("rollingResistance")?;
+        // Table2D::check names a map's parts "<map>.x", "<map>.y", "<map>.z": in the file they are "x", "y", "<map>".
+        let in_file_terms = |map: &str, e: String| {
+            e.replace(&format!("{map}.x"), "x").replace(&format!("{map}.y"), "y").replace(&format!("{map}.z"), map)
+        };
+        self.grade_rad.check("grade").map_err(|e| in_file_terms("grade", e))?;
+        self.rolling_resistance.check("rollingResistance").map_err(|e| in_file_terms("rollingResistance", e))?;
         let half_pi = std::f64::consts::FRAC_PI_2;
         for (i, row) in self.grade_rad.z.iter().enumerate() {
             if let Some(j) = row.iter().position(|g| g.abs() >= half_pi) {
@@ -209,7 +212,7 @@ mod tests {
             T::init_err_with(&[("terrainFile", Value::String(p.to_str().unwrap()))])
         };
         let e = init_err("t_ragged.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0]], "rollingResistance": [[0, 0], [0, 0]]}"#);
-        assert!(e.contains("t_ragged.json") && e.contains("row 1 of \"grade.z\""), "{e}");
+        assert!(e.contains("t_ragged.json") && e.contains("row 1 of \"grade\" has 1 values for 2 points of \"y\""), "{e}");
         let e = init_err("t_degrees.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 5], [0, 0]], "rollingResistance": [[0, 0], [0, 0]]}"#);
         assert!(e.contains("t_degrees.json") && e.contains("\"grade[0][1]\" = 5 rad"), "{e}");
         let e = init_err("t_neg.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 0]], "rollingResistance": [[0, 0], [-0.1, 0]]}"#);
