@@ -6,8 +6,9 @@
 //!   suspension, flywheels);
 //! - [`electrical`]: power-electronic couplings between the DC bus and
 //!   machines or other buses (controlled converter, DC-DC and AC-AC
-//!   converters; the rectifier and inverters join them) and electrical
-//!   loads (DC and AC dump resistors, filter capacitor).
+//!   converters, the three-phase diode rectifier, PWM and line-commutated
+//!   inverters) and electrical loads (DC and AC dump resistors, filter
+//!   capacitor).
 
 pub mod efficiency;
 pub mod electrical;
@@ -41,6 +42,9 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<electrical::controlled_converter::ControlledConverter>(),
     entry::<electrical::dc_dc_converter::DcDcConverter>(),
     entry::<electrical::ac_ac_converter::AcAcConverter>(),
+    entry::<electrical::diode_rectifier_3ph::DiodeRectifier3Ph>(),
+    entry::<electrical::pwm_inverter::PwmInverter>(),
+    entry::<electrical::line_commutated_inverter::LineCommutatedInverter>(),
     // Electrical loads (seed section 7).
     entry::<electrical::dc_dump_resistor::DcDumpResistor>(),
     entry::<electrical::ac_dump_resistor::AcDumpResistor>(),
