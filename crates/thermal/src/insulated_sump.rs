@@ -214,7 +214,7 @@ impl Block for InsulatedSump {
             this project): 40 kg of water (4180 J/(kg.K), 1000 kg/m3) at 60 degC in a tank of 0.2 m2 (0.2 m \
             deep); loop 1 (engine) returns 0.5 kg/s at 80 degC, loop 2 (motors and electronics) 0.3 kg/s at \
             50 degC, each drawing as much as it returns, so the level holds and the sump settles at the mixed \
-            71.9 degC with a time constant of 50 s.",
+            68.75 degC (341.9 K) with a time constant of 50 s.",
         limitations: "Perfect mixing (no stratification); an insulated sump (no heat through its walls; the seed \
             reserves that for the next generation of the model); constant specific heat and density; outlets \
             at the sump's temperature; no overflow (the level is not bounded above). The flows are taken as \

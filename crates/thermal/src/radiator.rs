@@ -215,7 +215,7 @@ impl Block for Radiator {
         equations: &[EQ_CAPACITY, EQ_EFFECTIVENESS, EQ_HEAT],
         default_data: "NOTIONAL main radiator of the ~20 t vehicle's engine and motor cooling loop (made up for \
             this project): hA = 6 kW/K; coolant water, 4180 J/(kg.K), 3 kg/s at 95 degC; air 1007 J/(kg.K), \
-            8 kg/s from the fan at 35 degC; at these defaults NTU 0.74, effectiveness 0.43 and about 208 kW rejected.",
+            8 kg/s from the fan at 35 degC; at these defaults NTU 0.74, Cr 0.64, effectiveness 0.44 and about 214 kW rejected.",
         limitations: "Steady state (no thermal mass of the core or of the fluids in it); constant specific heats; \
             one hA at every flow (a test-derived constant, as in the seed); no pressure drop on either side, so an \
             air pressure is passed on unchanged by wiring it past the block; one flow direction (a negative mass \
@@ -272,6 +272,13 @@ mod tests {
         assert_eq!(cross_flow_unmixed_effectiveness(ntu, 0.0), 1.0 - (-ntu as f64).exp());
         assert_eq!(cross_flow_unmixed_effectiveness(f64::INFINITY, 0.7), 1.0);
         assert_eq!(cross_flow_unmixed_effectiveness(0.0, 0.7), 0.0);
+    }
+
+    #[test]
+    fn the_defaults_reject_the_documented_heat() {
+        let mut r = R::init(&[]);
+        assert!((r.get("effectiveness") - 0.4419).abs() < 1e-4, "{}", r.get("effectiveness"));
+        assert!((r.get("heat") - 213_615.0).abs() < 1.0, "{}", r.get("heat"));
     }
 
     #[test]
