@@ -1,5 +1,6 @@
-"""Three-phase power electronics (issue 12) through fmpy:
-DiodeRectifier3Ph, PwmInverter, LineCommutatedInverter (seed section 7), against
+"""Three-phase power electronics and the dynamic bus controller (issue 12)
+through fmpy: DiodeRectifier3Ph, PwmInverter, LineCommutatedInverter
+(seed section 7) and DynamicBusController (seed section 3), against
 limits, levels, balances and closed forms written here independently of
 the Rust code.
 
@@ -10,7 +11,9 @@ lowest phase's bottom diode conduct, dc voltage max - min); sine PWM's
 averaged pole voltage limited to +-Vdc/2; the 180-degree six-step wave,
 line-to-neutral levels +-Vdc/3, +-2Vdc/3 and fundamental 2 Vdc / pi
 (its Fourier coefficient); a lossy two-port with the efficiency in the
-direction of flow (seed section 7)."""
+direction of flow (seed section 7); a first-order lag's step response
+T(t) = Tref + (T0 - Tref) exp(-t / tau); the torque limit
+min(torqueMax, powerMax / |w|)."""
 
 import math
 
@@ -19,7 +22,7 @@ from fmpy.fmi1 import FMICallException
 
 from fmi_harness import DIST, Slave, unpack
 
-IDENTIFIERS = ["DiodeRectifier3Ph", "PwmInverter", "LineCommutatedInverter"]
+IDENTIFIERS = ["DiodeRectifier3Ph", "PwmInverter", "LineCommutatedInverter", "DynamicBusController"]
 SHIFT = 2.0 * math.pi / 3.0
 BALANCE = 1e-9  # relative, the issue's tolerance for the power balance
 
@@ -62,6 +65,9 @@ REQUIRED = {
                     "output": ["va", "vb", "vc", "bus.current"], "parameter": ["efficiency"]},
     "LineCommutatedInverter": {"input": ["bus.voltage", "frequency", "ia", "ib", "ic"],
                                "output": ["va", "vb", "vc", "angle", "fundamental", "bus.current"], "parameter": []},
+    "DynamicBusController": {"input": ["torque.command", "shaft.speed", "bus.voltage"],
+                             "output": ["shaft.torque", "bus.current", "power.loss"],
+                             "parameter": ["timeConstant", "torqueMax", "powerMax", "efficiency"]},
 }
 
 
@@ -178,7 +184,7 @@ def test_pwm_has_no_rectifier_mode_zero_dc_current_and_one_warning(fmus, slaves)
     assert "PwmInverter: the load would feed" in w[0][3] and "no rectifier mode" in w[0][3]
 
 
-@pytest.mark.parametrize("name", ["PwmInverter", "LineCommutatedInverter"])
+@pytest.mark.parametrize("name", ["PwmInverter", "LineCommutatedInverter", "DynamicBusController"])
 @pytest.mark.parametrize("vdc", [0.0, -50.0])
 def test_a_dead_bus_is_an_error_through_the_logger_naming_the_value(fmus, slaves, name, vdc):
     s = slaves(fmus[name])
@@ -293,6 +299,86 @@ def test_lci_negative_frequency_is_an_error_naming_it(fmus, slaves):
     with pytest.raises(FMICallException):
         s.step(0.01)
     assert 'fmi2DoStep: "frequency" = -5: must be >= 0' in s.log.text(), s.log.text()
+
+
+# --- DynamicBusController -------------------------------------------------------------
+
+
+def torque_limit(torque_max, power_max, w):
+    return min(torque_max, power_max / abs(w)) if w != 0 else torque_max
+
+
+def test_controller_lag_follows_its_closed_form_and_the_bus_current_its_balance(fmus, slaves):
+    u = fmus["DynamicBusController"]
+    tau, eta = 4e-3, 0.9
+    s = slaves(u, {"timeConstant": tau, "efficiency": eta, "integrator.maxStep": tau / 200,
+                   "torque.command": 250.0, "shaft.speed": 200.0})
+    h = 5e-4
+    t0, torque0, reference = 0.0, 0.0, 250.0
+    for n in range(1, 161):
+        if n == 81:
+            # A new command (regenerating): the lag restarts from where it is.
+            s.set({"torque.command": -180.0})
+            t0, torque0, reference = (n - 1) * h, s.get("shaft.torque"), -180.0
+        s.step(h)
+        t = n * h
+        expected = reference + (torque0 - reference) * math.exp(-(t - t0) / tau)
+        torque = s.get("shaft.torque")
+        assert torque == pytest.approx(expected, abs=1e-9 * 250.0), n
+        p = torque * 200.0
+        expected_current = p / (eta * 600.0) if p > 0 else eta * p / 600.0
+        assert s.get("bus.current") == pytest.approx(expected_current, rel=BALANCE)
+        assert abs(600.0 * s.get("bus.current") - p - s.get("power.loss")) <= BALANCE * abs(p)
+        assert s.get("power.loss") >= 0
+
+
+@pytest.mark.parametrize("speed", [0.0, 150.0, 314.0, 500.0, -900.0])
+def test_controller_limits_are_torque_max_and_power_max_exactly(fmus, slaves, speed):
+    u = fmus["DynamicBusController"]
+    torque_max, power_max = float(u.var["torqueMax"].start), float(u.var["powerMax"].start)
+    s = slaves(u, {"torque.command": 5000.0, "shaft.speed": speed})
+    limit = torque_limit(torque_max, power_max, speed)
+    for _ in range(100):
+        s.step(0.01)
+        assert abs(s.get("shaft.torque")) <= limit
+        assert abs(s.get("shaft.torque") * speed) <= power_max * (1 + 1e-15)
+    assert s.get("shaft.torque") == pytest.approx(limit, rel=1e-14)
+    assert s.get("torque.limited")
+    s.set({"torque.command": -5000.0})
+    s.step(0.01, 100)
+    assert s.get("shaft.torque") == pytest.approx(-limit, rel=1e-14)
+
+
+def test_controller_defaults_are_the_notional_traction_motor(fmus):
+    u = fmus["DynamicBusController"]
+    start = {n: float(u.var[n].start) for n in ("torqueMax", "powerMax", "bus.voltage")}
+    # 150 kW at the 3000 rpm base speed of crates/machines/src/pm.rs, on the 600 V bus.
+    assert start["powerMax"] == 150e3 and start["bus.voltage"] == 600.0
+    assert start["torqueMax"] == pytest.approx(150e3 / (3000 * 2 * math.pi / 60), rel=1e-12)
+
+
+def test_controller_a_rising_speed_brings_the_torque_down_to_the_power_limit_at_once(fmus, slaves):
+    s = slaves(fmus["DynamicBusController"], {"torque.command": 1000.0, "shaft.speed": 100.0})
+    s.step(0.01, 20)
+    s.set({"shaft.speed": 600.0})
+    s.step(0.01)
+    assert s.get("shaft.torque") == 150e3 / 600.0
+    assert s.get("shaft.torque") * 600.0 == pytest.approx(150e3, rel=1e-15)
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"timeConstant": 0.0}, 'parameter "timeConstant" = 0 is invalid'),
+    ({"torqueMax": 0.0}, 'parameter "torqueMax" = 0 is invalid'),
+    ({"powerMax": 0.0}, 'parameter "powerMax" = 0 is invalid'),
+    ({"efficiency": 0.0}, 'parameter "efficiency" = 0 is invalid'),
+    ({"integrator.maxStep": 0.02}, 'parameter "integrator.maxStep" = 0.02 is invalid: too large for the lag'),
+])
+def test_controller_bad_parameters_are_refused_naming_them(fmus, values, message):
+    s = Slave(fmus["DynamicBusController"])
+    with pytest.raises(FMICallException):
+        s.initialize(values)
+    assert message in s.log.text(), s.log.text()
+    s.free()
 
 
 @pytest.mark.parametrize("name", ["PwmInverter", "LineCommutatedInverter"])

@@ -5,10 +5,15 @@
 //! - [`dc_bus_junction`]: Kirchhoff's current law at a DC bus node, so that
 //!   the one `bus.current` input of the voltage-holding block (Battery,
 //!   FilterCapacitor) takes the currents of up to eight loads;
-//! - the HybridController (to come): the sample control system of the
-//!   series-hybrid tracked vehicle.
+//! - [`pi`]: the PI controller with conditional-integration anti-windup,
+//!   advanced exactly over a communication step with its error held;
+//! - [`hybrid_controller`]: the sample control system of the series-hybrid
+//!   tracked vehicle (speed-following driver, charge-sustaining energy
+//!   manager, PFN charging ahead of the weapon events).
 
 pub mod dc_bus_junction;
+pub mod hybrid_controller;
+pub mod pi;
 
 #[cfg(test)]
 mod testing;
@@ -17,5 +22,6 @@ use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
+    entry::<hybrid_controller::HybridController>(),
     entry::<dc_bus_junction::DcBusJunction>(),
 ];

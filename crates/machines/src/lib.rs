@@ -12,6 +12,7 @@
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
 pub mod abc_to_qd0;
+pub mod dynamic_bus_controller;
 pub mod im_gmta_dc_current;
 pub mod im_gmta_torque;
 pub mod im_rfo_dc_current;
@@ -52,6 +53,8 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<im_gmta_torque::ImGmtaTorque>(),
     entry::<im_rfo_dc_current::ImRfoDcCurrent>(),
     entry::<im_gmta_dc_current::ImGmtaDcCurrent>(),
+    // Dynamic electrical controllers (seed section 3).
+    entry::<dynamic_bus_controller::DynamicBusController>(),
     // Miscellaneous (seed section 3).
     entry::<voltage_source_3ph::VoltageSource3Ph>(),
     entry::<abc_to_qd0::AbcToQd0>(),

@@ -104,6 +104,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<missions::mission_mobility::MissionMobility>(),
     physics::<thermal::radiator::Radiator>(),
     physics::<thermal::solid_liquid_hx::SolidLiquidHx>(),
+    physics::<controls::hybrid_controller::HybridController>(),
     physics::<controls::dc_bus_junction::DcBusJunction>(),
     physics::<thermal::insulated_sump::InsulatedSump>(),
     physics::<bench_floor::BenchPassThrough>(),
