@@ -5,7 +5,7 @@
 //! [`crate::cell`], [`crate::rint`] and [`crate::circuit`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
+use fmu_runtime::{Block, Documentation, Equation};
 
 use crate::cell::{self, RintData};
 use crate::rint;
@@ -58,11 +58,10 @@ impl Block for Battery {
         default_data: crate::__default_data!(),
         limitations: crate::__limitations!(),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = rint::DEFAULT_EXPERIMENT;
 
     // Tables from cellFile, the start at socInitial, the empty and full
     // warnings, derivatives and outputs from rint's evaluate.
-    cell::battery_steps!(RintData);
+    cell::battery_steps!(RintData, rint::DEFAULT_EXPERIMENT);
 }
 
 #[cfg(test)]
@@ -76,8 +75,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<Battery>().unwrap();
-        let states = B::state_names();
-        assert_eq!(states, ["soc"]);
+        assert_eq!(B::state_names(), ["soc"]);
         // The first Real input is the current (the generic tests' NaN target).
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first.unwrap().spec.name, "bus.current");

@@ -5,7 +5,7 @@
 //! [`crate::cell`], [`crate::rint`] and [`crate::circuit`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
+use fmu_runtime::{Block, Documentation, Equation};
 
 use crate::cell::{self, ThermalData};
 use crate::rint;
@@ -69,11 +69,10 @@ impl Block for BatteryThermalR {
             crate::__limitations!()
         ),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = rint::DEFAULT_EXPERIMENT;
 
     // Tables from cellFile, the start at socInitial, the empty and full
     // warnings, derivatives and outputs from rint's evaluate.
-    cell::battery_steps!(ThermalData);
+    cell::battery_steps!(ThermalData, rint::DEFAULT_EXPERIMENT);
 }
 
 #[cfg(test)]
@@ -88,8 +87,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<BatteryThermalR>().unwrap();
-        let states = B::state_names();
-        assert_eq!(states, ["soc"]);
+        assert_eq!(B::state_names(), ["soc"]);
         let t = info.variable("temperature").unwrap();
         assert_eq!((t.spec.min, t.spec.max), (233.15, 333.15));
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);

@@ -547,14 +547,17 @@ fmu_runtime::variable_group! {
 /// and the shipped cell file; the tables read from `cellFile`; the start at
 /// socInitial (`start`, of the family's group); the empty and full
 /// warnings; derivatives and outputs from the family's `evaluate`. Inside
-/// a block's `impl Block`: `crate::cell::battery_steps!(RintData);`, or
+/// a block's `impl Block`, with the family's default experiment:
+/// `crate::cell::battery_steps!(RintData, rint::DEFAULT_EXPERIMENT);`, or
 /// with the block's own `validate` and `outputs` bodies named:
-/// `battery_steps!(PulseData; validate = check_window, outputs = evaluate_with_limits);`.
+/// `battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT; validate = check_window, outputs = evaluate_with_limits);`.
 macro_rules! battery_steps {
-    ($tables:ty) => {
-        crate::cell::battery_steps!($tables; validate = check, outputs = evaluate);
+    ($tables:ty, $experiment:expr) => {
+        crate::cell::battery_steps!($tables, $experiment; validate = check, outputs = evaluate);
     };
-    ($tables:ty; validate = $validate:ident, outputs = $outputs:ident) => {
+    ($tables:ty, $experiment:expr; validate = $validate:ident, outputs = $outputs:ident) => {
+        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment = $experiment;
+
         const RESOURCES: &'static [fmu_runtime::Resource] = &[crate::cell::CELL_RESOURCE];
 
         type Tables = $tables;

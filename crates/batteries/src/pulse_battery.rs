@@ -5,7 +5,7 @@
 //! [`crate::cell`], [`crate::circuit`] and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, DefaultExperiment, Documentation};
+use fmu_runtime::{Block, Documentation};
 
 use crate::cell::{self, PulseData};
 use crate::pulse;
@@ -57,11 +57,10 @@ impl Block for PulseBattery {
         default_data: crate::__default_data!(),
         limitations: pulse::limitations!(),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
 
     // Tables from cellFile, the start at socInitial at rest, the empty and
     // full warnings, derivatives and outputs from pulse's evaluate.
-    cell::battery_steps!(PulseData);
+    cell::battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT);
 }
 
 #[cfg(test)]
@@ -75,8 +74,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<PulseBattery>().unwrap();
-        let states = B::state_names();
-        assert_eq!(states, ["soc", "rc.charge"]);
+        assert_eq!(B::state_names(), ["soc", "rc.charge"]);
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first.unwrap().spec.name, "bus.current");
     }

@@ -5,7 +5,7 @@
 //! variables in [`crate::cell`], [`crate::circuit`] and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, DefaultExperiment, Documentation};
+use fmu_runtime::{Block, Documentation};
 
 use crate::cell::{self, PulseData};
 use crate::pulse;
@@ -49,11 +49,10 @@ impl Block for PulseBatteryChargeR {
         default_data: crate::__default_data!(),
         limitations: pulse::limitations!(),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
 
     // Tables from cellFile, the start at socInitial at rest, the empty and
     // full warnings, derivatives and outputs from pulse's evaluate.
-    cell::battery_steps!(PulseData);
+    cell::battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT);
 }
 
 #[cfg(test)]
@@ -68,8 +67,7 @@ mod tests {
     #[test]
     fn the_declaration_is_valid() {
         let info = fmu_runtime::describe::<PulseBatteryChargeR>().unwrap();
-        let states = B::state_names();
-        assert_eq!(states, ["soc", "rc.charge"]);
+        assert_eq!(B::state_names(), ["soc", "rc.charge"]);
         assert_eq!(info.variable("chargeResistance").unwrap().spec.unit, "Ohm");
     }
 

@@ -6,7 +6,7 @@
 //! limits) and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation};
+use fmu_runtime::{Block, BlockError, Documentation, Equation};
 
 use crate::cell::{self, PulseData};
 use crate::circuit::{self, Window};
@@ -156,12 +156,11 @@ impl Block for PulseBatteryLimits {
              mid charge and 25 degC). "
         ),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
 
     // Tables from cellFile, the start at socInitial at rest, the empty and
     // full warnings, derivatives from pulse's evaluate; the window checked
     // and the limits computed with the outputs.
-    cell::battery_steps!(PulseData; validate = check_window, outputs = evaluate_with_limits);
+    cell::battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT; validate = check_window, outputs = evaluate_with_limits);
 }
 
 #[cfg(test)]
