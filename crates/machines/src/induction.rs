@@ -66,24 +66,47 @@ fmu_runtime::variable_group! {
     /// The constants of the induction machine, with the same names and
     /// defaults in InductionDq and in every controller written for it.
     pub(crate) group im_constants {
+        use crate::induction::im_constants_with_defaults {
+            poles: (crate::induction::POLES),
+            stator_resistance: (crate::induction::STATOR_RESISTANCE_OHM),
+            rotor_resistance: (crate::induction::ROTOR_RESISTANCE_OHM),
+            stator_leakage_inductance: (crate::induction::STATOR_LEAKAGE_INDUCTANCE_H),
+            rotor_leakage_inductance: (crate::induction::ROTOR_LEAKAGE_INDUCTANCE_H),
+            magnetizing_inductance: (crate::induction::MAGNETIZING_INDUCTANCE_H),
+        };
+    }
+}
+
+fmu_runtime::variable_group! {
+    /// The constants of the induction machine with the defaults given (the
+    /// same names in every induction block; [`im_constants`] gives the
+    /// notional traction motor's defaults, InductionDynamic a published machine's).
+    pub(crate) group im_constants_with_defaults(
+        poles,
+        stator_resistance,
+        rotor_resistance,
+        stator_leakage_inductance,
+        rotor_leakage_inductance,
+        magnetizing_inductance
+    ) {
         #[parameter(name = "poles", min = 2.0)]
         /// Number of poles (even)
-        poles: i32 = crate::induction::POLES,
+        poles: i32 = $poles,
         #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         /// Stator resistance per phase, rs
-        stator_resistance_ohm: f64 = crate::induction::STATOR_RESISTANCE_OHM,
+        stator_resistance_ohm: f64 = $stator_resistance,
         #[parameter(name = "rotorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         /// Rotor resistance per phase referred to the stator, r'r
-        rotor_resistance_ohm: f64 = crate::induction::ROTOR_RESISTANCE_OHM,
+        rotor_resistance_ohm: f64 = $rotor_resistance,
         #[parameter(name = "statorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
         /// Stator leakage inductance, Lls
-        stator_leakage_inductance_h: f64 = crate::induction::STATOR_LEAKAGE_INDUCTANCE_H,
+        stator_leakage_inductance_h: f64 = $stator_leakage_inductance,
         #[parameter(name = "rotorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
         /// Rotor leakage inductance referred to the stator, L'lr
-        rotor_leakage_inductance_h: f64 = crate::induction::ROTOR_LEAKAGE_INDUCTANCE_H,
+        rotor_leakage_inductance_h: f64 = $rotor_leakage_inductance,
         #[parameter(name = "magnetizingInductance", unit = "H", display_unit = "mH", min = 0.0)]
         /// Magnetizing inductance, Lm (Ls = Lls + Lm, L'r = L'lr + Lm)
-        magnetizing_inductance_h: f64 = crate::induction::MAGNETIZING_INDUCTANCE_H,
+        magnetizing_inductance_h: f64 = $magnetizing_inductance,
     }
     impl {
         /// The constants as the equations use them (checked once, in validate).

@@ -19,6 +19,7 @@ pub mod im_rfo_dc_current;
 pub mod im_rfo_torque;
 pub mod induction;
 pub mod induction_dq;
+pub mod induction_dynamic;
 pub mod park;
 pub mod pm;
 pub mod pm_sfo_dc_current;
@@ -55,6 +56,8 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<im_gmta_dc_current::ImGmtaDcCurrent>(),
     // Dynamic electrical controllers (seed section 3).
     entry::<dynamic_bus_controller::DynamicBusController>(),
+    // Dynamic electrical machines (seed section 3).
+    entry::<induction_dynamic::InductionDynamic>(),
     // Miscellaneous (seed section 3).
     entry::<voltage_source_3ph::VoltageSource3Ph>(),
     entry::<abc_to_qd0::AbcToQd0>(),

@@ -78,7 +78,7 @@ impl VoltageSource3Ph {
     /// runtime) and >= 0.
     fn check_inputs(&self) -> Result<(), BlockError> {
         for (variable, value) in [("amplitude", self.amplitude_v), ("frequency", self.frequency_hz)] {
-            if !(value >= 0.0) {
+            if value < 0.0 || value.is_nan() {
                 return Err(BlockError::Physics {
                     variable,
                     value,

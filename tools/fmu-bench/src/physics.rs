@@ -64,6 +64,7 @@ pub const PHYSICS: &[PhysicsEntry] = &[
     physics::<machines::im_rfo_dc_current::ImRfoDcCurrent>(),
     physics::<machines::im_gmta_dc_current::ImGmtaDcCurrent>(),
     physics::<machines::dynamic_bus_controller::DynamicBusController>(),
+    physics::<machines::induction_dynamic::InductionDynamic>(),
     physics::<machines::voltage_source_3ph::VoltageSource3Ph>(),
     physics::<machines::abc_to_qd0::AbcToQd0>(),
     physics::<machines::qd0_to_abc::Qd0ToAbc>(),
