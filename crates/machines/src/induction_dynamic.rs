@@ -84,7 +84,9 @@ pub const LIMITATIONS: &str = "Linear magnetics (no saturation), a single cage (
     Coulomb friction loss). The stator phases are connected to the source's neutral: a zero-sequence voltage \
     drives i0s through rs and Lls (a balanced source gives none). The abc voltages and the load torque are held \
     over each communication step (a staircase of a sinusoid: at 50 Hz and 0.1 ms its fundamental is 4e-5 smaller \
-    and 0.05 ms late). The integrator is the runtime's fixed-step RK4: integrator.maxStep must stay within the \
+    and 0.05 ms late; power.electric is the product of the voltages held now and the currents now, so read after \
+    a master has set the next point's voltages it is the instantaneous power, while energy.electric is the exact \
+    integral of what the held voltages delivered). The integrator is the runtime's fixed-step RK4: integrator.maxStep must stay within the \
     stability limit of the fastest electrical eigenvalue, which grows with speed (checked at every communication \
     point, an error naming integrator.maxStep otherwise); accuracy wants it well inside: the default, 0.1 ms, \
     closes the energy balance of the 2 s direct-on-line start to 2.6e-8 of the 66 kJ drawn, and the residual \
