@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridController"
-  guid="{6611d658-da2b-bf3d-ca03-c28f9eb0c310}"
+  guid="{0292e210-c9d1-b05b-016a-9d3e80bd9546}"
   description="Series-hybrid vehicle controller: PI speed-following driver with anti-windup, charge-sustaining engine/generator energy manager, PFN charging ahead of the weapon events"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
@@ -28,6 +28,10 @@
       <BaseUnit/>
       <DisplayUnit name="%" factor="100"/>
     </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+      <DisplayUnit name="kV" factor="0.001"/>
+    </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
@@ -50,14 +54,14 @@
       <BaseUnit kg="1" m="2" s="-2"/>
       <DisplayUnit name="kN.m" factor="0.001"/>
     </Unit>
-    <Unit name="W">
-      <BaseUnit kg="1" m="2" s="-3"/>
-      <DisplayUnit name="kW" factor="0.001"/>
-    </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
       <DisplayUnit name="ms" factor="1000"/>
       <DisplayUnit name="h" factor="0.0002777777777777778"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+      <DisplayUnit name="kW" factor="0.001"/>
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
@@ -67,10 +71,6 @@
     </Unit>
     <Unit name="F">
       <BaseUnit kg="-1" m="-2" s="4" A="2"/>
-    </Unit>
-    <Unit name="V">
-      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
-      <DisplayUnit name="kV" factor="0.001"/>
     </Unit>
     <Unit name="A">
       <BaseUnit A="1"/>
@@ -98,318 +98,357 @@
       <Real unit="1" min="0" max="1" start="0.75"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="engine.shaft.speed" valueReference="3" description="Engine shaft speed, from EngineSpeedOut&apos;s shaft.speed" causality="input" variability="continuous">
-      <Real unit="rad/s" displayUnit="rpm" min="0" start="0"/>
+    <ScalarVariable name="bus.voltage" valueReference="3" description="DC bus voltage, from Battery&apos;s bus.voltage (sampled at each communication point, acting from the next step on: no direct feedthrough)" causality="input" variability="continuous">
+      <Real unit="V" min="0" start="600"/>
     </ScalarVariable>
     <!-- index 5 -->
-    <ScalarVariable name="pfn.soc" valueReference="4" description="PFN state of charge, from PulseFormingNetwork&apos;s soc" causality="input" variability="continuous">
-      <Real unit="1" min="0" start="0"/>
+    <ScalarVariable name="engine.shaft.speed" valueReference="4" description="Engine shaft speed, from EngineSpeedOut&apos;s shaft.speed" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm" min="0" start="0"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="weapon.trigger" valueReference="5" description="Weapon event, from MissionMobility&apos;s weapon.trigger (true for one step at the start of a weapon leg)" causality="input" variability="discrete">
-      <Boolean start="false"/>
+    <ScalarVariable name="pfn.soc" valueReference="5" description="PFN state of charge, from PulseFormingNetwork&apos;s soc" causality="input" variability="continuous">
+      <Real unit="1" min="0" start="0"/>
     </ScalarVariable>
     <!-- index 7 -->
-    <ScalarVariable name="vehicle.mass" valueReference="6" description="Vehicle mass the speed loop is tuned for: K = 2 damping naturalFrequency mass, Ti = 2 damping / naturalFrequency" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" min="0" start="20000"/>
+    <ScalarVariable name="weapon.trigger" valueReference="6" description="Weapon event, from MissionMobility&apos;s weapon.trigger (true for one step at the start of a weapon leg)" causality="input" variability="discrete">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="driver.naturalFrequency" valueReference="7" description="Natural frequency of the speed loop closed around the mass (pole placement)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" min="0" start="1"/>
+    <ScalarVariable name="vehicle.mass" valueReference="7" description="Vehicle mass the speed loop is tuned for: K = 2 damping naturalFrequency mass, Ti = 2 damping / naturalFrequency" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0" start="20000"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="driver.damping" valueReference="8" description="Damping ratio of the speed loop closed around the mass (1: a double pole)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" start="1"/>
+    <ScalarVariable name="driver.naturalFrequency" valueReference="8" description="Natural frequency of the speed loop closed around the mass (pole placement)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0" start="1"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="driver.decelerationMax" valueReference="9" description="Largest deceleration the driver asks for (a service brake of about 0.25 g): the force limit mass * decelerationMax" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" min="0" start="2.5"/>
+    <ScalarVariable name="driver.damping" valueReference="9" description="Damping ratio of the speed loop closed around the mass (1: a double pole)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" start="1"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="reducer.ratio" valueReference="10" description="Speed ratio motor to sprocket of each side&apos;s SpeedReducer" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" start="10"/>
+    <ScalarVariable name="driver.decelerationMax" valueReference="10" description="Largest deceleration the driver asks for (a service brake of about 0.25 g): the force limit mass * decelerationMax" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0" start="2.5"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="sprocketRadius" valueReference="11" description="Sprocket radius of the vehicle" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" min="0" start="0.3"/>
+    <ScalarVariable name="reducer.ratio" valueReference="11" description="Speed ratio motor to sprocket of each side&apos;s SpeedReducer" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" start="10"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="brakeForceMax" valueReference="12" description="The vehicle&apos;s brake force at brake.command = 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" displayUnit="kN" min="0" start="120000"/>
+    <ScalarVariable name="sprocketRadius" valueReference="12" description="Sprocket radius of the vehicle" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0" start="0.3"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="motor.ratedTorque" valueReference="13" description="Traction motor rated torque: the envelope up to motor.ratedSpeed (PmsmScalable&apos;s ratedTorque)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" min="0" start="477.464829275686"/>
+    <ScalarVariable name="brakeForceMax" valueReference="13" description="The vehicle&apos;s brake force at brake.command = 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" displayUnit="kN" min="0" start="120000"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="motor.ratedSpeed" valueReference="14" description="Traction motor rated speed: above it the envelope is ratedTorque * ratedSpeed / speed (PmsmScalable&apos;s ratedSpeed)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0" start="314.1592653589793"/>
+    <ScalarVariable name="motor.ratedTorque" valueReference="14" description="Traction motor rated torque: the envelope up to motor.ratedSpeed (PmsmScalable&apos;s ratedTorque)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" start="477.464829275686"/>
     </ScalarVariable>
     <!-- index 16 -->
-    <ScalarVariable name="drive.efficiency" valueReference="15" description="Efficiency bus to sprocket assumed for the power demand (motor, inverter, reducer)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" max="1" start="0.9"/>
+    <ScalarVariable name="motor.ratedSpeed" valueReference="15" description="Traction motor rated speed: above it the envelope is ratedTorque * ratedSpeed / speed (PmsmScalable&apos;s ratedSpeed)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0" start="314.1592653589793"/>
     </ScalarVariable>
     <!-- index 17 -->
-    <ScalarVariable name="regen.speedMin" valueReference="16" description="Below this speed regenerative braking fades linearly to 0 and the brake takes over" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" min="0" start="1"/>
-    </ScalarVariable>
-    <!-- index 18 -->
-    <ScalarVariable name="battery.socMax" valueReference="17" description="Above this battery soc there is no regenerative braking" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="drive.efficiency" valueReference="16" description="Efficiency bus to sprocket assumed for the power demand (motor, inverter, reducer)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0" max="1" start="0.9"/>
     </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="regen.speedMin" valueReference="17" description="Below this speed regenerative braking fades linearly to 0 and the brake takes over" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" min="0" start="1"/>
+    </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="halt.speed" valueReference="18" description="With speed.reference and the speed both at or below this, the brake holds the vehicle and the integral is reset" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" min="0" start="0.1"/>
+    <ScalarVariable name="battery.socMax" valueReference="18" description="Above this battery soc there is no regenerative braking" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.9"/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="soc.low" valueReference="19" description="The engine is started below this battery soc" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" max="1" start="0.6"/>
+    <ScalarVariable name="bus.voltageMax" valueReference="19" description="Bus voltage at which regenerative braking is cut to 0 (the brake takes over): 600 V + 15 %" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="0" start="690"/>
     </ScalarVariable>
     <!-- index 21 -->
-    <ScalarVariable name="soc.high" valueReference="20" description="The engine is stopped above this battery soc (when the demand is below power.engineOff); full charging power up to it" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" max="1" start="0.75"/>
+    <ScalarVariable name="bus.voltageBand" valueReference="20" description="With regen.cutbackTime: the regeneration&apos;s acceptance falls at (V - bus.voltageMax) / (bus.voltageBand * regen.cutbackTime) above the ceiling (and recovers below it)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="0" start="20"/>
     </ScalarVariable>
     <!-- index 22 -->
-    <ScalarVariable name="power.engineOn" valueReference="21" description="The engine is started when the power demand exceeds this" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="W" displayUnit="kW" min="0" start="100000"/>
+    <ScalarVariable name="regen.cutbackTime" valueReference="21" description="Time scale of the regeneration&apos;s cutback (an integral law on the sampled bus voltage, slow enough for a stiff battery)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="0.1"/>
     </ScalarVariable>
     <!-- index 23 -->
-    <ScalarVariable name="power.engineOff" valueReference="22" description="The engine may be stopped (above soc.high) only while the power demand is below this" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="W" displayUnit="kW" min="0" start="40000"/>
+    <ScalarVariable name="halt.speed" valueReference="22" description="With speed.reference and the speed both at or below this, the brake holds the vehicle and the integral is reset" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" min="0" start="0.1"/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="power.charge" valueReference="23" description="Battery charging power added to the demand while the engine runs, up to soc.high (negative above the band)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="W" displayUnit="kW" min="0" start="60000"/>
+    <ScalarVariable name="soc.low" valueReference="23" description="The engine is started below this battery soc" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.6"/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="engine.ratedPower" valueReference="24" description="Engine rated power: the largest engine power command (EngineSpeedOut&apos;s ratedPower)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="W" displayUnit="kW" min="0" start="300000"/>
+    <ScalarVariable name="soc.high" valueReference="24" description="The engine is stopped above this battery soc (when the demand is below power.engineOff); full charging power up to it" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.75"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="engine.ratedSpeed" valueReference="25" description="Engine rated speed: the speed command at rated power (EngineSpeedOut&apos;s ratedSpeed)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0" start="251.32741228718345"/>
+    <ScalarVariable name="power.engineOn" valueReference="25" description="The engine is started when the power demand&apos;s average exceeds this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W" displayUnit="kW" min="0" start="100000"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="engine.speedMin" valueReference="26" description="The engine speed command at zero power; linear in the power up to engine.ratedSpeed" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0" start="175.92918860102841"/>
+    <ScalarVariable name="power.engineOff" valueReference="26" description="The engine may be stopped (above soc.high) only while the power demand&apos;s average is below this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W" displayUnit="kW" min="0" start="40000"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="engine.powerRiseTime" valueReference="27" description="The engine power command moves by at most ratedPower per this time (3 s: 100 kW/s)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0" start="3"/>
+    <ScalarVariable name="power.averagingTime" valueReference="27" description="Time constant of the power demand&apos;s average, which the engine follows and is switched on (load leveling: bursts are the battery&apos;s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="30"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="engine.trimTime" valueReference="28" description="The throttle trim moves by the generator loop&apos;s integral torque over ratedTorque in this time (slow against the speed loop)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0" start="2"/>
+    <ScalarVariable name="power.charge" valueReference="28" description="Battery charging power added to the demand while the engine runs, up to soc.high (negative above the band)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W" displayUnit="kW" min="0" start="60000"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="engine.dragCoulomb" valueReference="29" description="The engine&apos;s Coulomb drag, for the throttle feedforward (EngineSpeedOut&apos;s dragCoulomb)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" min="0" start="40"/>
+    <ScalarVariable name="engine.ratedPower" valueReference="29" description="Engine rated power: the largest engine power command (EngineSpeedOut&apos;s ratedPower)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W" displayUnit="kW" min="0" start="300000"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="engine.dragViscous" valueReference="30" description="The engine&apos;s viscous drag, for the throttle feedforward (EngineSpeedOut&apos;s dragViscous)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" min="0" start="0.25"/>
+    <ScalarVariable name="engine.ratedSpeed" valueReference="30" description="Engine rated speed: the speed command at rated power (EngineSpeedOut&apos;s ratedSpeed)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0" start="251.32741228718345"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="generator.torqueMax" valueReference="31" description="Largest generating (braking) torque command: engine.ratedPower / engine.ratedSpeed" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" min="0" start="1193.662073189215"/>
+    <ScalarVariable name="engine.speedMin" valueReference="31" description="The engine speed command at zero power; linear in the power up to engine.ratedSpeed" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0" start="175.92918860102841"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="generator.crankTorque" valueReference="32" description="Largest motoring torque command (cranking the engine, holding its speed)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" min="0" start="300"/>
+    <ScalarVariable name="engine.powerRiseTime" valueReference="32" description="The engine power command moves by at most ratedPower per this time (3 s: 100 kW/s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="3"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="engine.inertia" valueReference="33" description="Engine and generator inertia the speed loop is tuned for (EngineSpeedOut&apos;s inertia): Kg = inertia * bandwidth" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0" start="2.5"/>
+    <ScalarVariable name="engine.powerFallTime" valueReference="33" description="The engine power command falls by at most ratedPower per this time (0.5 s: 600 kW/s; the generator&apos;s speed loop absorbs the throttle&apos;s lag)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="0.5"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="generator.bandwidth" valueReference="34" description="Crossover of the engine speed loop: Kg = inertia * bandwidth, Tg = 4 / bandwidth" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" min="0" start="10"/>
+    <ScalarVariable name="engine.trimTime" valueReference="34" description="The throttle trim moves by the generator loop&apos;s integral torque over ratedTorque in this time (slow against the speed loop)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="2"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="pfn.holdCharged" valueReference="35" description="True: the PFN is kept charged all the time; false: charged only for pfn.engagementTime after each weapon.trigger" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
+    <ScalarVariable name="engine.dragCoulomb" valueReference="35" description="The engine&apos;s Coulomb drag, for the throttle feedforward (EngineSpeedOut&apos;s dragCoulomb)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" start="40"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="pfn.engagementTime" valueReference="36" description="With pfn.holdCharged false: how long after a weapon.trigger the PFN is charged" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0" start="60"/>
+    <ScalarVariable name="engine.dragViscous" valueReference="36" description="The engine&apos;s viscous drag, for the throttle feedforward (EngineSpeedOut&apos;s dragViscous)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0" start="0.25"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="pfn.capacitance" valueReference="37" description="PFN capacitance (PulseFormingNetwork&apos;s capacitance)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="F" min="0" start="0.04"/>
+    <ScalarVariable name="generator.torqueMax" valueReference="37" description="Largest generating (braking) torque command: engine.ratedPower / engine.ratedSpeed" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" start="1193.662073189215"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="pfn.voltageRated" valueReference="38" description="PFN rated voltage, pfn.soc = 1 (PulseFormingNetwork&apos;s voltageRated)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" displayUnit="kV" min="0" start="10000"/>
+    <ScalarVariable name="generator.crankTorque" valueReference="38" description="Largest motoring torque command (cranking the engine, holding its speed)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0" start="300"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="pfn.currentMax" valueReference="39" description="Largest charging current commanded (PulseFormingNetwork&apos;s currentMax)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="A" min="0" start="100"/>
+    <ScalarVariable name="engine.inertia" valueReference="39" description="Engine and generator inertia the speed loop is tuned for (EngineSpeedOut&apos;s inertia): Kg = inertia * bandwidth" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" start="2.5"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="pfn.chargeEfficiency" valueReference="40" description="PFN charger efficiency (PulseFormingNetwork&apos;s chargeEfficiency), for the charger&apos;s bus power" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" max="1" start="0.95"/>
+    <ScalarVariable name="generator.bandwidth" valueReference="40" description="Crossover of the engine speed loop: Kg = inertia * bandwidth, Tg = 4 / bandwidth" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0" start="10"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="pfn.powerMax" valueReference="41" description="Largest power the PFN charger may draw from the bus" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="W" displayUnit="kW" min="0" start="400000"/>
+    <ScalarVariable name="pfn.holdCharged" valueReference="41" description="True: the PFN is kept charged all the time; false: charged only for pfn.engagementTime after each weapon.trigger" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="pfn.socStart" valueReference="42" description="Charging starts when pfn.soc falls below this" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" max="1" start="0.95"/>
+    <ScalarVariable name="pfn.engagementTime" valueReference="42" description="With pfn.holdCharged false: how long after a weapon.trigger the PFN is charged" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="60"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="pfn.socStop" valueReference="43" description="Charging stops when pfn.soc reaches this" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0" max="1" start="0.995"/>
+    <ScalarVariable name="pfn.capacitance" valueReference="43" description="PFN capacitance (PulseFormingNetwork&apos;s capacitance)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="F" min="0" start="0.04"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="pfn.taperTime" valueReference="44" description="Near full, the current is the missing charge over this time (no overshoot for steps up to it)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0" start="0.2"/>
+    <ScalarVariable name="pfn.voltageRated" valueReference="44" description="PFN rated voltage, pfn.soc = 1 (PulseFormingNetwork&apos;s voltageRated)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" displayUnit="kV" min="0" start="10000"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="motorLeft.torque.command" valueReference="45" description="Left traction motor torque command, to its PmsmScalable&apos;s torque.command" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="pfn.currentMax" valueReference="45" description="Largest charging current commanded (PulseFormingNetwork&apos;s currentMax)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A" min="0" start="100"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="motorRight.torque.command" valueReference="46" description="Right traction motor torque command, to its PmsmScalable&apos;s torque.command" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="pfn.chargeEfficiency" valueReference="46" description="PFN charger efficiency (PulseFormingNetwork&apos;s chargeEfficiency), for the charger&apos;s bus power" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.95"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="brake.command" valueReference="47" description="Proportional brake command 0..1, to the vehicle&apos;s brake.command" causality="output" variability="continuous" initial="calculated">
-      <Real unit="1" min="0" max="1"/>
+    <ScalarVariable name="pfn.powerMax" valueReference="47" description="Largest power the PFN charger may draw from the bus" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W" displayUnit="kW" min="0" start="400000"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="engine.on" valueReference="48" description="Engine on, to EngineSpeedOut&apos;s on" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="pfn.socStart" valueReference="48" description="Charging starts when pfn.soc falls below this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.95"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="engine.throttle" valueReference="49" description="Throttle command 0..1, to EngineSpeedOut&apos;s throttle" causality="output" variability="continuous" initial="calculated">
-      <Real unit="1" min="0" max="1"/>
+    <ScalarVariable name="pfn.socStop" valueReference="49" description="Charging stops when pfn.soc reaches this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0" max="1" start="0.995"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="generator.torque.command" valueReference="50" description="Generator torque command (negative generating, positive cranking), to the generator PmsmScalable&apos;s torque.command" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="pfn.taperTime" valueReference="50" description="Near full, the current is the missing charge over this time (no overshoot for steps up to it)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0" start="0.2"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="pfn.charge.current" valueReference="51" description="PFN charging current command, to PulseFormingNetwork&apos;s charge.current" causality="output" variability="continuous" initial="calculated">
-      <Real unit="A" min="0"/>
+    <ScalarVariable name="motorLeft.torque.command" valueReference="51" description="Left traction motor torque command, to its PmsmScalable&apos;s torque.command" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="power.demand" valueReference="52" description="Electrical power the commands ask of the bus: traction (through drive.efficiency) plus PFN charging" causality="output" variability="continuous" initial="calculated">
-      <Real unit="W" displayUnit="kW"/>
+    <ScalarVariable name="motorRight.torque.command" valueReference="52" description="Right traction motor torque command, to its PmsmScalable&apos;s torque.command" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 54 -->
-    <ScalarVariable name="engine.power.command" valueReference="53" description="The engine power asked for (rate limited; 0 while off or cranking)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="W" displayUnit="kW"/>
+    <ScalarVariable name="brake.command" valueReference="53" description="Proportional brake command 0..1, to the vehicle&apos;s brake.command" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 55 -->
-    <ScalarVariable name="engine.speed.command" valueReference="54" description="The engine speed the generator holds: engine.speedMin + (engine.ratedSpeed - engine.speedMin) * power / ratedPower" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s" displayUnit="rpm"/>
+    <ScalarVariable name="engine.on" valueReference="54" description="Engine on, to EngineSpeedOut&apos;s on" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 56 -->
-    <ScalarVariable name="speed.error" valueReference="55" description="speed.reference - vehicle.speed" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s" displayUnit="km/h"/>
+    <ScalarVariable name="engine.throttle" valueReference="55" description="Throttle command 0..1, to EngineSpeedOut&apos;s throttle" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 57 -->
-    <ScalarVariable name="force.command" valueReference="56" description="The driver&apos;s total sprocket force (the PI&apos;s output; motors and brake together)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N" displayUnit="kN"/>
+    <ScalarVariable name="generator.torque.command" valueReference="56" description="Generator torque command (negative generating, positive cranking), to the generator PmsmScalable&apos;s torque.command" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 58 -->
-    <ScalarVariable name="pfn.charging" valueReference="57" description="True while the PFN is being charged" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="pfn.charge.current" valueReference="57" description="PFN charging current command, to PulseFormingNetwork&apos;s charge.current" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A" min="0"/>
     </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="halted" valueReference="58" description="True while the brake holds the vehicle at a halt" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="power.demand" valueReference="58" description="Electrical power the commands ask of the bus: traction (through drive.efficiency) plus PFN charging" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW"/>
     </ScalarVariable>
     <!-- index 60 -->
-    <ScalarVariable name="step.timeStart" valueReference="59" description="Time of the last communication point (the start of the present step)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="s"/>
+    <ScalarVariable name="power.demandAverage" valueReference="59" description="First-order average of power.demand over power.averagingTime: what the engine follows" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="step.started" valueReference="60" description="True once the first step has started" causality="local" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="engine.power.command" valueReference="60" description="The engine power asked for (rate limited; 0 while off or cranking)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W" displayUnit="kW"/>
     </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="driver.integral" valueReference="61" description="Integral term of the speed loop at the last communication point" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N" displayUnit="kN"/>
+    <ScalarVariable name="engine.speed.command" valueReference="61" description="The engine speed the generator holds: engine.speedMin + (engine.ratedSpeed - engine.speedMin) * power / ratedPower" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="rpm"/>
     </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="driver.error.held" valueReference="62" description="Speed error held over the present step" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="speed.error" valueReference="62" description="speed.reference - vehicle.speed" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="driver.forceMax.held" valueReference="63" description="Upper force limit held over the present step (the motors&apos; envelope at the speed there)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="force.command" valueReference="63" description="The driver&apos;s total sprocket force (the PI&apos;s output; motors and brake together)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N" displayUnit="kN"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="driver.forceMin.held" valueReference="64" description="Lower force limit held over the present step (regeneration and brake)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="pfn.charging" valueReference="64" description="True while the PFN is being charged" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="halted.held" valueReference="65" description="Halted over the present step (the integral held at 0)" causality="local" variability="discrete" initial="calculated">
+    <ScalarVariable name="halted" valueReference="65" description="True while the brake holds the vehicle at a halt" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="engine.running.held" valueReference="66" description="The engine on/off state over the present step" causality="local" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="step.timeStart" valueReference="66" description="Time of the last communication point (the start of the present step)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="s"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="engine.power.start" valueReference="67" description="Engine power command at the last communication point" causality="local" variability="continuous" initial="calculated">
-      <Real unit="W"/>
-    </ScalarVariable>
-    <!-- index 69 -->
-    <ScalarVariable name="engine.power.target.held" valueReference="68" description="The power the command moves towards over the present step" causality="local" variability="continuous" initial="calculated">
-      <Real unit="W"/>
-    </ScalarVariable>
-    <!-- index 70 -->
-    <ScalarVariable name="generator.integral" valueReference="69" description="Integral term of the engine speed loop at the last communication point" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
-    </ScalarVariable>
-    <!-- index 71 -->
-    <ScalarVariable name="generator.error.held" valueReference="70" description="Engine speed error held over the present step" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
-    </ScalarVariable>
-    <!-- index 72 -->
-    <ScalarVariable name="generator.feedforward.held" valueReference="71" description="Feedforward torque held over the present step (the PI&apos;s limits are around it)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
-    </ScalarVariable>
-    <!-- index 73 -->
-    <ScalarVariable name="engine.throttleTrim" valueReference="72" description="Throttle trim at the last communication point: what the engine&apos;s map needs beyond the feedforward" causality="local" variability="continuous" initial="calculated">
-      <Real unit="1"/>
-    </ScalarVariable>
-    <!-- index 74 -->
-    <ScalarVariable name="pfn.charging.held" valueReference="73" description="The PFN charging state over the present step" causality="local" variability="discrete" initial="calculated">
+    <ScalarVariable name="step.started" valueReference="67" description="True once the first step has started" causality="local" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
+    <!-- index 69 -->
+    <ScalarVariable name="driver.integral" valueReference="68" description="Integral term of the speed loop at the last communication point" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N" displayUnit="kN"/>
+    </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="driver.error.held" valueReference="69" description="Speed error held over the present step" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="driver.forceMax.held" valueReference="70" description="Upper force limit held over the present step (the motors&apos; envelope at the speed there)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="driver.forceMin.held" valueReference="71" description="Lower force limit held over the present step (regeneration and brake)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="bus.voltage.held" valueReference="72" description="bus.voltage sampled at the last communication point (what the regeneration limit uses over the step)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="regen.acceptance" valueReference="73" description="Fraction of the regeneration allowed, at the last communication point (1 below bus.voltageMax)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
     <!-- index 75 -->
-    <ScalarVariable name="pfn.engagementEnd" valueReference="74" description="With pfn.holdCharged false: until when the PFN is charged after the last weapon.trigger" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="halted.held" valueReference="74" description="Halted over the present step (the integral held at 0)" causality="local" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 76 -->
+    <ScalarVariable name="engine.running.held" valueReference="75" description="The engine on/off state over the present step" causality="local" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 77 -->
+    <ScalarVariable name="engine.power.start" valueReference="76" description="Engine power command at the last communication point" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- index 78 -->
+    <ScalarVariable name="engine.power.target.held" valueReference="77" description="The power the command moves towards over the present step" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- index 79 -->
+    <ScalarVariable name="power.demandAverage.start" valueReference="78" description="power.demandAverage at the last communication point" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- index 80 -->
+    <ScalarVariable name="power.demand.held" valueReference="79" description="power.demand held over the present step (the average&apos;s input)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- index 81 -->
+    <ScalarVariable name="generator.integral" valueReference="80" description="Integral term of the engine speed loop at the last communication point" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="generator.error.held" valueReference="81" description="Engine speed error held over the present step" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- index 83 -->
+    <ScalarVariable name="generator.feedforward.held" valueReference="82" description="Feedforward torque held over the present step (the PI&apos;s limits are around it)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 84 -->
+    <ScalarVariable name="engine.throttleTrim" valueReference="83" description="Throttle trim at the last communication point: what the engine&apos;s map needs beyond the feedforward" causality="local" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 85 -->
+    <ScalarVariable name="pfn.charging.held" valueReference="84" description="The PFN charging state over the present step" causality="local" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 86 -->
+    <ScalarVariable name="pfn.engagementEnd" valueReference="85" description="With pfn.holdCharged false: until when the PFN is charged after the last weapon.trigger" causality="local" variability="continuous" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="46" dependencies="1 2 3"/>
-      <Unknown index="47" dependencies="1 2 3"/>
-      <Unknown index="48" dependencies="1 2 3"/>
-      <Unknown index="49" dependencies="1 2 3 5 6"/>
-      <Unknown index="50" dependencies="1 2 3 5 6"/>
-      <Unknown index="51" dependencies="1 2 3 4 5 6"/>
-      <Unknown index="52" dependencies="5 6"/>
-      <Unknown index="53" dependencies="1 2 3 5 6"/>
-      <Unknown index="54" dependencies="1 2 3 5 6"/>
-      <Unknown index="55" dependencies="1 2 3 5 6"/>
-      <Unknown index="56" dependencies="1 2"/>
-      <Unknown index="57" dependencies="1 2 3"/>
-      <Unknown index="58" dependencies="5 6"/>
-      <Unknown index="59" dependencies="1 2"/>
+      <Unknown index="52" dependencies="1 2 3"/>
+      <Unknown index="53" dependencies="1 2 3"/>
+      <Unknown index="54" dependencies="1 2 3"/>
+      <Unknown index="55" dependencies="1 2 3 6 7"/>
+      <Unknown index="56" dependencies="1 2 3 6 7"/>
+      <Unknown index="57" dependencies="1 2 3 5 6 7"/>
+      <Unknown index="58" dependencies="6 7"/>
+      <Unknown index="59" dependencies="1 2 3 6 7"/>
+      <Unknown index="60" dependencies=""/>
+      <Unknown index="61" dependencies="1 2 3 6 7"/>
+      <Unknown index="62" dependencies="1 2 3 6 7"/>
+      <Unknown index="63" dependencies="1 2"/>
+      <Unknown index="64" dependencies="1 2 3"/>
+      <Unknown index="65" dependencies="6 7"/>
+      <Unknown index="66" dependencies="1 2"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="46"/>
-      <Unknown index="47"/>
-      <Unknown index="48"/>
-      <Unknown index="49"/>
-      <Unknown index="50"/>
-      <Unknown index="51"/>
       <Unknown index="52"/>
       <Unknown index="53"/>
       <Unknown index="54"/>
@@ -418,6 +457,13 @@
       <Unknown index="57"/>
       <Unknown index="58"/>
       <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

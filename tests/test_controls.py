@@ -104,6 +104,7 @@ CONTROLLER_INPUTS = [
     ("speed.reference", "MissionMobility", "speed.reference"),
     ("vehicle.speed", "TrackedVehicleTurning", "speed"),
     ("battery.soc", "Battery", "soc"),
+    ("bus.voltage", "Battery", "bus.voltage"),
     ("engine.shaft.speed", "EngineSpeedOut", "shaft.speed"),
     ("pfn.soc", "PulseFormingNetwork", "soc"),
     ("weapon.trigger", "MissionMobility", "weapon.trigger"),

@@ -8,15 +8,20 @@
 //!   force; it is split into the two traction motors' torque commands
 //!   (through the reducer ratio and the sprocket radius) within the motors'
 //!   torque-speed envelope, regenerative braking first and the friction
-//!   brake (`brake.command`, 0..1 of brakeForceMax) for the rest. At a halt
-//!   the brake holds the vehicle and the integral is reset.
+//!   brake (`brake.command`, 0..1 of brakeForceMax) for the rest, the
+//!   regeneration cut back when the sampled bus voltage passes
+//!   bus.voltageMax. At a halt the brake holds the vehicle and the integral
+//!   is reset.
 //! - A charge-sustaining energy manager (a thermostat with a power follower,
 //!   M. Ehsani, Y. Gao, A. Emadi, Modern Electric, Hybrid Electric, and Fuel
 //!   Cell Vehicles, 2nd ed., CRC 2010, section 8.2): the engine is switched
-//!   on below soc.low or above the power demand power.engineOn, and off
-//!   above soc.high when the demand is below power.engineOff; while it runs
-//!   it delivers the demand plus a charging power that falls from
-//!   power.charge at soc.high to -power.charge above the band, rate limited.
+//!   on below soc.low or when the power demand's average (a first-order
+//!   average over power.averagingTime: load leveling, bursts are the
+//!   battery's) exceeds power.engineOn, and off above soc.high when the
+//!   average is below power.engineOff; while it runs it delivers the
+//!   average (or the demand, when that is lower) plus a charging power that
+//!   falls from power.charge at soc.high to -power.charge above the band,
+//!   rate limited.
 //!   The generator holds the engine on its speed line by a PI on the engine
 //!   speed around the power's feedforward torque (cranking the engine
 //!   through it when the engine is started at rest); the throttle is the
@@ -99,6 +104,9 @@ block_variables! {
         #[input(name = "battery.soc", unit = "1", min = 0.0, max = 1.0)]
         /// Battery state of charge, from Battery's soc
         battery_soc: f64 = 0.75,
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
+        /// DC bus voltage, from Battery's bus.voltage (sampled at each communication point, acting from the next step on: no direct feedthrough)
+        bus_voltage_v: f64 = 600.0,
         #[input(name = "engine.shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Engine shaft speed, from EngineSpeedOut's shaft.speed
         engine_shaft_speed_rad_s: f64 = 0.0,
@@ -146,6 +154,15 @@ block_variables! {
         #[parameter(name = "battery.socMax", unit = "1", min = 0.0, max = 1.0)]
         /// Above this battery soc there is no regenerative braking
         battery_soc_max: f64 = 0.9,
+        #[parameter(name = "bus.voltageMax", unit = "V", min = 0.0)]
+        /// Bus voltage at which regenerative braking is cut to 0 (the brake takes over): 600 V + 15 %
+        bus_voltage_max_v: f64 = 690.0,
+        #[parameter(name = "bus.voltageBand", unit = "V", min = 0.0)]
+        /// With regen.cutbackTime: the regeneration's acceptance falls at (V - bus.voltageMax) / (bus.voltageBand * regen.cutbackTime) above the ceiling (and recovers below it)
+        bus_voltage_band_v: f64 = 20.0,
+        #[parameter(name = "regen.cutbackTime", unit = "s", min = 0.0)]
+        /// Time scale of the regeneration's cutback (an integral law on the sampled bus voltage, slow enough for a stiff battery)
+        regen_cutback_time_s: f64 = 0.1,
         #[parameter(name = "halt.speed", unit = "m/s", min = 0.0)]
         /// With speed.reference and the speed both at or below this, the brake holds the vehicle and the integral is reset
         halt_speed_m_s: f64 = 0.1,
@@ -158,11 +175,14 @@ block_variables! {
         /// The engine is stopped above this battery soc (when the demand is below power.engineOff); full charging power up to it
         soc_high: f64 = 0.75,
         #[parameter(name = "power.engineOn", unit = "W", display_unit = "kW", min = 0.0)]
-        /// The engine is started when the power demand exceeds this
+        /// The engine is started when the power demand's average exceeds this
         power_engine_on_w: f64 = 100.0e3,
         #[parameter(name = "power.engineOff", unit = "W", display_unit = "kW", min = 0.0)]
-        /// The engine may be stopped (above soc.high) only while the power demand is below this
+        /// The engine may be stopped (above soc.high) only while the power demand's average is below this
         power_engine_off_w: f64 = 40.0e3,
+        #[parameter(name = "power.averagingTime", unit = "s", min = 0.0)]
+        /// Time constant of the power demand's average, which the engine follows and is switched on (load leveling: bursts are the battery's)
+        power_averaging_time_s: f64 = 30.0,
         #[parameter(name = "power.charge", unit = "W", display_unit = "kW", min = 0.0)]
         /// Battery charging power added to the demand while the engine runs, up to soc.high (negative above the band)
         power_charge_w: f64 = 60.0e3,
@@ -178,6 +198,9 @@ block_variables! {
         #[parameter(name = "engine.powerRiseTime", unit = "s", min = 0.0)]
         /// The engine power command moves by at most ratedPower per this time (3 s: 100 kW/s)
         engine_power_rise_time_s: f64 = 3.0,
+        #[parameter(name = "engine.powerFallTime", unit = "s", min = 0.0)]
+        /// The engine power command falls by at most ratedPower per this time (0.5 s: 600 kW/s; the generator's speed loop absorbs the throttle's lag)
+        engine_power_fall_time_s: f64 = 0.5,
         #[parameter(name = "engine.trimTime", unit = "s", min = 0.0)]
         /// The throttle trim moves by the generator loop's integral torque over ratedTorque in this time (slow against the speed loop)
         engine_trim_time_s: f64 = 2.0,
@@ -265,6 +288,10 @@ block_variables! {
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
         /// Electrical power the commands ask of the bus: traction (through drive.efficiency) plus PFN charging
         power_demand_w: f64 = 0.0,
+        #[output(name = "power.demandAverage", unit = "W", display_unit = "kW")]
+        #[depends()]
+        /// First-order average of power.demand over power.averagingTime: what the engine follows
+        power_demand_average_w: f64 = 0.0,
         #[output(name = "engine.power.command", unit = "W", display_unit = "kW")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
         /// The engine power asked for (rate limited; 0 while off or cranking)
@@ -309,6 +336,12 @@ block_variables! {
         #[local(name = "driver.forceMin.held", unit = "N")]
         /// Lower force limit held over the present step (regeneration and brake)
         driver_force_min_held_n: f64 = 0.0,
+        #[local(name = "bus.voltage.held", unit = "V")]
+        /// bus.voltage sampled at the last communication point (what the regeneration limit uses over the step)
+        bus_voltage_held_v: f64 = 600.0,
+        #[local(name = "regen.acceptance", unit = "1")]
+        /// Fraction of the regeneration allowed, at the last communication point (1 below bus.voltageMax)
+        regen_acceptance: f64 = 1.0,
         #[local(name = "halted.held")]
         /// Halted over the present step (the integral held at 0)
         halted_held: bool = false,
@@ -321,6 +354,12 @@ block_variables! {
         #[local(name = "engine.power.target.held", unit = "W")]
         /// The power the command moves towards over the present step
         engine_power_target_held_w: f64 = 0.0,
+        #[local(name = "power.demandAverage.start", unit = "W")]
+        /// power.demandAverage at the last communication point
+        power_demand_average_start_w: f64 = 0.0,
+        #[local(name = "power.demand.held", unit = "W")]
+        /// power.demand held over the present step (the average's input)
+        power_demand_held_w: f64 = 0.0,
         #[local(name = "generator.integral", unit = "N.m")]
         /// Integral term of the engine speed loop at the last communication point
         generator_integral_n_m: f64 = 0.0,
@@ -357,7 +396,9 @@ const EQ_DRIVER: Equation = Equation {
 const EQ_SPLIT: Equation = Equation {
     text: "F >= 0: F_motors = F, brake.command = 0; F < 0: F_motors = max(F, -F_regen), brake.command = \
            clamp((F_motors - F) / brakeForceMax, 0, 1); F_regen = F_max min(1, |vehicle.speed| / regen.speedMin) \
-           (0 when battery.soc > battery.socMax); motorLeft.torque.command = motorRight.torque.command = F_motors r \
+           (0 when battery.soc > battery.socMax), times the acceptance a, d(a)/dt = (bus.voltageMax - V) / \
+           (bus.voltageBand regen.cutbackTime) within 0..1 (conditional integration), V the bus.voltage sampled at the \
+           last communication point; motorLeft.torque.command = motorRight.torque.command = F_motors r \
            / (2 G); halted (speed.reference <= halt.speed and |vehicle.speed| <= halt.speed): torques 0, \
            brake.command = 1, I = 0",
     source: "statics of the drive line: sprocket torque = reducer ratio G times motor torque, force = torque / \
@@ -372,11 +413,15 @@ const EQ_DEMAND: Equation = Equation {
     source: "P = F v; the PFN's own bus power law (PulseFormingNetwork); soc = (V / V_rated)^2 of a linear capacitor",
 };
 const EQ_ENERGY: Equation = Equation {
-    text: "engine.on: off -> on when battery.soc < soc.low or power.demand > power.engineOn; on -> off when \
-           battery.soc > soc.high and power.demand < power.engineOff; while on: P_target = clamp(power.demand + \
-           P_charge, 0, engine.ratedPower), P_charge = power.charge clamp((soc.high + d - battery.soc) / d, -1, 1), \
+    text: "power.averagingTime d(power.demandAverage)/dt = power.demand - power.demandAverage (exact for the demand \
+           held over a step); engine.on: off -> on when battery.soc < soc.low or power.demandAverage > \
+           power.engineOn; on -> off when battery.soc > soc.high and power.demandAverage < power.engineOff; while \
+           on: P_target = clamp(min(power.demandAverage, max(power.demand, 0)) + P_charge, 0, engine.ratedPower) (rises \
+           followed on average, falls at once), P_charge = power.charge clamp((soc.high + d - battery.soc) / d, -1, 1), \
            d = (soc.high - soc.low) / 4 (0 while the engine is below 0.9 engine.speedMin: cranking); \
-           engine.power.command moves to P_target at ratedPower / engine.powerRiseTime at most",
+           engine.power.command moves to P_target at ratedPower / engine.powerRiseTime at most upwards, \
+           ratedPower / engine.powerFallTime downwards (load shed fast, so that a load that stops does not \
+           charge the battery at the engine's power for seconds)",
     source: "thermostat (engine on/off) control with a power follower of a series hybrid: Ehsani, Gao, Emadi, \
              Modern Electric, Hybrid Electric, and Fuel Cell Vehicles, 2nd ed. (2010), section 8.2; the SOC band \
              with hysteresis keeps the battery charge-sustaining between soc.low and soc.high + 2 d",
@@ -424,6 +469,8 @@ struct Commands {
     pfn_charging: bool,
     pfn_current_a: f64,
     power_demand_w: f64,
+    power_demand_average_w: f64,
+    regen_acceptance: f64,
 }
 
 impl HybridController {
@@ -470,18 +517,20 @@ impl HybridController {
         2.0 * self.driver_damping / self.driver_natural_frequency_rad_s
     }
 
-    /// The engine power command's rate limit, W/s.
+    /// The engine power command's rate limits, W/s: rising, falling.
     #[inline]
-    fn engine_power_rate_w_s(&self) -> f64 {
-        self.engine_rated_power_w / self.engine_power_rise_time_s
+    fn engine_power_rates_w_s(&self) -> (f64, f64) {
+        (self.engine_rated_power_w / self.engine_power_rise_time_s, self.engine_rated_power_w / self.engine_power_fall_time_s)
     }
 
-    /// The regenerative braking force available at this speed and soc.
+    /// The regenerative braking force available at this speed, soc and
+    /// sampled bus voltage.
     #[inline]
-    fn regen_force_max_n(&self, vehicle_speed_m_s: f64, battery_soc: f64, force_max_n: f64) -> f64 {
+    fn regen_force_max_n(&self, vehicle_speed_m_s: f64, battery_soc: f64, force_max_n: f64, acceptance: f64) -> f64 {
         if battery_soc > self.battery_soc_max {
             return 0.0;
         }
+        let force_max_n = force_max_n * acceptance;
         let fade = if self.regen_speed_min_m_s > 0.0 {
             (vehicle_speed_m_s.abs() / self.regen_speed_min_m_s).min(1.0)
         } else {
@@ -570,8 +619,9 @@ impl HybridController {
         };
         let (mut engine_power_w, mut generator_integral_n_m) = if self.engine_on_held {
             let law = self.generator_law(self.generator_feedforward_held_n_m);
+            let (rise_w_s, fall_w_s) = self.engine_power_rates_w_s();
             (
-                rate_limited(self.engine_power_start_w, self.engine_power_target_held_w, self.engine_power_rate_w_s(), elapsed_s),
+                rate_limited(self.engine_power_start_w, self.engine_power_target_held_w, rise_w_s, fall_w_s, elapsed_s),
                 law.advance(self.generator_integral_n_m, self.generator_error_held_rad_s, elapsed_s),
             )
         } else {
@@ -582,7 +632,19 @@ impl HybridController {
         let v = self.vehicle_speed_m_s;
         let error_m_s = self.speed_reference_m_s - v;
         let force_max_n = self.force_of_motor_torque_n(self.motor_torque_max_n_m(v));
-        let regen_n = self.regen_force_max_n(v, self.battery_soc, force_max_n);
+        // The battery's charge acceptance: an integral law on the bus
+        // voltage sampled at the last communication point (so that no
+        // output feeds through from the battery's voltage and no algebraic
+        // loop closes through it), within 0..1; a proportional cut on a
+        // sampled voltage would oscillate against a stiff battery.
+        let regen_acceptance = integrate_within(
+            self.regen_acceptance,
+            (self.bus_voltage_max_v - self.bus_voltage_held_v) / (self.bus_voltage_band_v * self.regen_cutback_time_s),
+            elapsed_s,
+            0.0,
+            1.0,
+        );
+        let regen_n = self.regen_force_max_n(v, self.battery_soc, force_max_n, regen_acceptance);
         let force_min_n = -(regen_n + self.brake_force_max_n).min(self.vehicle_mass_kg * self.driver_deceleration_max_m_s2);
         let halted = self.speed_reference_m_s <= self.halt_speed_m_s && v.abs() <= self.halt_speed_m_s;
         let (force_n, motor_force_n, brake) = if halted {
@@ -616,14 +678,24 @@ impl HybridController {
             if traction_w >= 0.0 { traction_w / self.drive_efficiency } else { traction_w * self.drive_efficiency };
         let pfn_bus_w = self.pfn_voltage_v() * pfn_current_a / self.pfn_charge_efficiency;
         let demand_w = traction_bus_w + pfn_bus_w;
+        // The demand's first-order average, exact for the demand held over
+        // the step (the zero-order-hold solution of tau dy/dt = u - y).
+        let decayed = -(-elapsed_s / self.power_averaging_time_s).exp_m1();
+        let average_w = self.power_demand_average_start_w
+            + (self.power_demand_held_w - self.power_demand_average_start_w) * decayed;
         let engine_on = if self.engine_on_held {
-            !(self.battery_soc > self.soc_high && demand_w < self.power_engine_off_w)
+            !(self.battery_soc > self.soc_high && average_w < self.power_engine_off_w)
         } else {
-            self.battery_soc < self.soc_low || demand_w > self.power_engine_on_w
+            self.battery_soc < self.soc_low || average_w > self.power_engine_on_w
         };
         let cranking = self.engine_shaft_speed_rad_s < 0.9 * self.engine_speed_min_rad_s;
         let engine_power_target_w = if engine_on && !cranking {
-            (demand_w + self.charge_power_w(self.battery_soc)).clamp(0.0, self.engine_rated_power_w)
+            // The average when the demand rises (load leveling), the demand
+            // itself when it falls below the average (a load that stops, or
+            // regeneration, is shed at once instead of charging the battery
+            // on top of the engine's power).
+            let followed_w = average_w.min(demand_w.max(0.0));
+            (followed_w + self.charge_power_w(self.battery_soc)).clamp(0.0, self.engine_rated_power_w)
         } else {
             0.0
         };
@@ -652,6 +724,8 @@ impl HybridController {
             pfn_charging,
             pfn_current_a,
             power_demand_w: demand_w,
+            power_demand_average_w: average_w,
+            regen_acceptance,
         }
     }
 
@@ -695,6 +769,7 @@ impl HybridController {
         self.pfn_charging = c.pfn_charging;
         self.pfn_charge_current_a = c.pfn_current_a;
         self.power_demand_w = c.power_demand_w;
+        self.power_demand_average_w = c.power_demand_average_w;
     }
 
     fn check_positive(name: &'static str, value: f64, reason: &'static str) -> Result<(), BlockError> {
@@ -717,9 +792,8 @@ impl Block for HybridController {
             conditional-integration anti-windup on the speed error, its output the total sprocket force, split into equal \
             motor torques within the motors' envelope, regenerative braking first and the brake for the rest, \
             decelerating at no more than driver.decelerationMax; at a halt the brake holds the vehicle. The \
-            energy manager switches the engine on and off on the battery soc and the power demand with hysteresis \
-            and, while the engine runs, asks for the demand \
-            plus a charging power (rate limited); the generator holds the engine on its speed line by a PI on the \
+            energy manager switches the engine on and off on the battery soc and the power demand's average with \
+            hysteresis and, while the engine runs, asks for that average plus a charging power (rate limited); the generator holds the engine on its speed line by a PI on the \
             engine speed around the power's feedforward torque, the throttle is the feedforward of the engine \
             torque, trimmed slowly until the speed loop's integral vanishes (the commanded power delivered). \
             The PFN is kept charged (or charged for an engagement time after each weapon trigger) with hysteresis, \
@@ -732,7 +806,7 @@ impl Block for HybridController {
             defaults) on a generator of 1194 N.m, the 600 V bus's battery held between soc 0.6 and 0.75 (up to \
             0.825 under a sustained demand, the charging power 0 at 0.7875), the 2 MJ PFN (PulseFormingNetwork's \
             defaults) charged at up to 100 A \
-            and 400 kW. Driver gains for the mass alone with a double closed-loop pole at -1 rad/s: K = 40 kN per \
+            and 400 kW; regeneration cut back above 690 V (600 V + 15 %). Driver gains for the mass alone with a double closed-loop pole at -1 rad/s: K = 40 kN per \
             m/s, Ti = 2 s, decelerating at 2.5 m/s2 at most; the engine speed loop at 10 rad/s for 2.5 kg m^2, its \
             throttle trim over 2 s. Made up for this project.",
         limitations: "Straight running: both motors get the same torque (no steering input). The controller knows \
@@ -743,7 +817,11 @@ impl Block for HybridController {
             for held inputs and act on the values set at each communication point, so in a co-simulation loop they see the \
             plant one step late (at h = 10 ms this is negligible against the 1 rad/s driver loop and the 10 rad/s \
             engine loop); the PFN taper overshoots no more than its target for steps up to pfn.taperTime. The \
-            power demand is estimated from the controller's own commands, not measured.",
+            power demand is estimated from the controller's own commands, not measured. The regeneration's cutback \
+            acts on the bus voltage sampled at the last communication point: a braking that starts within a step \
+            can take the bus past bus.voltageMax for that step and the few the integral law needs (tens of ms); \
+            the engine's power falls at ratedPower / powerFallTime, so its surplus charges the battery for that \
+            long when a load stops.",
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
@@ -757,6 +835,7 @@ impl Block for HybridController {
         Self::check_positive("driver.naturalFrequency", self.driver_natural_frequency_rad_s, "must be > 0 (Ti = 2 damping / naturalFrequency)")?;
         Self::check_positive("driver.damping", self.driver_damping, "must be > 0 (Ti = 2 damping / naturalFrequency)")?;
         Self::check_positive("engine.powerRiseTime", self.engine_power_rise_time_s, "must be > 0 (the rate limit is ratedPower / powerRiseTime)")?;
+        Self::check_positive("engine.powerFallTime", self.engine_power_fall_time_s, "must be > 0 (the rate limit is ratedPower / powerFallTime)")?;
         Self::check_positive("reducer.ratio", self.reducer_ratio, "must be > 0 (motor speed = ratio * sprocket speed)")?;
         Self::check_positive("sprocketRadius", self.sprocket_radius_m, "must be > 0 (force = torque / radius)")?;
         Self::check_positive("motor.ratedSpeed", self.motor_rated_speed_rad_s, "must be > 0 (the envelope's corner)")?;
@@ -764,6 +843,9 @@ impl Block for HybridController {
         Self::check_positive("engine.ratedPower", self.engine_rated_power_w, "must be > 0 (the throttle divides by the rated torque)")?;
         Self::check_positive("engine.ratedSpeed", self.engine_rated_speed_rad_s, "must be > 0 (the rated torque is ratedPower / ratedSpeed)")?;
         Self::check_positive("engine.speedMin", self.engine_speed_min_rad_s, "must be > 0 (the generator feedforward divides by the speed command)")?;
+        Self::check_positive("bus.voltageBand", self.bus_voltage_band_v, "must be > 0 (the cutback's rate divides by it)")?;
+        Self::check_positive("regen.cutbackTime", self.regen_cutback_time_s, "must be > 0 (the cutback's rate divides by it)")?;
+        Self::check_positive("power.averagingTime", self.power_averaging_time_s, "must be > 0 (the average's time constant)")?;
         Self::check_positive("engine.trimTime", self.engine_trim_time_s, "must be > 0 (the trim's rate divides by it)")?;
         Self::check_positive("generator.bandwidth", self.generator_bandwidth_rad_s, "must be > 0 (Tg = 4 / bandwidth)")?;
         Self::check_positive("pfn.capacitance", self.pfn_capacitance_f, "must be > 0 (q = C v)")?;
@@ -814,8 +896,12 @@ impl Block for HybridController {
         self.generator_error_held_rad_s = 0.0;
         self.generator_feedforward_held_n_m = 0.0;
         self.engine_throttle_trim = 0.0;
+        self.power_demand_average_start_w = 0.0;
+        self.power_demand_held_w = 0.0;
         self.pfn_charging_held = false;
         self.pfn_engagement_end_s = f64::MIN;
+        self.bus_voltage_held_v = self.bus_voltage_v;
+        self.regen_acceptance = 1.0;
         let c = self.commands(0.0);
         self.driver_force_max_held_n = c.driver_force_max_n;
         self.driver_force_min_held_n = c.driver_force_min_n;
@@ -831,6 +917,8 @@ impl Block for HybridController {
         // Commit the states at this point and hold what the step needs.
         self.step_started = true;
         self.step_time_start_s = time;
+        self.bus_voltage_held_v = self.bus_voltage_v;
+        self.regen_acceptance = c.regen_acceptance;
         self.driver_integral_n = c.driver_integral_n;
         self.driver_error_held_m_s = self.speed_reference_m_s - self.vehicle_speed_m_s;
         self.driver_force_max_held_n = c.driver_force_max_n;
@@ -844,6 +932,8 @@ impl Block for HybridController {
             self.engine_speed_command_rad_s(c.engine_power_w) - self.engine_shaft_speed_rad_s;
         self.generator_feedforward_held_n_m = c.generator_feedforward_n_m;
         self.engine_throttle_trim = c.throttle_trim;
+        self.power_demand_average_start_w = c.power_demand_average_w;
+        self.power_demand_held_w = c.power_demand_w;
         self.pfn_charging_held = c.pfn_charging;
         Ok(())
     }
@@ -1038,6 +1128,20 @@ mod tests {
         c.set("battery.soc", 0.95);
         assert_eq!(c.get("motorLeft.torque.command"), 0.0);
         assert_close(c.get("brake.command"), K * 1.0 / BRAKE_FORCE_MAX_N, 1e-12);
+        // The bus above its ceiling: regeneration cut back from the next step
+        // on, at (V - 690 V) / (20 V * 0.1 s) per second, and restored below it.
+        c.set("battery.soc", 0.7);
+        c.set("bus.voltage", 700.0);
+        assert_close(c.get("motorLeft.torque.command"), -regen * R / (2.0 * G), 1e-12);
+        c.step(H);
+        assert_close(c.get("regen.acceptance"), 1.0, 1e-15);
+        assert_close(c.get("motorLeft.torque.command"), -(1.0 - 5.0 * H) * regen * R / (2.0 * G), 1e-12);
+        c.run(0.5, H);
+        assert_eq!(c.get("motorLeft.torque.command"), 0.0);
+        assert_close(c.get("brake.command"), -c.get("force.command") / BRAKE_FORCE_MAX_N, 1e-12);
+        c.set("bus.voltage", 600.0);
+        c.run(0.5, H);
+        assert_close(c.get("motorLeft.torque.command"), -regen * R / (2.0 * G), 1e-12);
         // Asked for more than the deceleration limit: saturated at mass * decelerationMax.
         c.set("battery.soc", 0.7);
         c.set("vehicle.speed", 5.0);
@@ -1063,35 +1167,41 @@ mod tests {
     }
 
     #[test]
-    fn energy_manager_switches_on_the_power_demand_with_hysteresis() {
+    fn energy_manager_switches_on_the_average_power_demand_with_hysteresis() {
+        let tau = 30.0;
         let mut c = quiet(&[("battery.soc", 0.8), ("engine.shaft.speed", ENGINE_SPEED_MIN_RAD_S)]);
-        // Cruising at 5 m/s with the force set by the error: demand = F v / 0.9.
+        // At 5 m/s with 1 m/s of error the drive saturates at the motors'
+        // 31.8 kN (the integral held at 0): a constant demand F v / 0.9.
         c.set("vehicle.speed", 5.0);
-        let demand_for = |f_n: f64| f_n * 5.0 / 0.9;
-        // 0.4 m/s of error: 16 kN, 88.9 kW: below power.engineOn.
-        c.set("speed.reference", 5.4);
-        assert_close(c.get("power.demand"), demand_for(K * 0.4), 1e-12);
-        assert!(!c.get_bool("engine.on"));
-        // 0.5 m/s: 20 kN, 111 kW: on, above soc.high too.
-        c.set("speed.reference", 5.5);
-        assert!(c.get("power.demand") > 100.0e3 && c.get_bool("engine.on"));
+        c.set("speed.reference", 6.0);
+        let demand = motor_force_max_n(5.0) * 5.0 / 0.9;
+        assert_close(c.get("power.demand"), demand, 1e-12);
+        assert!(!c.get_bool("engine.on"), "a burst alone does not start the engine");
+        // The average P (1 - e^(-t/tau)) crosses power.engineOn at t_on = -tau ln(1 - P_on / P).
+        let t_on = -tau * (1.0 - 100.0e3 / demand).ln();
+        c.run_to((t_on / H).floor() * H, H);
+        assert_close(c.get("power.demandAverage"), demand * -(-c.instance.time() / tau).exp_m1(), 1e-12);
+        assert!(!c.get_bool("engine.on"), "off just before t_on = {t_on}");
         c.step(H);
-        // Back to 88.9 kW and less, above powerOff: stays on; the integral
-        // grew over the step, so take the error a little lower.
-        c.set("speed.reference", 5.35);
-        assert!(c.get("power.demand") > 40.0e3 && c.get_bool("engine.on"));
+        assert!(c.get_bool("engine.on"), "on just after t_on = {t_on}");
+        // The demand stops (the error closed): on while the average is above power.engineOff.
+        c.set("speed.reference", 5.0);
+        assert_eq!(c.get("power.demand"), 0.0);
+        let a0 = c.get("power.demandAverage");
+        let t_off = tau * (a0 / 40.0e3).ln();
+        let t0 = c.instance.time();
+        c.run_to(t0 + (t_off / H).floor() * H, H);
+        assert!(c.get_bool("engine.on"), "on just before t_off = {t_off}");
         c.step(H);
-        // Below powerOff (and soc above soc.high): off.
-        c.set("speed.reference", 5.1);
-        assert!(c.get("power.demand") < 40.0e3, "{}", c.get("power.demand"));
-        assert!(!c.get_bool("engine.on"));
+        assert!(!c.get_bool("engine.on"), "off just after t_off = {t_off} (soc above soc.high)");
     }
 
     #[test]
     fn the_engine_is_cranked_then_loaded_at_the_rate_limit_on_its_speed_line() {
         let w_min = ENGINE_SPEED_MIN_RAD_S;
         let t_rated = ENGINE_RATED_POWER_W / ENGINE_RATED_SPEED_RAD_S;
-        let mut c = quiet(&[("battery.soc", 0.55), ("engine.shaft.speed", 0.0)]);
+        // The demand's average made instantaneous (tau = 0.1 ms) for the PFN's burst below.
+        let mut c = quiet(&[("battery.soc", 0.55), ("engine.shaft.speed", 0.0), ("power.averagingTime", 1.0e-4)]);
         // At rest: cranked by the generator at its motoring limit, no power asked.
         assert!(c.get_bool("engine.on"));
         assert_eq!(c.get("generator.torque.command"), 300.0);
@@ -1122,6 +1232,17 @@ mod tests {
         // A slow engine: the speed loop eases the braking.
         c.set("engine.shaft.speed", w_cmd - 10.0);
         assert!(c.get("generator.torque.command") > torque);
+        // The PFN asks for 400 kW: the power rises to the rated 300 kW at
+        // 100 kW/s; when the PFN is full it falls back to 60 kW at 600 kW/s.
+        c.set("engine.shaft.speed", w_cmd);
+        c.set("pfn.soc", 0.5);
+        c.run(3.0, H);
+        assert_close(c.get("engine.power.command"), 300.0e3, 1e-9);
+        c.set("pfn.soc", 1.0);
+        for n in 1..=60 {
+            c.step(H);
+            assert_close(c.get("engine.power.command"), (300.0e3 - 600.0e3 * n as f64 * H).max(60.0e3), 1e-9);
+        }
         // Off: everything to 0.
         c.set("battery.soc", 0.8);
         c.step(H);

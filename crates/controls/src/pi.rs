@@ -68,13 +68,12 @@ pub fn integrate_within(value: f64, rate: f64, elapsed_s: f64, low: f64, high: f
     }
 }
 
-/// A value moving towards `target` at no more than `rate_per_s` in either
-/// direction, `elapsed_s` after it was `start`: a rate limiter, exact for a
-/// target held over the step.
+/// A value moving towards `target` at no more than `rise_per_s` upwards
+/// and `fall_per_s` downwards, `elapsed_s` after it was `start`: a rate
+/// limiter, exact for a target held over the step.
 #[inline]
-pub fn rate_limited(start: f64, target: f64, rate_per_s: f64, elapsed_s: f64) -> f64 {
-    let reach = rate_per_s * elapsed_s;
-    start + (target - start).clamp(-reach, reach)
+pub fn rate_limited(start: f64, target: f64, rise_per_s: f64, fall_per_s: f64, elapsed_s: f64) -> f64 {
+    start + (target - start).clamp(-fall_per_s * elapsed_s, rise_per_s * elapsed_s)
 }
 
 #[cfg(test)]
@@ -116,9 +115,10 @@ mod tests {
 
     #[test]
     fn the_rate_limiter_moves_at_most_rate_times_time() {
-        assert_eq!(rate_limited(0.0, 100.0, 10.0, 2.0), 20.0);
-        assert_eq!(rate_limited(0.0, 100.0, 10.0, 20.0), 100.0);
-        assert_eq!(rate_limited(50.0, 0.0, 10.0, 1.0), 40.0);
-        assert_eq!(rate_limited(50.0, 0.0, 10.0, 0.0), 50.0);
+        assert_eq!(rate_limited(0.0, 100.0, 10.0, 30.0, 2.0), 20.0);
+        assert_eq!(rate_limited(0.0, 100.0, 10.0, 30.0, 20.0), 100.0);
+        assert_eq!(rate_limited(50.0, 0.0, 10.0, 30.0, 1.0), 20.0);
+        assert_eq!(rate_limited(50.0, 0.0, 10.0, 30.0, 10.0), 0.0);
+        assert_eq!(rate_limited(50.0, 0.0, 10.0, 30.0, 0.0), 50.0);
     }
 }
