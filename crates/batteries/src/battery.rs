@@ -45,19 +45,18 @@ impl Block for Battery {
     const IDENTIFIER: &'static str = "Battery";
     const DESCRIPTION: &'static str =
         "Generic battery: V0(SOC) behind R(SOC), unit data scaled to a string, SOC by coulomb counting";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Generic Battery",
-        purpose: "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
+    const DOCUMENTATION: Documentation = cell::documentation(
+        "Generic Battery",
+        "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
             behind a resistance R(SOC) (the seed's figure 10), both from the data of one unit (a cell or \
             a module) scaled to a string of cellsSeries units in series and cellsParallel such paths in \
             parallel, every unit at the same SOC and voltage. The block holds the bus voltage: it takes \
             the current the bus draws from it (bus.current, positive discharging) and answers with the \
             terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
             empty or full is said once as a warning and shown on the outputs empty and full.",
-        equations: &[cell::EQ_STRING, cell::EQ_OCV, EQ_R, rint::EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS],
-        default_data: crate::__default_data!(),
-        limitations: crate::__limitations!(),
-    };
+        &rint::equations(EQ_R),
+        crate::__limitations!(),
+    );
 
     // Tables from cellFile, the start at socInitial, the empty and full
     // warnings, derivatives and outputs from rint's evaluate.

@@ -51,24 +51,23 @@ impl Block for BatteryThermalR {
     const IDENTIFIER: &'static str = "BatteryThermalR";
     const DESCRIPTION: &'static str =
         "Generic battery with temperature-dependent resistance: V0(SOC) behind R(T, SOC), scaled to a string";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Generic Battery with Temperature Dependent Resistance",
-        purpose: "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
+    const DOCUMENTATION: Documentation = cell::documentation(
+        "Generic Battery with Temperature Dependent Resistance",
+        "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
             behind a resistance R(T, SOC) that depends on the cell temperature T, an input (the circuit of \
             the seed's figure 10), both from the data of one unit (a cell or a module) scaled to a string \
             of cellsSeries units in series and cellsParallel such paths in parallel, every unit at the same SOC and voltage. The block holds the bus voltage: it takes \
             the current the bus draws from it (bus.current, positive discharging) and answers with the \
             terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
             empty or full is said once as a warning and shown on the outputs empty and full.",
-        equations: &[cell::EQ_STRING, cell::EQ_OCV, EQ_R, rint::EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS],
-        default_data: crate::__default_data!(),
-        limitations: concat!(
+        &rint::equations(EQ_R),
+        concat!(
             "The seed: most accurate for currents up to about 3C (three times the one-hour current, here \
              3 x 50 A for the default string); it cannot show the low-impedance response to pulses that \
              lithium-ion cells have: use a pulse battery when pulse data are at hand. ",
             crate::__limitations!()
         ),
-    };
+    );
 
     // Tables from cellFile, the start at socInitial, the empty and full
     // warnings, derivatives and outputs from rint's evaluate.

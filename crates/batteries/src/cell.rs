@@ -623,6 +623,17 @@ pub const EQ_LIMITS: Equation = Equation {
     source: "seed section 4 (finite capacity); definition",
 };
 
+/// The documentation of a battery block: its own name, purpose, equations
+/// and limitations, and the shipped cell data every battery shares.
+pub const fn documentation(
+    impact_name: &'static str,
+    purpose: &'static str,
+    equations: &'static [Equation],
+    limitations: &'static str,
+) -> fmu_runtime::Documentation {
+    fmu_runtime::Documentation { impact_name, purpose, equations, default_data: crate::__default_data!(), limitations }
+}
+
 /// The notional data and its basis, shared by every block's documentation.
 #[macro_export]
 #[doc(hidden)]

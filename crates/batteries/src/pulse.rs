@@ -36,6 +36,13 @@ macro_rules! limitations {
 }
 pub(crate) use limitations;
 
+/// The equations of a pulse battery around the circuit of its figure
+/// (EQ_FIGURE_11 or EQ_FIGURE_12), in the order the documentation shows them.
+pub const fn equations(figure: Equation) -> [Equation; 7] {
+    [cell::EQ_STRING, cell::EQ_OCV, EQ_ELEMENTS, figure, cell::EQ_SOC, EQ_PULSE_ENERGY, cell::EQ_LIMITS]
+}
+
+
 // The variables the pulse batteries declare, as groups (over those of
 // [`crate::cell`]), and the equations over them.
 

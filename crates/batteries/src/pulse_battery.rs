@@ -40,9 +40,9 @@ impl Block for PulseBattery {
     const IDENTIFIER: &'static str = "PulseBattery";
     const DESCRIPTION: &'static str =
         "Pulse battery: V0(SOC), Re(T, V0) in series, C parallel to Rt(T, V0), scaled to a string";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Pulse Battery",
-        purpose: "A voltage source of finite capacity for the DC bus that also shows the pulse behaviour \
+    const DOCUMENTATION: Documentation = cell::documentation(
+        "Pulse Battery",
+        "A voltage source of finite capacity for the DC bus that also shows the pulse behaviour \
             of a battery: the open-circuit voltage V0(SOC), a series resistance Re, and a capacitor C in \
             parallel with a resistance Rt (the seed's figure 11). A current step first drops the voltage \
             by Re times the current only; the capacitor then charges through Rt and the voltage relaxes \
@@ -52,11 +52,9 @@ impl Block for PulseBattery {
             parallel. The block holds the bus voltage: bus.current in (positive discharging), \
             bus.voltage out. The SOC is counted from the current and held in [0, 1]; reaching empty or \
             full is said once as a warning and shown on the outputs empty and full.",
-        equations: &[cell::EQ_STRING, cell::EQ_OCV, pulse::EQ_ELEMENTS, pulse::EQ_FIGURE_11, cell::EQ_SOC,
-            pulse::EQ_PULSE_ENERGY, cell::EQ_LIMITS],
-        default_data: crate::__default_data!(),
-        limitations: pulse::limitations!(),
-    };
+        &pulse::equations(pulse::EQ_FIGURE_11),
+        pulse::limitations!(),
+    );
 
     // Tables from cellFile, the start at socInitial at rest, the empty and
     // full warnings, derivatives and outputs from pulse's evaluate.

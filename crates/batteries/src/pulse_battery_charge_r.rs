@@ -31,9 +31,9 @@ impl Block for PulseBatteryChargeR {
     const IDENTIFIER: &'static str = "PulseBatteryChargeR";
     const DESCRIPTION: &'static str =
         "Pulse battery with charge resistor: V0(SOC), Re(T, V0), C with Rc in series, parallel to Rt(T, V0)";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Pulse Battery with Charge Resistor",
-        purpose: "The pulse battery (V0(SOC), a series resistance Re, a capacitor C in parallel with a \
+    const DOCUMENTATION: Documentation = cell::documentation(
+        "Pulse Battery with Charge Resistor",
+        "The pulse battery (V0(SOC), a series resistance Re, a capacitor C in parallel with a \
             resistance Rt) with a resistor Rc in series with the capacitor (the seed's figure 12), which \
             lets the pulse behaviour be fitted more closely: a current step first drops the voltage by \
             (Re + Rt Rc / (Rt + Rc)) times the current, then the capacitor charges and the voltage \
@@ -44,11 +44,9 @@ impl Block for PulseBatteryChargeR {
             bus.current in (positive discharging), bus.voltage out. The SOC is counted from the current \
             and held in [0, 1]; reaching empty or full is said once as a warning and shown on the outputs \
             empty and full.",
-        equations: &[cell::EQ_STRING, cell::EQ_OCV, pulse::EQ_ELEMENTS, pulse::EQ_FIGURE_12, cell::EQ_SOC,
-            pulse::EQ_PULSE_ENERGY, cell::EQ_LIMITS],
-        default_data: crate::__default_data!(),
-        limitations: pulse::limitations!(),
-    };
+        &pulse::equations(pulse::EQ_FIGURE_12),
+        pulse::limitations!(),
+    );
 
     // Tables from cellFile, the start at socInitial at rest, the empty and
     // full warnings, derivatives and outputs from pulse's evaluate.

@@ -6,8 +6,17 @@
 
 use fmu_runtime::{DefaultExperiment, Equation};
 
+use crate::cell;
+
 pub const DEFAULT_EXPERIMENT: DefaultExperiment =
     DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
+
+/// The equations of a generic battery around its resistance `eq_r` (R(SOC)
+/// or R(T, SOC)), in the order the documentation shows them.
+pub const fn equations(eq_r: Equation) -> [Equation; 7] {
+    [cell::EQ_STRING, cell::EQ_OCV, eq_r, EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS]
+}
+
 
 pub const EQ_RINT: Equation = Equation {
     text: "bus.voltage = ocv - R_string * bus.current; power.loss = R_string * bus.current^2",
