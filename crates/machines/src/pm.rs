@@ -261,7 +261,9 @@ impl PmMachine {
     /// |vs| <= vLimit there; above, the ids in [-lm/Ld, id_command] nearest
     /// id_command with |vs| = vLimit (iqs giving the torque); beyond what
     /// the voltage limit allows, its largest torque of the command's sign.
-    /// Bounded work: one golden-section search and one Illinois root search.
+    /// Bounded work: the ids of least |vs| (closed form for a non-salient
+    /// machine, a golden-section search for a salient one), then one Illinois
+    /// root search.
     pub fn flux_weakening(&self, torque_n_m: f64, id_command: f64, omega_e: f64, v_limit: f64) -> FluxWeakeningPoint {
         let held = self.sfo(torque_n_m, id_command, omega_e);
         if held.voltage_magnitude_v() <= v_limit {
@@ -273,9 +275,16 @@ impl PmMachine {
         let v_limit = v_limit * (1.0 - VOLTAGE_MARGIN);
         let excess = |id: f64| self.voltage_excess(torque_n_m, id, omega_e, v_limit);
         let floor = self.id_floor().min(id_command);
-        // The ids of least |vs| for this torque (for a non-salient machine
-        // -we^2 L lm / (we^2 L^2 + rs^2), just above -lm / L).
-        let id_least = golden_max(|id| -excess(id), floor, id_command);
+        // The ids of least |vs| for this torque. Non-salient (Ld = Lq = L):
+        // iqs does not depend on ids, and d|vs|^2/dids = 2 (we^2 L (L ids + lm)
+        // + rs^2 ids) = 0 gives ids = -we^2 L lm / (we^2 L^2 + rs^2), just above
+        // -lm / L, in closed form; salient: a golden-section search.
+        let id_least = if self.ld_h == self.lq_h {
+            let w2l = omega_e * omega_e * self.ld_h;
+            (-w2l * self.magnet_flux_wb / (w2l * self.ld_h + self.rs_ohm * self.rs_ohm)).clamp(floor, id_command)
+        } else {
+            golden_max(|id| -excess(id), floor, id_command)
+        };
         if excess(id_least) <= 0.0 {
             let id = illinois(excess, id_least, id_command);
             return FluxWeakeningPoint {
@@ -519,6 +528,23 @@ mod tests {
         assert!((f.point.voltage_magnitude_v() - vlim).abs() < 1e-9 * vlim);
         assert!((m.torque(f.point.iq_a, f.point.id_a) - 150e3 / top).abs() < 1e-9);
         assert!((f.point.id_a + 330.0).abs() < 1.0 && (f.point.iq_a - 133.0).abs() < 1.0, "{f:?}");
+    }
+
+    #[test]
+    fn the_closed_form_least_voltage_ids_is_the_searched_one() {
+        // Non-salient: the closed form against a golden-section search of |vs|^2.
+        let m = motor();
+        for (t, rpm) in [(300.0, 6000.0), (-150.0, 9000.0), (50.0, 4000.0)] {
+            let we = m.electrical_speed(rpm * std::f64::consts::PI / 30.0);
+            let v2 = |id: f64| {
+                let p = m.sfo(t, id, we);
+                p.vq_v * p.vq_v + p.vd_v * p.vd_v
+            };
+            let searched = golden_max(|id| -v2(id), m.id_floor(), 0.0);
+            let w2l = we * we * m.ld_h;
+            let closed = -w2l * m.magnet_flux_wb / (w2l * m.ld_h + m.rs_ohm * m.rs_ohm);
+            assert!((searched - closed).abs() < 1e-6 * closed.abs(), "{searched} vs {closed}");
+        }
     }
 
     #[test]
