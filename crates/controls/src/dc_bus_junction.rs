@@ -14,7 +14,7 @@
 //! point (direct feedthrough), so a junction adds no delay to the bus.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
 
 block_variables! {
     /// The node of a DC bus: the sum of up to eight load currents.
@@ -99,11 +99,7 @@ impl Block for DcBusJunction {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn outputs(&mut self, _time: f64, _: &()) {
         self.bus_current_a = self.net_current_a();

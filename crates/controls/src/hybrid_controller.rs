@@ -52,7 +52,7 @@
 //! the start of each step.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation};
 
 use crate::pi::{PiLaw, integrate_within, rate_limited};
 
@@ -825,11 +825,7 @@ impl Block for HybridController {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         Self::check_positive("driver.naturalFrequency", self.driver_natural_frequency_rad_s, "must be > 0 (Ti = 2 damping / naturalFrequency)")?;

@@ -141,3 +141,16 @@ pub trait Block: Variables + Clone + Send + 'static {
     /// Writes the outputs from the states and inputs.
     fn outputs(&mut self, time: f64, tables: &Self::Tables);
 }
+
+/// The `Tables` of a block that reads no data file, in its `impl Block`:
+/// `fmu_runtime::no_tables!();` (the unit type, and nothing to load).
+#[macro_export]
+macro_rules! no_tables {
+    () => {
+        type Tables = ();
+
+        fn load_tables(&self, _: &$crate::Resources<'_>) -> Result<(), $crate::BlockError> {
+            Ok(())
+        }
+    };
+}

@@ -5,7 +5,7 @@
 //! [`crate::park`], shared with Qd0ToAbc, VoltageSource3Ph and InductionDynamic.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+use fmu_runtime::{Block, DefaultExperiment, Documentation};
 
 use crate::park::{self, Abc};
 
@@ -62,11 +62,7 @@ impl Block for AbcToQd0 {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn outputs(&mut self, _time: f64, _: &()) {
         // Krause 2002, section 3.3 (K_s), in crate::park.

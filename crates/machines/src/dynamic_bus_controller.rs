@@ -9,7 +9,7 @@
 //! applied in the direction of power flow.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use loads::electrical::converter;
 
@@ -165,11 +165,7 @@ impl Block for DynamicBusController {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate(&self, _: &()) -> Result<(), BlockError> {

@@ -7,7 +7,7 @@
 //! DC-current machine controller ([`crate::sfo`]).
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation};
 
 use loads::electrical::converter;
 
@@ -56,11 +56,7 @@ impl Block for ImRfoDcCurrent {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_im()?;

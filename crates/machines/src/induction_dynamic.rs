@@ -42,7 +42,7 @@
 //! 2 / ρ.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 use loads::mechanical::RK4_STABILITY_LIMIT;
 use nalgebra::Complex;
 
@@ -428,11 +428,7 @@ impl Block for InductionDynamic {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-4 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         let m = self.check_im()?;

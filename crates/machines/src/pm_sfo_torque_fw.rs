@@ -5,7 +5,7 @@
 //! gives the torque. Equations in [`crate::pm`]; ports in [`crate::sfo`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation};
 
 use loads::electrical::converter;
 
@@ -55,11 +55,7 @@ impl Block for PmSfoTorqueFw {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_sfo()?;

@@ -5,7 +5,7 @@
 //! [`crate::pm`], shared with the controllers.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation};
 
 use crate::pm;
 
@@ -72,11 +72,7 @@ impl Block for PmsmDq {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_pm().map(|_| ())

@@ -4,7 +4,7 @@
 //! fixed abc frame. Equations in [`crate::park`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resources};
+use fmu_runtime::{Block, DefaultExperiment, Documentation};
 
 use crate::park::{self, Qd0};
 
@@ -55,11 +55,7 @@ impl Block for Qd0ToAbc {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn outputs(&mut self, _time: f64, _: &()) {
         // Krause 2002, section 3.3 (K_s^-1), in crate::park.

@@ -10,7 +10,7 @@
 //! va = A cos θ, vb = A cos(θ - 2π/3), vc = A cos(θ + 2π/3) ([`crate::park::balanced`]).
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use crate::park;
 
@@ -113,11 +113,7 @@ impl Block for VoltageSource3Ph {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-4 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn initialize(&mut self, tables: &()) {
         self.angle_integrated_rad = park::wrap_angle(self.phase_rad);

@@ -9,7 +9,7 @@
 //! over a step and no dump the RK4 step is exact.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use crate::armor;
 use crate::storage;
@@ -100,11 +100,7 @@ impl Block for EmArmor {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_armor()

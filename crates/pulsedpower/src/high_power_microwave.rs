@@ -13,7 +13,7 @@
 //! every period radiates for exactly onTime.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use crate::storage;
 
@@ -176,11 +176,7 @@ impl Block for HighPowerMicrowave {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 5.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         storage::check_positive("onTime", self.on_time_s, "must be > 0 (the time at peak power in each cycle)")?;

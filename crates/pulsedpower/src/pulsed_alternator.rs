@@ -17,7 +17,7 @@
 //! stops there).
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 use loads::mechanical::rotor::kinetic_energy;
 
 use crate::storage;
@@ -220,11 +220,7 @@ impl Block for PulsedAlternator {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         storage::check_positive("inertia", self.inertia_kg_m2, "must be > 0 (the speed is sqrt(2 energy / inertia))")?;

@@ -11,7 +11,7 @@
 
 use fmu_runtime::block_variables;
 use fmu_runtime::variables::Variability;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use crate::radiator::{check_flow, check_temperature};
 
@@ -222,11 +222,7 @@ impl Block for InsulatedSump {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         for (name, value, reason) in [

@@ -5,7 +5,7 @@
 //! next one's air inlet.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 /// Below this capacity-rate ratio the Cr -> 0 limit of Incropera eq. 11.35a
 /// is used: the both-unmixed correlation divides by Cr.
@@ -223,11 +223,7 @@ impl Block for Radiator {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.1 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         for (name, value) in [

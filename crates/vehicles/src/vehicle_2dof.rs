@@ -6,7 +6,7 @@
 //! [`crate::road_load`] and [`crate::motion`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation};
 
 use crate::road_load;
 
@@ -110,11 +110,7 @@ impl Block for Vehicle2Dof {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_vehicle()

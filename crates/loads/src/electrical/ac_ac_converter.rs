@@ -7,7 +7,7 @@
 //! only P = sqrt(3) V I at the terminals is its own.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use super::converter;
 
@@ -70,11 +70,7 @@ impl Block for AcAcConverter {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_two_bus()

@@ -5,7 +5,7 @@
 //! switches fully on: the phase voltage over the resistance.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation};
 
 use super::passive;
 
@@ -82,11 +82,7 @@ impl Block for AcDumpResistor {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         passive::check_resistance("resistance", self.resistance_ohm)

@@ -7,7 +7,7 @@
 //! controllers.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation};
 
 use super::converter;
 
@@ -101,11 +101,7 @@ impl Block for ControlledConverter {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         converter::check_efficiency("efficiency", self.efficiency)?;

@@ -7,7 +7,7 @@
 //! blocked (no current, a warning once).
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use super::three_phase;
 
@@ -122,11 +122,7 @@ impl Block for DiodeRectifier3Ph {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn initialize(&mut self, _: &()) {
         self.blocked_warned = false;

@@ -9,7 +9,7 @@
 //! speed-dependent viscous one).
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
 
 use super::sign;
 
@@ -95,11 +95,7 @@ impl Block for RollerBearing {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn outputs(&mut self, _time: f64, _: &()) {
         let w = self.shaft_speed_rad_s;

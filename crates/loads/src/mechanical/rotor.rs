@@ -377,11 +377,7 @@ macro_rules! viscous_flywheel_items {
         const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
             fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
-        type Tables = ();
-
-        fn load_tables(&self, _: &fmu_runtime::Resources<'_>) -> Result<(), fmu_runtime::BlockError> {
-            Ok(())
-        }
+        fmu_runtime::no_tables!();
 
         fn validate(&self, _: &()) -> Result<(), fmu_runtime::BlockError> {
             self.check_rotor()

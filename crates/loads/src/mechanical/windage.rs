@@ -12,7 +12,7 @@
 //! the speed.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resources};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation};
 
 use super::sign;
 
@@ -103,11 +103,7 @@ impl Block for Windage {
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    type Tables = ();
-
-    fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
-        Ok(())
-    }
+    fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         for (name, value) in [("gasConstant", self.gas_constant), ("gasTemperature", self.gas_temperature_k)] {
