@@ -24,6 +24,7 @@ import random
 
 import pytest
 
+import machine_chain
 from fmi_harness import DIST, Slave, unpack
 
 RPM = math.pi / 30
@@ -50,46 +51,7 @@ def start(u, name):
 @pytest.fixture
 def chain(fmus):
     """Controller -> ControlledConverter -> InductionDq, each a fresh instance."""
-    slaves = []
-
-    def make(controller, **start_values):
-        c = Slave(fmus[controller], "controller").initialize(start_values)
-        k = Slave(fmus["ControlledConverter"], "converter").initialize()
-        m = Slave(fmus["InductionDq"], "machine").initialize()
-        slaves.extend([c, k, m])
-        return Chain(c, k, m)
-
-    yield make
-    for s in slaves:
-        s.free()
-
-
-class Chain:
-    def __init__(self, controller, converter, machine):
-        self.c, self.k, self.m = controller, converter, machine
-
-    def run(self, speed, bus_voltage=600.0, step=None, **command):
-        """One communication point: the command in, every block evaluated in
-        causal order (and, with `step`, each block stepped after its inputs)."""
-        def advance(s):
-            if step:
-                s.step(step)
-
-        self.c.set({"shaft.speed": speed, **command})
-        if "bus.voltage" in self.c.u.var:
-            self.c.set({"bus.voltage": bus_voltage})
-        advance(self.c)
-        self.k.set({"vqs.command": self.c.get("vqs.command"), "vds.command": self.c.get("vds.command"),
-                    "bus.voltage": bus_voltage})
-        self.m.set({"vqs": self.k.get("vqs"), "vds": self.k.get("vds"), "omegaE": self.c.get("omegaE"),
-                    "shaft.speed": speed})
-        advance(self.m)
-        self.k.set({"iqs": self.m.get("iqs"), "ids": self.m.get("ids")})
-        advance(self.k)
-        return self
-
-    def stator_current(self):
-        return math.hypot(self.m.get("iqs"), self.m.get("ids"))
+    yield from machine_chain.chains(fmus, "InductionDq")
 
 
 def phasors(p, vq, vd, we, w):

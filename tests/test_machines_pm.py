@@ -18,6 +18,7 @@ import random
 
 import pytest
 
+import machine_chain
 from fmi_harness import DIST, Slave, unpack
 
 RPM = math.pi / 30
@@ -33,34 +34,7 @@ def fmus():
 @pytest.fixture
 def chain(fmus):
     """Controller -> ControlledConverter -> PmsmDq, each a fresh instance."""
-    slaves = []
-
-    def make(controller, **start):
-        c = Slave(fmus[controller], "controller").initialize(start)
-        k = Slave(fmus["ControlledConverter"], "converter").initialize()
-        m = Slave(fmus["PmsmDq"], "machine").initialize()
-        slaves.extend([c, k, m])
-        return Chain(c, k, m)
-
-    yield make
-    for s in slaves:
-        s.free()
-
-
-class Chain:
-    def __init__(self, controller, converter, machine):
-        self.c, self.k, self.m = controller, converter, machine
-
-    def run(self, speed, bus_voltage=600.0, **command):
-        """One communication point: the command in, every block evaluated in causal order."""
-        self.c.set({"shaft.speed": speed, **command})
-        if "bus.voltage" in self.c.u.var:
-            self.c.set({"bus.voltage": bus_voltage})
-        self.k.set({"vqs.command": self.c.get("vqs.command"), "vds.command": self.c.get("vds.command"),
-                    "bus.voltage": bus_voltage})
-        self.m.set({"vqs": self.k.get("vqs"), "vds": self.k.get("vds"), "shaft.speed": speed})
-        self.k.set({"iqs": self.m.get("iqs"), "ids": self.m.get("ids")})
-        return self
+    yield from machine_chain.chains(fmus, "PmsmDq")
 
 
 def test_every_identifier_is_in_dist():
