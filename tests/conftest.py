@@ -8,7 +8,7 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 
-from fmi_harness import cleanup, fmu_paths, unpack  # noqa: E402
+from fmi_harness import Slave, cleanup, fmu_paths, unpack  # noqa: E402
 
 
 def pytest_generate_tests(metafunc):
@@ -20,6 +20,21 @@ def pytest_generate_tests(metafunc):
 @pytest.fixture
 def unpacked(fmu):
     return unpack(fmu)
+
+
+@pytest.fixture
+def slaves():
+    """A factory of initialized instances (u, start values, name), freed after the test."""
+    made = []
+
+    def make(u, start=None, name="instance"):
+        s = Slave(u, name).initialize(start or {})
+        made.append(s)
+        return s
+
+    yield make
+    for s in made:
+        s.free()
 
 
 def pytest_sessionfinish(session, exitstatus):

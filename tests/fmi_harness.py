@@ -188,3 +188,15 @@ def finite(values) -> bool:
 
 def cleanup():
     shutil.rmtree(_tmp, ignore_errors=True)
+
+
+def interp(xs, ys, x):
+    """Clamped linear interpolation, written independently of the Rust one
+    (the tests read the shipped tables with it)."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
+    w = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return (1 - w) * ys[i] + w * ys[i + 1]

@@ -15,7 +15,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmi_harness import DIST, Slave, unpack
+from fmi_harness import DIST, Slave, interp, unpack
 
 ALL = ["Battery", "BatteryThermalR", "PulseBattery", "PulseBatteryChargeR", "PulseBatteryLimits"]
 PULSE = ["PulseBattery", "PulseBatteryChargeR", "PulseBatteryLimits"]
@@ -44,16 +44,6 @@ def cell_data(u):
     path = pathlib.Path(u.directory, "resources", u.var["cellFile"].start)
     return json.loads(path.read_text())
 
-
-def interp(xs, ys, x):
-    """Clamped linear interpolation, written independently of the Rust one."""
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
-    w = (x - xs[i]) / (xs[i + 1] - xs[i])
-    return (1 - w) * ys[i] + w * ys[i + 1]
 
 
 def bilinear(table, x, y):

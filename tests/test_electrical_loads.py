@@ -28,20 +28,6 @@ def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
 
 
-@pytest.fixture
-def slaves():
-    made = []
-
-    def make(u, start=None, name="instance"):
-        s = Slave(u, name).initialize(start or {})
-        made.append(s)
-        return s
-
-    yield make
-    for s in made:
-        s.free()
-
-
 def start(u, name):
     return float(u.var[name].start)
 

@@ -17,7 +17,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmi_harness import DIST, Slave, unpack
+from fmi_harness import DIST, Slave, interp, unpack
 
 IDENTIFIERS = [
     "SpeedReducer", "TorqueConverter", "AutomaticTransmission", "RollerBearing", "MagneticBearing",
@@ -38,16 +38,6 @@ def resource(u, parameter):
     """The shipped data file a String parameter names, parsed."""
     return json.loads(pathlib.Path(u.directory, "resources", u.var[parameter].start).read_text())
 
-
-def interp(xs, ys, x):
-    """Clamped linear interpolation, written independently of the Rust one."""
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
-    w = (x - xs[i]) / (xs[i + 1] - xs[i])
-    return (1 - w) * ys[i] + w * ys[i + 1]
 
 
 def test_every_identifier_is_in_dist():

@@ -32,20 +32,6 @@ def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
 
 
-@pytest.fixture
-def slaves():
-    made = []
-
-    def make(u, start=None, name="instance"):
-        s = Slave(u, name).initialize(start or {})
-        made.append(s)
-        return s
-
-    yield make
-    for s in made:
-        s.free()
-
-
 def warnings(s):
     return [m for m in s.log.messages if m[2] == "logStatusWarning"]
 

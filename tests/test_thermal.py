@@ -18,7 +18,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmi_harness import DIST, Slave, unpack
+from fmi_harness import DIST, Slave, interp, unpack
 
 
 def fmu(name):
@@ -151,15 +151,6 @@ def test_radiator_reverse_flow_is_an_error_naming_the_input():
 
 # --- SolidLiquidHx ----------------------------------------------------------
 
-
-def interp(xs, ys, x):
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
-    w = (x - xs[i]) / (xs[i + 1] - xs[i])
-    return (1 - w) * ys[i] + w * ys[i + 1]
 
 
 def hx_convection(u, solid_k, inlet_k, flow, table):

@@ -16,7 +16,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmi_harness import DIST, Slave, unpack
+from fmi_harness import DIST, Slave, interp, unpack
 
 IDENTIFIERS = ["Vehicle2Dof", "TrackedVehicleTurning", "AmphibiousVehicle"]
 G = 9.80665
@@ -46,16 +46,6 @@ def drive(u, torque):
 def run(s, duration):
     s.step(H, int(round(duration / H)))
 
-
-def interp(xs, ys, x):
-    """Clamped linear interpolation, written independently of the Rust one."""
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
-    w = (x - xs[i]) / (xs[i + 1] - xs[i])
-    return (1 - w) * ys[i] + w * ys[i + 1]
 
 
 def test_every_identifier_is_in_dist():
