@@ -73,7 +73,7 @@ impl Block for ImGmtaDcCurrent {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::induction::chain::{Random, drive_induction, drive_induction_with};
+    use crate::induction::chain::drive_induction;
     use crate::testing::{Harness, Value};
 
     type B = Harness<ImGmtaDcCurrent>;
@@ -94,32 +94,7 @@ mod tests {
 
     #[test]
     fn random_constants_and_efficiencies_draw_the_commanded_current() {
-        let mut rng = Random(0x5851_f42d_4c95_7f2d);
-        let mut checked = 0;
-        for _ in 0..200 {
-            let constants = rng.constants();
-            let (i, w, eta) = (400.0 * (rng.next() - 0.5), 600.0 * (rng.next() - 0.3), 0.8 + 0.2 * rng.next());
-            let mut values = constants.to_vec();
-            values.extend([
-                ("busCurrent.command", Value::Real(i)),
-                ("shaft.speed", Value::Real(w)),
-                ("bus.voltage", Value::Real(600.0)),
-                ("converterEfficiency", Value::Real(eta)),
-            ]);
-            let mut c = B::init_with(&values);
-            if c.get_bool("current.limited") {
-                continue;
-            }
-            // The converter of the chain has the default efficiency; the
-            // bus current through one of `eta`, and a bus that never saturates.
-            let d = drive_induction_with(&mut c, &constants, w, 1e5);
-            assert!(!d.saturated);
-            let bus_current_a = converter::dc_power_w(d.power_electric_w, eta) / 600.0;
-            assert!((bus_current_a - i).abs() <= 1e-9 * i.abs(), "{i} A at {w}: {bus_current_a}");
-            assert!((d.torque_n_m - c.get("torque.equivalent")).abs() <= 1e-9 * d.torque_n_m.abs().max(1.0));
-            checked += 1;
-        }
-        assert!(checked > 100, "{checked}");
+        crate::induction::chain::assert_random_dc_commands_drawn::<ImGmtaDcCurrent>(|_| Vec::new());
     }
 
     #[test]

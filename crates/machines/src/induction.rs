@@ -746,4 +746,40 @@ pub(crate) mod chain {
             _ => panic!("no constant {name}"),
         }
     }
+
+    /// The DC-current controllers' random test, written once: 200 random
+    /// machines, DC commands, speeds and converter efficiencies (the same
+    /// sequence for both controllers; `more` draws the controller's own
+    /// parameters after them). Each reachable command, through
+    /// ControlledConverter into InductionDq, draws exactly the commanded
+    /// current and gives the controller's torque.equivalent, to 1e-9.
+    pub fn assert_random_dc_commands_drawn<C: Block>(more: impl Fn(&mut Random) -> Vec<(&'static str, Value<'static>)>) {
+        let mut rng = Random(0x5851_f42d_4c95_7f2d);
+        let mut checked = 0;
+        for _ in 0..200 {
+            let constants = rng.constants();
+            let (i, w, eta) = (400.0 * (rng.next() - 0.5), 600.0 * (rng.next() - 0.3), 0.8 + 0.2 * rng.next());
+            let mut values = constants.to_vec();
+            values.extend(more(&mut rng));
+            values.extend([
+                ("busCurrent.command", Value::Real(i)),
+                ("shaft.speed", Value::Real(w)),
+                ("bus.voltage", Value::Real(600.0)),
+                ("converterEfficiency", Value::Real(eta)),
+            ]);
+            let mut c = Harness::<C>::init_with(&values);
+            if c.get_bool("current.limited") {
+                continue;
+            }
+            // The converter of the chain has the default efficiency; the
+            // bus current through one of `eta`, and a bus that never saturates.
+            let d = drive_induction_with(&mut c, &constants, w, 1e5);
+            assert!(!d.saturated);
+            let bus_current_a = loads::electrical::converter::dc_power_w(d.power_electric_w, eta) / 600.0;
+            assert!((bus_current_a - i).abs() <= 1e-9 * i.abs(), "{i} A at {w}: {bus_current_a}");
+            assert!((d.torque_n_m - c.get("torque.equivalent")).abs() <= 1e-9 * d.torque_n_m.abs().max(1.0));
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked}");
+    }
 }
