@@ -21,8 +21,10 @@ usage:
   fmu-pack xml [--check]
       write every modelDescriptions/<Identifier>.xml, or with --check
       only compare them with the declarations (exit 1 on a difference)
-  fmu-pack list
-      every block: identifier, library, GUID, variable counts
+  fmu-pack list [--json]
+      every block: identifier, library, GUID, variable counts; with
+      --json one JSON array of the same plus each block's IMPACT name
+      (read by tools/docs-site and the impact_fmu wheel)
   fmu-pack show FILE.fmu
       the interface of any FMI 2.0 FMU
   fmu-pack help
@@ -50,7 +52,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("build") => build(&args[1..]),
         Some("xml") => model_descriptions(&args[1..]),
-        Some("list") => no_arguments(&args[1..]).and_then(|()| list()),
+        Some("list") => list(&args[1..]),
         Some("show") => show_fmu(&args[1..]),
         Some("help" | "-h" | "--help") => {
             println!("{USAGE}");
@@ -73,13 +75,6 @@ fn main() -> ExitCode {
             eprintln!("fmu-pack: {message}");
             ExitCode::FAILURE
         }
-    }
-}
-
-fn no_arguments(args: &[String]) -> Result<(), Failure> {
-    match args.first() {
-        Some(extra) => Err(Failure::Usage(format!("unexpected argument \"{extra}\""))),
-        None => Ok(()),
     }
 }
 
@@ -203,25 +198,47 @@ fn model_descriptions(args: &[String]) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `fmu-pack list`.
-fn list() -> Result<(), Failure> {
+/// `fmu-pack list [--json]`.
+fn list(args: &[String]) -> Result<(), Failure> {
+    let json = match args {
+        [] => false,
+        [flag] if flag == "--json" => true,
+        [extra, ..] => return Err(Failure::Usage(format!("unexpected argument \"{extra}\""))),
+    };
     let header = ["identifier", "library", "GUID", "parameters", "inputs", "outputs", "locals", "states"];
     let mut rows: Vec<Vec<String>> = Vec::new();
+    let mut listing = Vec::new();
     for block in all_blocks(LIBRARIES) {
         let info = fmu_pack::describe(&block)?;
         let count = |causalities: &[Causality]| {
-            info.variables.iter().filter(|v| causalities.contains(&v.spec.causality)).count().to_string()
+            info.variables.iter().filter(|v| causalities.contains(&v.spec.causality)).count()
         };
-        rows.push(vec![
-            block.identifier().to_string(),
-            block.library.name.to_string(),
-            info.guid.clone(),
+        let counts = [
             count(&[Causality::Parameter, Causality::CalculatedParameter]),
             count(&[Causality::Input]),
             count(&[Causality::Output]),
             count(&[Causality::Local]),
-            info.states.len().to_string(),
-        ]);
+            info.states.len(),
+        ];
+        // The table's columns under the same names, plus the IMPACT name,
+        // which the table leaves out for width.
+        let mut object = serde_json::Map::new();
+        object.insert("identifier".into(), block.identifier().into());
+        object.insert("library".into(), block.library.name.into());
+        object.insert("impactName".into(), xml::one_line(info.documentation.impact_name).into());
+        object.insert("GUID".into(), info.guid.clone().into());
+        for (key, n) in header[3..].iter().zip(counts) {
+            object.insert(key.to_string(), n.into());
+        }
+        listing.push(serde_json::Value::Object(object));
+        let mut row = vec![block.identifier().to_string(), block.library.name.to_string(), info.guid.clone()];
+        row.extend(counts.iter().map(usize::to_string));
+        rows.push(row);
+    }
+    if json {
+        let text = serde_json::to_string_pretty(&listing).map_err(|e| Failure::Failed(e.to_string()))?;
+        println!("{text}");
+        return Ok(());
     }
     let mut widths: Vec<usize> = header.iter().map(|h| h.len()).collect();
     for row in &rows {
