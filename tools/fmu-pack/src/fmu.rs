@@ -48,14 +48,37 @@ fn check_resource_name(name: &str) -> Result<(), String> {
     if bad { Err(format!("resource file name \"{name}\" must be a relative path inside resources/")) } else { Ok(()) }
 }
 
-/// The archive's bytes.
-pub fn archive(contents: &FmuContents<'_>) -> Result<Vec<u8>, String> {
+/// One file of a zip archive written by [`zip`].
+pub struct ZipEntry<'a> {
+    /// Path inside the archive, forward slashes.
+    pub path: String,
+    pub bytes: &'a [u8],
+    /// Written with permissions 0755 (a shared library) instead of 0644.
+    pub executable: bool,
+}
+
+/// A zip archive of `entries`, in the order given: deflated, with a fixed
+/// time stamp (1980-01-01, the zip epoch) and fixed permissions, so the same
+/// entries give the same bytes. The one zip writer of the tool: FMUs here,
+/// the SSP archive and the system FMU in [`crate::system`].
+pub fn zip(entries: &[ZipEntry<'_>]) -> Result<Vec<u8>, String> {
     let file_options = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default())
         .unix_permissions(0o644);
     let binary_options = file_options.unix_permissions(0o755);
+    let zip_error = |e: zip::result::ZipError| format!("writing the zip archive: {e}");
+    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
+    for entry in entries {
+        zip.start_file(entry.path.as_str(), if entry.executable { binary_options } else { file_options })
+            .map_err(zip_error)?;
+        zip.write_all(entry.bytes).map_err(|e| format!("writing the zip archive: {e}"))?;
+    }
+    Ok(zip.finish().map_err(zip_error)?.into_inner())
+}
 
+/// The archive's bytes.
+pub fn archive(contents: &FmuContents<'_>) -> Result<Vec<u8>, String> {
     let mut resources: Vec<(String, &[u8])> = Vec::new();
     for (name, bytes) in &contents.resources {
         check_resource_name(name)?;
@@ -69,28 +92,33 @@ pub fn archive(contents: &FmuContents<'_>) -> Result<Vec<u8>, String> {
         resources.push(("resources/README.txt".into(), EMPTY_RESOURCES_README.as_bytes()));
     }
 
-    let mut entries: Vec<(String, &[u8], SimpleFileOptions)> = vec![
-        ("modelDescription.xml".into(), contents.model_description.as_bytes(), file_options),
-        (format!("binaries/{PLATFORM}/{}.so", contents.model_identifier), contents.binary, binary_options),
+    let file = |path: String, bytes| ZipEntry { path, bytes, executable: false };
+    let mut entries = vec![
+        file("modelDescription.xml".into(), contents.model_description.as_bytes()),
+        ZipEntry {
+            path: format!("binaries/{PLATFORM}/{}.so", contents.model_identifier),
+            bytes: contents.binary,
+            executable: true,
+        },
     ];
-    entries.extend(resources.into_iter().map(|(path, bytes)| (path, bytes, file_options)));
-    entries.push(("documentation/index.html".into(), contents.documentation.as_bytes(), file_options));
-
-    let zip_error = |e: zip::result::ZipError| format!("writing the zip archive: {e}");
-    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
-    for (path, bytes, options) in entries {
-        zip.start_file(path, options).map_err(zip_error)?;
-        zip.write_all(bytes).map_err(|e| format!("writing the zip archive: {e}"))?;
-    }
-    Ok(zip.finish().map_err(zip_error)?.into_inner())
+    entries.extend(resources.into_iter().map(|(path, bytes)| file(path, bytes)));
+    entries.push(file("documentation/index.html".into(), contents.documentation.as_bytes()));
+    zip(&entries)
 }
 
 /// Writes the FMU to `path` through a temporary file beside it, so that an
 /// interrupted build never leaves a truncated `.fmu` behind.
 pub fn write(path: &Path, contents: &FmuContents<'_>) -> Result<u64, String> {
-    let bytes = archive(contents)?;
-    let temporary = path.with_extension("fmu.part");
-    std::fs::write(&temporary, &bytes).map_err(|e| format!("{}: {e}", temporary.display()))?;
+    write_whole(path, &archive(contents)?)
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it (`.part`
+/// appended), renamed into place once complete.
+pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<u64, String> {
+    let mut temporary = path.as_os_str().to_owned();
+    temporary.push(".part");
+    let temporary = std::path::PathBuf::from(temporary);
+    std::fs::write(&temporary, bytes).map_err(|e| format!("{}: {e}", temporary.display()))?;
     std::fs::rename(&temporary, path).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(bytes.len() as u64)
 }
