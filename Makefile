@@ -1,12 +1,12 @@
 # The two commands that do everything on a fresh machine:
 #   make demo   installs what it needs, builds every FMU into dist/, runs the engine scenario and the PM efficiency map into out/
 #   make test   installs what it needs and runs every test (Rust and Python)
-# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make bench, make fuzz, make clean.
+# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make wheel, make docs, make bench, make fuzz, make clean.
 
 PY := .venv/bin/python
 PACK := cargo run --quiet --release -p fmu-pack --
 
-.PHONY: all deps fmus xml demo test test-rust test-python bench fuzz clean
+.PHONY: all deps fmus xml demo wheel docs test test-rust test-python bench fuzz clean
 
 all: fmus
 
@@ -18,6 +18,19 @@ fmus: deps
 
 xml: deps
 	$(PACK) xml
+
+# The Python wheel dist/impact_fmu-<version>-py3-none-<platform>.whl: every FMU
+# (and SSP) of dist/ and the catalogue below, found by name (impact_fmu.path,
+# the impact-fmu command); hatchling (pinned in tools/wheel/pyproject.toml)
+# builds it through tools/wheel/hatch_build.py.
+wheel: fmus
+	rm -f dist/impact_fmu-*.whl
+	$(PY) -m pip wheel --no-deps --disable-pip-version-check -q -w dist tools/wheel
+
+# The browsable catalogue of dist/ (every block's page, an index by library,
+# a search box): dist/docs/index.html.
+docs: fmus
+	$(PY) tools/docs-site/docs_site.py --dist dist --out dist/docs
 
 demo: fmus
 	$(PY) tools/demo/engine_scenario.py --out out
