@@ -37,6 +37,7 @@ demo: fmus
 	$(PY) tools/demo/pm_efficiency_map.py --out out
 	$(PY) tools/demo/pulsed_power_sequence.py --out out
 	$(PY) tools/demo/induction_dol_start.py --out out
+	$(PY) tools/demo/vehicle_mission.py --out out
 
 test-rust: deps
 	cargo test --workspace --release
