@@ -69,9 +69,13 @@ def torques(ax, r, limits):
     ax.legend(loc="upper right", fontsize=8)
 
 
+def _shot_indices(r):
+    return np.flatnonzero(np.diff(r["weapon.shotsFired"]) > 0) + 1
+
+
 def weapon(ax, r, limits):
     t = r["time"]
-    shots = np.flatnonzero(np.diff(r["weapon.shotsFired"]) > 0) + 1
+    shots = _shot_indices(r)
     ax.plot(_minutes(r), 1e-3 * r["pfn.voltage"], lw=0.8, color="C4", label="PFN voltage")
     ax.plot(t[shots] / 60.0, np.full(len(shots), 10.5), "v", color="C3", ms=4,
             label=f"shots ({int(r['weapon.shotsFired'][-1])})")
@@ -79,6 +83,33 @@ def weapon(ax, r, limits):
     ax.set_ylabel("PFN voltage (kV)")
     ax.set_title("Weapon shots and the pulse forming network's voltage")
     ax.legend(loc="lower right", fontsize=8)
+
+
+def weapon_events(r, path: pathlib.Path, window_s: float = 50.0):
+    """One panel per weapon event (shots more than window_s apart start a
+    new one): the PFN voltage, the shots and the bus voltage."""
+    t = r["time"]
+    shots = _shot_indices(r)
+    starts = [k for j, k in enumerate(shots) if j == 0 or t[k] - t[shots[j - 1]] > window_s]
+    fig, axes = plt.subplots(1, max(len(starts), 1), figsize=(4 * max(len(starts), 1), 3.2), squeeze=False)
+    for ax, k in zip(axes[0], starts):
+        m = (t >= t[k] - 5.0) & (t <= t[k] + window_s)
+        ax.plot(t[m], 1e-3 * r["pfn.voltage"][m], color="C4", lw=0.9, label="PFN (kV)")
+        fired = shots[(t[shots] >= t[k]) & (t[shots] <= t[k] + window_s)]
+        ax.plot(t[fired], np.full(len(fired), 10.6), "v", color="C3", ms=5, label=f"{len(fired)} shots")
+        ax.set_ylim(0, 12)
+        ax.set_xlabel("time (s)")
+        ax2 = ax.twinx()
+        ax2.plot(t[m], r["battery.bus.voltage"][m], color="C1", lw=0.6)
+        ax2.set_ylim(NOMINAL_BUS_V * (1 - BUS_BAND), NOMINAL_BUS_V * (1 + BUS_BAND))
+        ax2.set_ylabel("bus voltage (V)", color="C1")
+        ax.legend(loc="lower left", fontsize=7)
+    axes[0][0].set_ylabel("PFN voltage (kV)")
+    fig.suptitle("Weapon events: the PFN recharged between the shots, the bus within +-15 %")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def thermal(ax, r, limits):
@@ -100,6 +131,9 @@ def write(result: dict, out: pathlib.Path, limits: dict, prefix: str = "vehicle_
     """One PNG per panel and the overview; returns the paths."""
     paths = []
     for name, panel in PANELS.items():
+        if name == "weapon":
+            paths.append(weapon_events(result, out / f"{prefix}{name}.png"))
+            continue
         fig, ax = plt.subplots(figsize=(10, 3.2))
         panel(ax, result, limits)
         ax.set_xlabel("time (min)")
