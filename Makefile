@@ -6,7 +6,7 @@
 PY := .venv/bin/python
 PACK := cargo run --quiet --release -p fmu-pack --
 
-.PHONY: all deps fmus xml demo wheel docs test test-rust test-python bench fuzz clean
+.PHONY: all deps fmus xml demo sweep wheel docs test test-rust test-python bench fuzz clean
 
 all: fmus
 
@@ -38,6 +38,11 @@ demo: fmus
 	$(PY) tools/demo/pulsed_power_sequence.py --out out
 	$(PY) tools/demo/induction_dol_start.py --out out
 	$(PY) tools/demo/vehicle_mission.py --out out
+
+# The demonstration vehicle's design sweep (battery cellsParallel x engine ratedPower x two missions) on
+# Dask distributed: a LocalCluster, or SWEEP_ARGS="--scheduler ADDRESS" for an existing cluster.
+sweep: fmus
+	$(PY) tools/demo/sweep.py --out out $(SWEEP_ARGS)
 
 test-rust: deps
 	cargo test --workspace --release

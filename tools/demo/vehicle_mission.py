@@ -109,15 +109,16 @@ EXTREMA = ["battery.bus.voltage", "battery.soc", "junction.bus.current", "contro
 
 def simulate(overrides: dict | None = None, stop_time: float | None = None, step: float | None = None,
              every: int | None = None, description=vehicle_system.DEMO_VEHICLE) -> dict:
-    """The vehicle over its mission: every SIGNAL (sampled every `every`
-    steps, 0.1 s by default), the INTEGRALS, the EXTREMA, the starts the run
-    used (for the bookkeeping) and the warnings."""
+    """The vehicle over its mission, up to the step where the mission is
+    over (or the stop time): every SIGNAL (sampled every `every` steps,
+    0.1 s by default), the INTEGRALS, the EXTREMA, the starts the run used
+    (for the bookkeeping) and the warnings."""
     system = vehicle_system.load(description)
     h = float(step if step is not None else system["experiment"]["stepSize"])
     every = every or max(1, int(round(0.1 / h)))
     result = vehicle_system.run(system, overrides, stop_time=stop_time, step=h,
                                 record=[v for _, v, _, _ in SIGNALS], every=every,
-                                integrate=list(INTEGRALS.values()), extrema=EXTREMA)
+                                integrate=list(INTEGRALS.values()), extrema=EXTREMA, finish="mission.finished")
     result["h"] = h
     result["starts"] = vehicle_system.start_values(system, overrides or {})
     return result
@@ -200,8 +201,8 @@ def summary(result: dict) -> dict:
         "fuel energy per km (MJ/km)": fuel_j / distance_m * 1e3 / 1e6,
         "net battery energy drawn (MJ)": battery_j / 1e6,
         "energy per km, fuel + battery (MJ/km)": (fuel_j + battery_j) / distance_m * 1e3 / 1e6,
-        "traction work at the sprockets (MJ)": traction_j / 1e6,
-        "mean engine efficiency": integral(result, "combustion") / fuel_j if fuel_j > 0 else float("nan"),
+        "traction work at the sprockets (MJ)": float(traction_j) / 1e6,
+        "mean engine efficiency": float(integral(result, "combustion")) / fuel_j if fuel_j > 0 else float("nan"),
         "shots fired": int(result["weapon.shotsFired"][-1]),
         "peak bus current (A)": float(max(result["max:junction.bus.current"], -result["min:junction.bus.current"])),
         "bus voltage min..max (V)": (float(result["min:battery.bus.voltage"]), float(result["max:battery.bus.voltage"])),
@@ -209,7 +210,8 @@ def summary(result: dict) -> dict:
         "rms speed error (km/h)": rms * 3.6,
         f"rms speed error once settled, {SETTLED_S:.0f} s after a reference change (km/h)":
             3.6 * float(np.sqrt(np.mean(error[settled] ** 2))),
-        "largest speed error (km/h)": 3.6 * max(result["max:controller.speed.error"], -result["min:controller.speed.error"]),
+        "largest speed error (km/h)":
+            3.6 * float(max(result["max:controller.speed.error"], -result["min:controller.speed.error"])),
         "engine on (% of the time)": 100.0 * float(np.mean(result["controller.engine.on"])),
         "motor temperature max (degC)": float(max(result["hxLeft.solid.temperature"].max(),
                                                   result["hxRight.solid.temperature"].max())) - 273.15,

@@ -23,7 +23,8 @@ every call: a discard or an error raises RuntimeError with the FMU's own log
 messages; a warning is kept in the result with the time and the component.
 
 usage (library): run(description, overrides={}, stop_time=None, step=None,
-record=[...], every=1, integrate=[...], extrema=[...]) -> dict of numpy arrays.
+record=[...], every=1, integrate=[...], extrema=[...], finish=None) -> dict of
+numpy arrays.
 usage (script): vehicle_system.py [--description FILE] [--stop-time T]
 [--step H] [NAME=VALUE ...] prints the recorded outputs at the end.
 """
@@ -300,13 +301,16 @@ class System:
         self._read(self.t0)
         return self
 
-    def run(self, every: int = 1) -> dict:
+    def run(self, every: int = 1, finish: str | None = None) -> dict:
         """Steps to the stop time; returns time, every recorded variable
         (sampled every `every` steps, the first sample at the start), each
         integral (named 'integral:a*b*c', h times the value read after each
         step, i.e. held over the step that produced it), the least and
         largest value at any communication point of each extrema variable
-        ('min:name', 'max:name'), the warnings and the wall time."""
+        ('min:name', 'max:name'), the warnings and the wall time. With
+        `finish` (a recorded Boolean or Integer variable) the run ends at
+        the first communication point where it is nonzero, if that comes
+        before the stop time (a mission that is over)."""
         n = int(round((self.t_end - self.t0) / self.h))
         samples = n // every + 1
         rec = np.empty((samples, len(self.rec_real) + len(self.rec_int)))
@@ -324,6 +328,13 @@ class System:
         h, t0 = self.h, self.t0
         steps, exchange, read = self._steps, self._exchange, self._read
         rout, int_idx = self.rout, self.int_idx
+        finish_index = None
+        if finish is not None:
+            kind, finish_index = self.out_index[finish]
+            if kind != "Int":
+                raise TypeError(f"finish {finish!r}: a Boolean or Integer variable")
+        iout = self.iout
+        steps_done = n
         start = wallclock.perf_counter()
         for k in range(n):
             t = t0 + k * h
@@ -344,6 +355,14 @@ class System:
                 rec[sample, :nr] = rout[r_idx]
                 rec[sample, nr:] = self.iout[i_idx]
                 sample += 1
+            if finish_index is not None and iout[finish_index]:
+                steps_done = k + 1
+                if steps_done % every:
+                    rec[sample, :nr] = rout[r_idx]
+                    rec[sample, nr:] = iout[i_idx]
+                    times[sample] = t + h
+                    sample += 1
+                break
         wall = wallclock.perf_counter() - start
         result = {"time": times[:sample]}
         for j, (name, _) in enumerate(self.rec_real + self.rec_int):
@@ -354,7 +373,7 @@ class System:
             result[f"min:{name}"], result[f"max:{name}"] = low[j], high[j]
         result["warnings"] = list(self.warnings)
         result["wall_time_s"] = wall
-        result["steps"] = n
+        result["steps"] = steps_done
         return result
 
     def free(self):
@@ -367,13 +386,13 @@ class System:
 
 
 def run(description=DEMO_VEHICLE, overrides: dict | None = None, stop_time: float | None = None,
-        step: float | None = None, record=(), every: int = 1, integrate=(), extrema=()) -> dict:
+        step: float | None = None, record=(), every: int = 1, integrate=(), extrema=(), finish=None) -> dict:
     """Instantiates, initializes and runs a system description; frees it."""
     system = System(description, overrides, step=step, stop_time=stop_time, record=record, integrate=integrate,
                     extrema=extrema)
     try:
         system.initialize()
-        return system.run(every=every)
+        return system.run(every=every, finish=finish)
     finally:
         system.free()
 
