@@ -33,8 +33,8 @@ SHOTS = json.loads((ROOT / "crates" / "missions" / "resources" / "shots_railgun_
 NOMINAL_BUS_V = 600.0
 
 # Stated bounds (figures of the last run at h = 10 ms in the comments).
-RMS_SETTLED_BOUND_M_S = 0.2  # 0.11 m/s: 20 s after each reference change, the 3.5 deg hill's power limit included
-RMS_BOUND_M_S = 1.0  # 0.67 m/s over the whole run, the reference's instantaneous steps included
+RMS_SETTLED_BOUND_M_S = 0.2  # 0.12 m/s: 20 s after each reference change, the 3.5 deg hill's power limit included
+RMS_BOUND_M_S = 1.0  # 0.70 m/s over the whole run, the reference's instantaneous steps included
 RESIDUAL_BOUND = 2e-4  # 6.1e-5 of the sources (about 425 MJ)
 
 
