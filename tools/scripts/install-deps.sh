@@ -8,9 +8,11 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 # Debian packages: libclang-dev for bindgen in fmi-sys; valgrind for the
-# memory checks and libtbb12 for ecospy's co-simulation engine (issue 5).
+# memory checks and libtbb12 for ecospy's co-simulation engine (issue 5);
+# chromium and chromium-driver for the docs site's browser test
+# (tests/test_docs_site.py drives /usr/bin/chromium through /usr/bin/chromedriver).
 missing=()
-for pkg in libclang-dev valgrind libtbb12; do
+for pkg in libclang-dev valgrind libtbb12 chromium chromium-driver; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
