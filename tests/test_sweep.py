@@ -35,7 +35,7 @@ def test_a_sweep_on_a_local_cluster_equals_the_same_runs_done_serially():
     serial = sweep.run_serial(design, stop_time=STOP_TIME_S)
     assert [r["cellsParallel"] for r in on_cluster] == [3, 3, 5, 5]
     for a, b in zip(on_cluster, serial):
-        assert list(a) == sweep.COLUMNS
+        assert list(a) == sweep.COLUMNS + ["fuel_trace"]
         # Every value, exactly (repr round-trips a float; the mission time is nan in both, not finished in 150 s).
         assert [repr(v) for v in a.values()] == [repr(v) for v in b.values()], (a, b)
     # The figures carry the design: the same drive on 3 parallel strings sags the bus more than on 5.

@@ -6,7 +6,7 @@ the same tasks on an existing cluster, whose workers must see this checkout
 at the same path (dist/ and tools/demo/, e.g. on a shared file system) and
 have the packages of tests/requirements.txt. Dask's progress bar shows the
 tasks; the results go to OUT/sweep.csv and OUT/sweep.png (fuel used against
-mission time, one marker per mission, labelled by design).
+mission time, one panel per mission, one curve per design).
 
 A task is deterministic (fixed step, no randomness, the same FMUs), so the
 same point gives the same figures on any worker, bit for bit; the CSV is in
@@ -34,6 +34,7 @@ FIGURES = [
     ("mission_time_s", "mission time (s)"),
     ("distance_km", "distance (km)"),
     ("fuel_kg", "fuel used (kg)"),
+    ("fuel_equivalent_kg", "fuel equivalent, battery's net energy included (kg)"),
     ("fuel_MJ_per_km", "fuel energy per km (MJ/km)"),
     ("battery_net_MJ", "net battery energy drawn (MJ)"),
     ("rms_speed_error_km_h", "rms speed error (km/h)"),
@@ -43,6 +44,7 @@ FIGURES = [
 ]
 EXTREMA = [("soc_min", "battery soc min..max", 0), ("soc_max", "battery soc min..max", 1),
            ("bus_voltage_min_V", "bus voltage min..max (V)", 0), ("bus_voltage_max_V", "bus voltage min..max (V)", 1)]
+TRACE_PERIOD_S = 10.0
 COLUMNS = ["mission", "cellsParallel", "ratedPower_W"] + [c for c, _ in FIGURES] + [c for c, _, _ in EXTREMA] + \
     ["energy_residual"]
 
@@ -68,7 +70,13 @@ def evaluate(point: dict, stop_time: float | None = None, step: float | None = N
     row.update({column: figures[key] for column, key in FIGURES})
     row.update({column: figures[key][i] for column, key, i in EXTREMA})
     row["energy_residual"] = balance["residual"] / balance["sources"]
-    return {k: (float(v) if isinstance(v, float) else v) for k, v in row.items()}
+    row = {k: (float(v) if isinstance(v, float) else v) for k, v in row.items()}
+    # The fuel used over the mission, every TRACE_PERIOD_S, for the plot.
+    t = result["time"]
+    stride = max(1, int(round(TRACE_PERIOD_S / (t[1] - t[0]))))
+    fuel = result["engine.fuel.mass"]
+    row["fuel_trace"] = ([float(x) for x in t[::stride]], [float(fuel[0] - x) for x in fuel[::stride]])
+    return row
 
 
 def run_dask(design: list[dict], client, stop_time=None, step=None, progress_bar=True) -> list[dict]:
@@ -92,30 +100,31 @@ def run_serial(design: list[dict], stop_time=None, step=None) -> list[dict]:
 
 def write_csv(rows: list[dict], path: pathlib.Path):
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         w.writeheader()
         for row in rows:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items() if k in COLUMNS})
 
 
 def plot(rows: list[dict], path: pathlib.Path):
+    """Fuel used against mission time, one panel per mission, one curve per design."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 5))
-    for (mission, group), marker in zip(itertools.groupby(rows, key=lambda r: r["mission"]), "os^vD"):
-        group = [r for r in group if not math.isnan(r["mission_time_s"])]
-        ax.scatter([r["mission_time_s"] for r in group], [r["fuel_kg"] for r in group], marker=marker,
-                   label=mission.replace(".json", ""))
-        for r in group:
-            ax.annotate(f"{r['cellsParallel']}p, {r['ratedPower_W'] / 1e3:.0f} kW",
-                        (r["mission_time_s"], r["fuel_kg"]), fontsize=7, xytext=(4, 2), textcoords="offset points")
-    ax.set_xlabel("mission time (s)")
-    ax.set_ylabel("fuel used (kg)")
-    ax.set_title("Design sweep: battery parallel strings x engine rated power")
-    ax.legend()
+    missions = list(dict.fromkeys(r["mission"] for r in rows))
+    fig, axes = plt.subplots(1, len(missions), figsize=(6 * len(missions), 4.5), squeeze=False)
+    for ax, mission in zip(axes[0], missions):
+        for r in (r for r in rows if r["mission"] == mission):
+            t, fuel = r["fuel_trace"]
+            ax.plot([x / 60.0 for x in t], fuel, lw=1.0,
+                    label=f"{r['cellsParallel']}p, {r['ratedPower_W'] / 1e3:.0f} kW: {r['fuel_kg']:.2f} kg")
+        ax.set_xlabel("mission time (min)")
+        ax.set_ylabel("fuel used (kg)")
+        ax.set_title(mission.replace(".json", ""))
+        ax.legend(fontsize=7, title="cellsParallel, ratedPower", title_fontsize=7)
+    fig.suptitle("Design sweep of the demonstration vehicle: fuel used against mission time")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -186,6 +186,7 @@ def summary(result: dict) -> dict:
     duration = t[-1] - t[0]
     rms = math.sqrt(integral(result, "speed.error^2") / duration)
     traction_j = integral(result, "sprocket.left") + integral(result, "sprocket.right")
+    efficiency = float(integral(result, "combustion")) / fuel_j if fuel_j > 0 else float("nan")
     # Once settled: where the reference has not changed for SETTLED_S (its steps are instantaneous,
     # the vehicle's acceleration is not), from the recorded samples.
     reference = result["mission.speed.reference"]
@@ -201,8 +202,12 @@ def summary(result: dict) -> dict:
         "fuel energy per km (MJ/km)": fuel_j / distance_m * 1e3 / 1e6,
         "net battery energy drawn (MJ)": battery_j / 1e6,
         "energy per km, fuel + battery (MJ/km)": (fuel_j + battery_j) / distance_m * 1e3 / 1e6,
+        # The battery's net energy as the fuel that would have made it at the run's mean engine efficiency
+        # (so that designs ending at different soc compare): fuel + battery / (efficiency LHV).
+        "fuel equivalent, battery's net energy included (kg)":
+            fuel_kg + battery_j / (efficiency * DIESEL_LHV_J_KG) if fuel_j > 0 else float("nan"),
         "traction work at the sprockets (MJ)": float(traction_j) / 1e6,
-        "mean engine efficiency": float(integral(result, "combustion")) / fuel_j if fuel_j > 0 else float("nan"),
+        "mean engine efficiency": efficiency,
         "shots fired": int(result["weapon.shotsFired"][-1]),
         "peak bus current (A)": float(max(result["max:junction.bus.current"], -result["min:junction.bus.current"])),
         "bus voltage min..max (V)": (float(result["min:battery.bus.voltage"]), float(result["max:battery.bus.voltage"])),
@@ -219,6 +224,33 @@ def summary(result: dict) -> dict:
         "warnings": len(result["warnings"]),
         "steps": result["steps"],
         "wall time (s)": result["wall_time_s"],
+    }
+
+
+CONTAINER = vehicle_system.DIST / "DemoVehicle.fmu"
+# What the whole-vehicle FMU exposes that the outcome needs (tools/systems/DemoVehicle.json "outputs").
+CONTAINER_OUTPUTS = ["vehicle.distance", "fuel.mass", "battery.soc", "shotsFired", "mission.finished"]
+
+
+def container_outcome(path: pathlib.Path = CONTAINER, step: float | None = None) -> dict:
+    """The mission's outcome from the shipped whole-vehicle FMU (the
+    packaging tool's container of the same description) through fmpy's
+    simulate_fmu, whose communication step is its output interval: the
+    figures at the step where the mission is over."""
+    from fmpy import simulate_fmu
+
+    experiment = vehicle_system.load(vehicle_system.DEMO_VEHICLE)["experiment"]
+    h = float(step if step is not None else experiment["stepSize"])
+    r = simulate_fmu(str(path), start_time=experiment["startTime"], stop_time=experiment["stopTime"],
+                     output_interval=h, output=CONTAINER_OUTPUTS)
+    finished = np.asarray(r["mission.finished"], dtype=bool)
+    end = int(np.argmax(finished)) if finished.any() else len(r) - 1
+    return {
+        "mission time (s)": float(r["time"][end]) if finished.any() else float("nan"),
+        "distance (km)": float(r["vehicle.distance"][end]) / 1e3,
+        "fuel used (kg)": float(r["fuel.mass"][0] - r["fuel.mass"][end]),
+        "battery soc min": float(np.min(r["battery.soc"][: end + 1])),
+        "shots fired": int(r["shotsFired"][end]),
     }
 
 
@@ -244,7 +276,7 @@ def _figure(value) -> str:
     return str(value)
 
 
-def write_summary(result: dict, path: pathlib.Path, master: str):
+def write_summary(result: dict, path: pathlib.Path, master: str, container: dict | None = None):
     figures = summary(result)
     balance = energy_balance(result)
     lines = [
@@ -270,6 +302,17 @@ def write_summary(result: dict, path: pathlib.Path, master: str):
         "of the sources) |",
         "",
     ]
+    if container is not None:
+        ours = {"mission time (s)": figures["mission time (s)"], "distance (km)": figures["distance (km)"],
+                "fuel used (kg)": figures["fuel used (kg)"], "battery soc min": figures["battery soc min..max"][0],
+                "shots fired": figures["shots fired"]}
+        lines += ["## The same mission from dist/DemoVehicle.fmu", "",
+                  "The whole-vehicle FMU (the packaging tool's container of the same description) through fmpy's "
+                  "simulate_fmu; its coupling differs from this runner's at O(h).", "",
+                  "| figure | vehicle_system.py | DemoVehicle.fmu | difference |", "|---|---|---|---|"]
+        lines += [f"| {k} | {_figure(ours[k])} | {_figure(v)} | {(v - ours[k]) / ours[k]:+.2e} |"
+                  for k, v in container.items()]
+        lines.append("")
     if result["warnings"]:
         lines += ["## Warnings", ""] + [f"- t = {t:.2f} s, {c}, {f}: {m}" for t, c, f, m in result["warnings"]]
     path.write_text("\n".join(lines) + "\n")
@@ -291,7 +334,12 @@ def main():
     write_csv(result, out / "vehicle_mission.csv")
     soc_band = tuple(_start(result, "HybridController", "controller", name) for name in ("soc.low", "soc.high"))
     plots = vehicle_plots.write(result, out, {"soc band": soc_band})
-    figures, balance = write_summary(result, out / "summary.md", "fmpy FMU2Slave, Jacobi, tools/demo/vehicle_system.py")
+    container = None
+    if CONTAINER.exists() and args.stop_time is None and not args.overrides:
+        container = container_outcome(step=args.step)
+        print("DemoVehicle.fmu through fmpy:", container)
+    figures, balance = write_summary(result, out / "summary.md", "fmpy FMU2Slave, Jacobi, tools/demo/vehicle_system.py",
+                                     container)
     for k, v in figures.items():
         print(f"{k:40s} {_figure(v)}")
     print(f"energy: sources {balance['sources'] / 1e6:.3f} MJ, residual {balance['residual'] / 1e6:.5f} MJ "
