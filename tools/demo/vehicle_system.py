@@ -32,9 +32,11 @@ usage (script): vehicle_system.py [--description FILE] [--stop-time T]
 from __future__ import annotations
 
 import argparse
+import atexit
 import ctypes
 import json
 import pathlib
+import shutil
 import tempfile
 import time as wallclock
 
@@ -58,6 +60,7 @@ FACTORS_MAX = 3  # an integrand is a product of up to three variables (m g sin(g
 
 _extracted: dict[str, tuple[str, object]] = {}
 _unzip_root = tempfile.mkdtemp(prefix="impact-fmu-system-")
+atexit.register(shutil.rmtree, _unzip_root, ignore_errors=True)
 
 
 def _unpacked(identifier: str):
