@@ -3,10 +3,11 @@ whole, through tools/demo/vehicle_system.py's fixed-step Jacobi master over
 fmpy: its description wires every port once with matching types and units;
 over the whole notional combat mission the controller drives (speed error,
 SOC band, bus voltage within +-15 % of 600 V at every communication point,
-every shot fired from a full PFN, no FMU warning); the vehicle's energy
+every shot fired from a full PFN, no FMU warning or message); the vehicle's energy
 bookkeeping closes to the coupling's accuracy, and that residual is the
-coupling's: it halves with the step; and the README's component swap
-(Battery -> PulseBatteryLimits) runs.
+coupling's: it halves with the step; the README's component swap
+(Battery -> PulseBatteryLimits) runs; and bad input to the system stops it
+with the FMU's own message naming the variable and the value.
 
 Sources of the expected values: the first law over the whole vehicle, each
 term a block's output or its integral (tools/demo/vehicle_mission.py); the
@@ -102,7 +103,8 @@ def test_the_controller_drives_the_whole_mission(mission):
     assert figures["shots fired"] == events * len(SHOTS["offset"])
     shots_j = vehicle_mission.energy_balance(mission)["terms"]["weapon.shots"]
     assert 0.995 * events * sum(SHOTS["energy"]) <= shots_j <= events * sum(SHOTS["energy"]) * (1 + 1e-12)
-    assert mission["warnings"] == []
+    # No FMU returned a warning or logged anything at all over the mission.
+    assert mission["warnings"] == [] and mission["messages"] == []
 
 
 def test_the_vehicle_energy_bookkeeping_closes_over_the_mission(mission):
@@ -137,3 +139,16 @@ def test_the_battery_swaps_for_a_pulse_battery_with_limits():
     assert r["vehicle.speed"][-1] == pytest.approx(15.0, abs=0.2)
     assert NOMINAL_BUS_V * 0.85 <= r["min:battery.bus.voltage"] <= r["max:battery.bus.voltage"] <= NOMINAL_BUS_V * 1.15
     assert r["battery.current.maxCharge"][-1] > 0 and r["warnings"] == []
+
+
+@pytest.mark.parametrize("override, text", [
+    ({"engine.ratedPower": -1.0}, 'variable "engine.ratedPower" set to -1'),
+    ({"battery.cellsParallel": 0}, 'variable "cellsParallel" set to 0'),
+    ({"mission.file": "no_such_mission.json"}, "no_such_mission.json"),
+])
+def test_bad_input_to_the_system_is_refused_with_the_fmu_s_own_message(override, text):
+    needs_fmus()
+    with pytest.raises(RuntimeError) as error:
+        vehicle_system.run(DESCRIPTION, override, stop_time=1.0)
+    # The component, and the FMU's message naming the variable and its value (or the file).
+    assert text in str(error.value) and str(error.value).split(":")[0] in {c["name"] for c in DESCRIPTION["components"]}

@@ -101,6 +101,22 @@ def start_values(system: dict, overrides: dict) -> dict[str, dict[str, object]]:
     return values
 
 
+# fmpy's native logger proxy (it formats the variadic message) calls one
+# Python function, the last one registered, whichever instance logs: so one
+# function for all, which files each message under the instance's name (a
+# component's name; one system at a time per process has its messages).
+_logs: dict[str, list[tuple[int, str]]] = {}
+_unclaimed: list[tuple[int, str]] = []
+
+
+def _dispatch(env, instance, status, category, message):
+    name = instance.decode("utf-8", "replace") if instance else ""
+    _logs.get(name, _unclaimed).append((status, message.decode("utf-8", "replace") if message else ""))
+
+
+_logger = fmi2CallbackLoggerTYPE(_dispatch)
+
+
 class _Component:
     """One instance: its slave, model description and log."""
 
@@ -110,8 +126,9 @@ class _Component:
         self.md = md
         self.var = {v.name: v for v in md.modelVariables}
         self.messages: list[tuple[int, str]] = []
+        _logs[name] = self.messages
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        callbacks.logger = _logger
         libc = ctypes.cdll.LoadLibrary(None)
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
@@ -122,9 +139,6 @@ class _Component:
         self.slave.instantiate(callbacks=callbacks)
         self.raw = self.slave._functions  # the library's ctypes functions, argtypes set by fmpy
         self.c = self.slave.component
-
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((status, message.decode("utf-8", "replace") if message else ""))
 
     def check(self, status: int, function: str, t: float, warnings: list):
         if status >= FMI_DISCARD:
@@ -139,7 +153,11 @@ class _Component:
                   "Boolean": self.slave.setBoolean, "String": self.slave.setString}[v.type]
         if v.type == "String":
             value = str(value)
-        setter([v.valueReference], [value])
+        try:
+            setter([v.valueReference], [value])
+        except Exception as error:
+            text = "; ".join(m for _, m in self.messages[-5:])
+            raise RuntimeError(f"{self.name}: setting {variable} = {value!r} failed: {text}") from error
 
 
 class _Port:
@@ -310,7 +328,8 @@ class System:
         integral (named 'integral:a*b*c', h times the value read after each
         step, i.e. held over the step that produced it), the least and
         largest value at any communication point of each extrema variable
-        ('min:name', 'max:name'), the warnings and the wall time. With
+        ('min:name', 'max:name'), the warnings, every message the FMUs
+        logged and the wall time. With
         `finish` (a recorded Boolean or Integer variable) the run ends at
         the first communication point where it is nonzero, if that comes
         before the stop time (a mission that is over)."""
@@ -375,6 +394,8 @@ class System:
         for j, name in enumerate(self.extrema_names):
             result[f"min:{name}"], result[f"max:{name}"] = low[j], high[j]
         result["warnings"] = list(self.warnings)
+        # Everything any FMU logged, whatever the status it returned with.
+        result["messages"] = [(c.name, status, text) for c in self.components.values() for status, text in c.messages]
         result["wall_time_s"] = wall
         result["steps"] = steps_done
         return result
