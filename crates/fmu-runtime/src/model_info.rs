@@ -173,7 +173,8 @@ pub fn describe<B: Block>() -> Result<ModelInfo, String> {
 /// changes whenever the interface changes and never otherwise. FNV-1a is
 /// defined by Fowler, Noll and Vo (IETF draft-eastlake-fnv); it is used here
 /// because it is stable across Rust versions, unlike `DefaultHasher`.
-fn guid_of(identifier: &str, variables: &[VariableInfo]) -> String {
+/// Public for fmu-pack's system FMU, whose GUID is made the same way.
+pub fn guid_of(identifier: &str, variables: &[VariableInfo]) -> String {
     let mut text = String::new();
     text.push_str(identifier);
     for v in variables {

@@ -11,7 +11,8 @@
 //! - [`doc`] — `documentation/index.html` from `fmu-templates/`;
 //! - [`fmu`] — the zip archive;
 //! - [`cargo_build`] — building the cdylibs;
-//! - [`show`] — reading an FMU's interface back.
+//! - [`show`] — reading an FMU's interface back;
+//! - [`system`] — a system description as an SSP archive and as one FMU.
 
 #![forbid(unsafe_code)]
 
@@ -20,6 +21,7 @@ pub mod doc;
 pub mod fmu;
 pub mod libraries;
 pub mod show;
+pub mod system;
 pub mod xml;
 
 #[cfg(test)]

@@ -27,6 +27,14 @@ usage:
       (read by tools/docs-site and the impact_fmu wheel)
   fmu-pack show FILE.fmu
       the interface of any FMI 2.0 FMU
+  fmu-pack system [--check] [--out DIR] [--fmus DIR] [--step H] [--container DIR] FILE.json
+      check a system description (tools/systems/README.md) against the
+      blocks, then write DIR/<name>.ssp (SSP 1.0, the FMUs inside) and
+      DIR/<name>.fmu (the whole system as one FMU: fmpy's FMU container);
+      the FMUs are read from --fmus (both folders default to dist); --step
+      replaces the experiment's step (the container's internal step);
+      --container is fmpy's container_fmu folder (default: in .venv);
+      --check only checks
   fmu-pack help
 
 exit status: 0 success, 1 failure or difference, 2 bad usage or unknown block";
@@ -54,6 +62,7 @@ fn main() -> ExitCode {
         Some("xml") => model_descriptions(&args[1..]),
         Some("list") => list(&args[1..]),
         Some("show") => show_fmu(&args[1..]),
+        Some("system") => system(&args[1..]),
         Some("help" | "-h" | "--help") => {
             println!("{USAGE}");
             Ok(())
@@ -270,5 +279,60 @@ fn show_fmu(args: &[String]) -> Result<(), Failure> {
     for name in fmu::entry_names(path)? {
         println!("  {name}");
     }
+    Ok(())
+}
+
+/// `fmu-pack system FILE.json`.
+fn system(args: &[String]) -> Result<(), Failure> {
+    use fmu_pack::system::{self, ContainerRuntime};
+    let (mut file, mut check, mut step, mut container) = (None, false, None, None);
+    let (mut out_dir, mut fmus_dir) = (PathBuf::from("dist"), PathBuf::from("dist"));
+    let mut rest = args.iter();
+    while let Some(arg) = rest.next() {
+        let mut value = |what: &str| rest.next().cloned().ok_or_else(|| Failure::Usage(format!("{arg} needs {what}")));
+        match arg.as_str() {
+            "--check" => check = true,
+            "--out" => out_dir = value("a directory")?.into(),
+            "--fmus" => fmus_dir = value("a directory")?.into(),
+            "--container" => container = Some(PathBuf::from(value("a directory")?)),
+            "--step" => {
+                let text = value("a step size in seconds")?;
+                match text.parse::<f64>() {
+                    Ok(h) if h > 0.0 && h.is_finite() => step = Some(h),
+                    _ => return Err(Failure::Usage(format!("--step {text}: not a step size > 0"))),
+                }
+            }
+            _ if arg.starts_with('-') => return Err(Failure::Usage(format!("unknown option \"{arg}\""))),
+            _ if file.is_none() => file = Some(PathBuf::from(arg)),
+            _ => return Err(Failure::Usage(format!("unexpected argument \"{arg}\""))),
+        }
+    }
+    let file = file.ok_or_else(|| Failure::Usage("system needs a description file".into()))?;
+    let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let mut system = system::load(&text, &all_blocks(LIBRARIES)).map_err(|e| format!("{}: {e}", file.display()))?;
+    if let Some(h) = step {
+        system.experiment.step_size = h;
+    }
+    println!(
+        "{}: {} components of {} blocks, {} connections; exposes {} outputs and {} parameters",
+        system.name,
+        system.components.len(),
+        system.identifiers().len(),
+        system.connections.len(),
+        system.outputs.len(),
+        system.parameters.len()
+    );
+    if check {
+        return Ok(());
+    }
+    let fmus = system::read_fmus(&system, &fmus_dir)?;
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let ssp = out_dir.join(format!("{}.ssp", system.name));
+    let size = fmu::write_whole(&ssp, &system::ssp_archive(&system, &fmus)?)?;
+    println!("wrote {} ({} KiB)", ssp.display(), size.div_ceil(1024));
+    let runtime = ContainerRuntime::find(container.as_deref())?;
+    let container_fmu = out_dir.join(format!("{}.fmu", system.name));
+    let size = fmu::write_whole(&container_fmu, &system::container_archive(&system, &fmus, &runtime)?)?;
+    println!("wrote {} ({} KiB; fmpy's container {})", container_fmu.display(), size.div_ceil(1024), runtime.version);
     Ok(())
 }

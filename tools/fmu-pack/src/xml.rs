@@ -240,7 +240,7 @@ pub fn model_description(info: &ModelInfo) -> Result<String, String> {
 /// `UnitDefinitions` (section 2.2.2): each unit with its SI base-unit
 /// exponents (zero exponents omitted, they are the default) and its
 /// display units, `display = factor * value + offset`.
-fn write_unit_definitions(x: &mut String, units: &[&Unit]) {
+pub fn write_unit_definitions(x: &mut String, units: &[&Unit]) {
     if units.is_empty() {
         return;
     }
@@ -268,7 +268,7 @@ fn write_unit_definitions(x: &mut String, units: &[&Unit]) {
 }
 
 /// One `ScalarVariable` (section 2.2.7).
-fn write_scalar_variable(x: &mut String, v: &VariableInfo) -> Result<(), String> {
+pub fn write_scalar_variable(x: &mut String, v: &VariableInfo) -> Result<(), String> {
     let name = v.spec.name;
     let initial = initial_attribute(v)?;
     let _ = writeln!(x, "    <!-- index {} -->", index_of(v.value_reference));
@@ -330,7 +330,7 @@ fn write_scalar_variable(x: &mut String, v: &VariableInfo) -> Result<(), String>
 
 /// `ModelStructure` (section 2.2.8). Empty lists are left out: the schema
 /// requires at least one `Unknown` in each list that is present.
-fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), String> {
+pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), String> {
     x.push_str("  <ModelStructure>\n");
     let outputs: Vec<&VariableInfo> = info.variables.iter().filter(|v| v.spec.causality == Causality::Output).collect();
     if !outputs.is_empty() {
