@@ -15,6 +15,8 @@ deps:
 
 fmus: deps
 	$(PACK) build --out dist
+	# the demonstration vehicle as an SSP archive and as one FMU (fmpy's container, from .venv)
+	$(PACK) system tools/systems/DemoVehicle.json --out dist
 
 xml: deps
 	$(PACK) xml

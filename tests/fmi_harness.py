@@ -26,10 +26,16 @@ from fmpy.logging import addLoggerProxy
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DIST = ROOT / "dist"
+SYSTEMS = ROOT / "tools" / "systems"
 
 
 def fmu_paths() -> list[pathlib.Path]:
-    return sorted(DIST.glob("*.fmu"))
+    """The blocks' FMUs in dist/. A system packaged by `fmu-pack system`
+    (dist/<name>.fmu beside tools/systems/<name>.json) is left out: its
+    binary is fmpy's FMU container, not our runtime, which is what the
+    generic tests (FMU states, the state table, fuzzing) are about;
+    tests/test_demo_masters.py tests it."""
+    return sorted(p for p in DIST.glob("*.fmu") if not (SYSTEMS / f"{p.stem}.json").exists())
 
 
 @dataclass

@@ -44,7 +44,11 @@ echo "fmu-bench: plans (from each FMU's modelDescription.xml)" >&2
 "$WORK/same_checks" "$TARGET_DIR/release/libbench_floor.so" "$(cut -f4 "$WORK/plan.tsv" | sed -n 2p)" \
     "$WORK/floor/resources" >&2
 shopt -s nullglob
-fmus=(dist/*.fmu)
+fmus=()
+for f in dist/*.fmu; do
+    # a system packaged by fmu-pack system is fmpy's container around our blocks, not a block
+    [ -e "tools/systems/$(basename "$f" .fmu).json" ] || fmus+=("$f")
+done
 "$PY" "$BENCH_DIR/plan.py" --unzip "$WORK/fmus" --out "$WORK/plan_dist.tsv" "${fmus[@]}"
 cat "$WORK/plan_dist.tsv" >> "$WORK/plan.tsv"
 echo "fmu-bench: $(grep -c . "$WORK/plan.tsv") binaries: the C fixture, the floor and ${#fmus[@]} FMUs" >&2

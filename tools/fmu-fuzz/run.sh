@@ -44,7 +44,11 @@ build "$work/bin/fmufuzz-asan" -O1 -fno-omit-frame-pointer -fsanitize=address,un
 build "$work/bin/fmufuzz-wrong-table" -O2 -DFMUFUZZ_SELFTEST_WRONG_TABLE
 
 shopt -s nullglob
-fmus=("$root"/dist/*.fmu)
+fmus=()
+for f in "$root"/dist/*.fmu; do
+    # a system packaged by fmu-pack system is fmpy's container around our blocks, not a block
+    [ -e "$root/tools/systems/$(basename "$f" .fmu).json" ] || fmus+=("$f")
+done
 if [ ${#fmus[@]} -eq 0 ]; then
     echo "run.sh: no FMU in dist/ (run make fmus first)" >&2
     exit 1

@@ -24,11 +24,20 @@ fn rows(session: &mut Session, h: f64, n: usize) -> Vec<Vec<u64>> {
         .collect()
 }
 
+/// A system packaged by `fmu-pack system` (dist/<name>.fmu beside
+/// tools/systems/<name>.json) is fmpy's FMU container around our blocks,
+/// without FMU states: tests/test_demo_masters.py runs it, not this test.
+fn is_system(fmu: &std::path::Path) -> bool {
+    let systems = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../systems");
+    fmu.file_stem().is_some_and(|stem| systems.join(stem).with_extension("json").exists())
+}
+
 #[test]
 fn drives_every_fmu_in_dist() {
     let mut fmus: Vec<PathBuf> = std::fs::read_dir(dist())
         .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "fmu")).collect())
         .unwrap_or_default();
+    fmus.retain(|p| !is_system(p));
     fmus.sort();
     if fmus.is_empty() {
         println!("no FMU in {}: nothing to drive (make fmus builds them)", dist().display());
