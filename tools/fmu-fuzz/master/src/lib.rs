@@ -3,6 +3,9 @@
 //! communication step, read the Real outputs. No `unsafe` here: the
 //! importer owns the C calls. Used by `tests/every_fmu.rs` and by the
 //! `fmu-master` command that tests/test_masters.py compares with fmpy.
+//! [`system`] runs a whole system description with fixed-step Jacobi.
+
+pub mod system;
 
 use std::path::Path;
 

@@ -3,11 +3,53 @@
 //! Runs one FMU through the `fmi` crate's importer and prints one JSON
 //! object: the final time and every Real output, as the hex of its IEEE-754
 //! bits (exact) and as a number (readable).
+//!
+//! `fmu-master system DESCRIPTION.json [--fmus DIR] [--step H] [--stop T]`
+//!
+//! Runs a system description (tools/systems/README.md) with fixed-step
+//! Jacobi (fmu_master::system) and prints one JSON object: the final time,
+//! the steps, the wall time of the stepping loop, and each exposed output's
+//! final, smallest and largest value.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use fmu_master::{Fmu, Session, Value};
+
+fn system(args: &[String]) -> Result<String, String> {
+    let mut it = args.iter();
+    let file = it.next().ok_or("usage: fmu-master system DESCRIPTION.json [--fmus DIR] [--step H] [--stop T]")?;
+    let text = std::fs::read_to_string(file).map_err(|e| format!("{file}: {e}"))?;
+    let blocks = fmu_pack::libraries::all_blocks(fmu_pack::libraries::LIBRARIES);
+    let system = fmu_pack::system::load(&text, &blocks).map_err(|e| format!("{file}: {e}"))?;
+    let (mut fmus, mut step, mut stop) = (PathBuf::from("dist"), system.experiment.step_size, system.experiment.stop_time);
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let number = || value.parse::<f64>().ok().filter(|x| *x > 0.0 && x.is_finite()).ok_or(format!("bad {flag} {value}"));
+        match flag.as_str() {
+            "--fmus" => fmus = PathBuf::from(value),
+            "--step" => step = number()?,
+            "--stop" => stop = number()?,
+            _ => return Err(format!("unknown option {flag}")),
+        }
+    }
+    let run = fmu_master::system::run(&system, &fmus, step, stop)?;
+    let number = |x: f64| serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into);
+    let mut outputs = serde_json::Map::new();
+    for (name, last, low, high) in &run.outputs {
+        outputs.insert(name.clone(), serde_json::json!({"final": number(*last), "min": number(*low), "max": number(*high)}));
+    }
+    let out = serde_json::json!({
+        "system": system.name,
+        "coupling": "jacobi",
+        "step": step,
+        "time": run.time,
+        "steps": run.steps,
+        "wallSeconds": run.wall_seconds,
+        "outputs": outputs,
+    });
+    Ok(out.to_string())
+}
 
 fn run(args: &[String]) -> Result<String, String> {
     let mut it = args.iter();
@@ -56,7 +98,8 @@ fn run(args: &[String]) -> Result<String, String> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match run(&args) {
+    let result = if args.first().is_some_and(|a| a == "system") { system(&args[1..]) } else { run(&args) };
+    match result {
         Ok(json) => {
             println!("{json}");
             ExitCode::SUCCESS
