@@ -38,6 +38,12 @@ def fmu_paths() -> list[pathlib.Path]:
     return sorted(p for p in DIST.glob("*.fmu") if not (SYSTEMS / f"{p.stem}.json").exists())
 
 
+def every_fmu_path() -> list[pathlib.Path]:
+    """Every FMU in dist/, the blocks' and the systems' (what the wheel and
+    the docs site ship)."""
+    return sorted(DIST.glob("*.fmu"))
+
+
 @dataclass
 class Unpacked:
     """An extracted FMU and its model description."""
