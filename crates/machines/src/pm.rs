@@ -11,6 +11,8 @@
 //! state), and section 3.3 (qd0 transformation with the 2/3 factor: qd
 //! magnitudes are peak phase values, power 3/2 (vqs iqs + vds ids)).
 
+use std::cell::OnceCell;
+
 use fmu_runtime::{BlockError, Equation};
 
 /// Default poles: 8 (4 pole pairs), so the notional motor's 3000 rpm base
@@ -265,6 +267,22 @@ impl PmMachine {
     /// machine, a golden-section search for a salient one), then one Illinois
     /// root search.
     pub fn flux_weakening(&self, torque_n_m: f64, id_command: f64, omega_e: f64, v_limit: f64) -> FluxWeakeningPoint {
+        self.flux_weakening_within(torque_n_m, id_command, omega_e, v_limit, |sign, inner_limit| {
+            self.torque_limit(id_command, omega_e, inner_limit, sign)
+        })
+    }
+
+    /// [`Self::flux_weakening`] with the voltage limit's largest torque of a
+    /// sign given by `limit(sign, inner_limit)`, so that a search calling it
+    /// many times at one speed can find each limit once.
+    fn flux_weakening_within(
+        &self,
+        torque_n_m: f64,
+        id_command: f64,
+        omega_e: f64,
+        v_limit: f64,
+        limit: impl Fn(f64, f64) -> (f64, DqPoint),
+    ) -> FluxWeakeningPoint {
         let held = self.sfo(torque_n_m, id_command, omega_e);
         if held.voltage_magnitude_v() <= v_limit {
             return FluxWeakeningPoint { point: held, torque_n_m, flux_weakening: false, torque_limited: false };
@@ -295,14 +313,8 @@ impl PmMachine {
             };
         }
         let sign = if torque_n_m < 0.0 { -1.0 } else { 1.0 };
-        let (torque, point) = self.torque_limit(id_command, omega_e, v_limit, sign);
+        let (torque, point) = limit(sign, v_limit);
         FluxWeakeningPoint { point, torque_n_m: torque, flux_weakening: true, torque_limited: true }
-    }
-
-    /// Machine power of the flux-weakening point for `torque_n_m`.
-    fn fw_power(&self, torque_n_m: f64, id_command: f64, shaft_speed_rad_s: f64, v_limit: f64) -> f64 {
-        let f = self.flux_weakening(torque_n_m, id_command, self.electrical_speed(shaft_speed_rad_s), v_limit);
-        f.torque_n_m * shaft_speed_rad_s + self.copper_loss(f.point.iq_a, f.point.id_a)
     }
 
     /// The torque whose flux-weakening point takes the machine power
@@ -315,20 +327,32 @@ impl PmMachine {
     pub fn fw_torque_for_power(&self, power_w: f64, id_command: f64, shaft_speed_rad_s: f64, v_limit: f64) -> (f64, bool) {
         let w = shaft_speed_rad_s;
         let omega_e = self.electrical_speed(w);
-        let residual = |t: f64| self.fw_power(t, id_command, w, v_limit) - power_w;
+        // The voltage limit's largest torque of each sign, found once here
+        // (under the margin flux_weakening applies) rather than again at
+        // every evaluation of the searches that lands beyond it.
+        // Each is found when first needed (a point inside the limit needs neither).
+        let inner_limit = v_limit * (1.0 - VOLTAGE_MARGIN);
+        let (positive, negative) = (OnceCell::new(), OnceCell::new());
+        let limit = |sign: f64| {
+            let cell = if sign > 0.0 { &positive } else { &negative };
+            *cell.get_or_init(|| self.torque_limit(id_command, omega_e, inner_limit, sign))
+        };
+        let residual = |t: f64| {
+            let f = self.flux_weakening_within(t, id_command, omega_e, v_limit, |sign, _| limit(sign));
+            f.torque_n_m * w + self.copper_loss(f.point.iq_a, f.point.id_a) - power_w
+        };
         // The motoring side is the torque of the speed's sign.
         let motoring = if w < 0.0 { -1.0 } else { 1.0 };
-        let at_rest = residual(0.0);
-        if at_rest <= 0.0 {
+        if residual(0.0) <= 0.0 {
             // More power than at zero torque: between 0 and the limit on the motoring side.
-            let (t_max, _) = self.torque_limit(id_command, omega_e, v_limit, motoring);
+            let (t_max, _) = limit(motoring);
             if residual(t_max) < 0.0 {
                 return (t_max, false);
             }
             return (illinois(residual, 0.0, t_max), true);
         }
         // Less power than at zero torque: the machine gives back power.
-        let (t_min, _) = self.torque_limit(id_command, omega_e, v_limit, -motoring);
+        let (t_min, _) = limit(-motoring);
         let t_e = golden_max(|t| -residual(t), t_min.min(0.0), t_min.max(0.0));
         if residual(t_e) > 0.0 {
             return (t_e, false);
