@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="MissionMobility"
-  guid="{0a9c6b03-4460-494b-6135-42b2ffb57fc2}"
+  guid="{056f1bd1-ae12-e362-520e-e04880ecb58b}"
   description="Mission mobility: reference speed leg by leg over time and distance from a mission file, weapon trigger at weapon legs"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
@@ -95,15 +95,19 @@
     <ScalarVariable name="legReported" valueReference="12" description="0-based index of the last leg whose start the outputs have shown (-1 before the first output)" causality="local" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="distanceHeld" valueReference="13" description="The distance input as it was at the last communication point, which the outputs switch the legs on" causality="local" variability="discrete" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies="1"/>
-      <Unknown index="4" dependencies="1"/>
-      <Unknown index="5" dependencies="1"/>
-      <Unknown index="6" dependencies="1"/>
-      <Unknown index="7" dependencies="1"/>
-      <Unknown index="8" dependencies="1"/>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
       <Unknown index="9" dependencies="1"/>
     </Outputs>
     <InitialUnknowns>

@@ -274,8 +274,9 @@ const EQ_LEGS: Equation = Equation {
     text: "leg i lasts from its start (t_i, s_i) until t >= t_i + duration_i (a time leg; then t_{i+1} = t_i + \
            duration_i, s_{i+1} = distance(t)) or distance >= s_i + distance_i (a distance leg; then s_{i+1} = s_i + \
            distance_i, t_{i+1} = t); t_1 = 0, s_1 = 0; a trace or cycle leg without either lasts its trace's \
-           length; legs are passed at each communication point and at each output time; leg.time = t - t_i, \
-           leg.distance = distance - s_i",
+           length; legs are passed at each communication point (on the distance input there) and at each output \
+           time (on the distance held from the last communication point: no output but leg.distance feeds \
+           through from distance); leg.time = t - t_i, leg.distance = distance - s_i",
     source: "seed section 9 (reference speed as a function of time and/or vehicle position); the leg logic is \
              this project's mission format (docs/mission-format.md)",
 };
@@ -303,27 +304,21 @@ block_variables! {
         mission_file: String = DEFAULT_MISSION_FILE,
 
         #[output(name = "speed.reference", unit = "m/s", display_unit = "km/h")]
-        #[depends(distance_m)]
         /// Reference speed of the present leg (to the driver or the hybrid controller)
         speed_reference_m_s: f64 = 0.0,
         #[output(name = "weapon.trigger")]
-        #[depends(distance_m)]
         /// True for exactly one communication step at the start of each leg that carries a weapon event
         weapon_trigger: bool = false,
         #[output(name = "leg")]
-        #[depends(distance_m)]
         /// Number of the present leg (1-based; the last leg's once finished)
         leg: i32 = 1,
         #[output(name = "mode")]
-        #[depends(distance_m)]
         /// Operating-mode code of the present leg from the mission file (0 when it gives none, and once finished)
         mode: i32 = 0,
         #[output(name = "finished")]
-        #[depends(distance_m)]
         /// True once the last leg is over (the reference speed is then 0)
         finished: bool = false,
         #[output(name = "leg.time", unit = "s")]
-        #[depends(distance_m)]
         /// Time since the present leg began (since the mission finished, once finished)
         leg_time_s: f64 = 0.0,
         #[output(name = "leg.distance", unit = "m", display_unit = "km")]
@@ -343,6 +338,9 @@ block_variables! {
         #[local(name = "legReported")]
         /// 0-based index of the last leg whose start the outputs have shown (-1 before the first output)
         leg_reported: i32 = -1,
+        #[local(name = "distanceHeld", unit = "m", variability = Some(Variability::Discrete))]
+        /// The distance input as it was at the last communication point, which the outputs switch the legs on
+        distance_held_m: f64 = 0.0,
     }
 }
 
@@ -380,7 +378,10 @@ impl Block for MissionMobility {
             resolution converted with 1 mph = 0.44704 m/s.",
         limitations: "The reference is an open-loop command: the block does not drive the vehicle, a driver or \
             controller does. A distance leg ends at the first communication point where the distance input has \
-            reached its end, so it ends up to one step (v h) late; a time leg ends on time. Speeds are >= 0 (no \
+            reached its end, so it ends up to one step (v h) late, and shows from the next output time on (the \
+            outputs other than leg.distance do not feed through from distance, so every master, whatever order \
+            it reads and sets the ports of a communication point in, sees each weapon trigger); a time leg ends \
+            on time. Speeds are >= 0 (no \
             reversing legs). Only the weapon event is triggered (as in the seed); the mode is passed through, not \
             interpreted. After the last leg the reference is 0 and finished is true.",
     };
@@ -400,6 +401,7 @@ impl Block for MissionMobility {
         self.leg_start_time_s = 0.0;
         self.leg_start_distance_m = 0.0;
         self.leg_reported = -1;
+        self.distance_held_m = self.distance_m;
     }
 
     fn discrete_update(&mut self, time: f64, mission: &Mission, log: &mut dyn Log) -> Result<(), BlockError> {
@@ -422,12 +424,19 @@ impl Block for MissionMobility {
         self.leg_index = now.leg as i32;
         self.leg_start_time_s = now.leg_start_time_s;
         self.leg_start_distance_m = now.leg_start_distance_m;
+        self.distance_held_m = self.distance_m;
         Ok(())
     }
 
     fn outputs(&mut self, time: f64, mission: &Mission) {
-        // The legs over by this output time are passed here too, so a time leg's successor shows on time.
-        let now = mission.advance(self.point(), time, self.distance_m);
+        // The legs over by this output time are passed here too, so a time leg's successor shows on time;
+        // on the distance held at the last communication point, not the input now: what a master reads at
+        // a communication point must not change when it sets distance there afterwards (a master that
+        // reads and sets connection by connection, as fmpy's FMU container does, would otherwise read the
+        // trigger of a distance leg as false, then set the distance that starts the leg, and the step would
+        // count the trigger as shown: lost). A distance leg still switches at the communication point where
+        // the distance reaches its end (in discrete_update), shown from the next output time on.
+        let now = mission.advance(self.point(), time, self.distance_held_m);
         let last = mission.legs.len() - 1;
         self.finished = now.leg > last;
         self.leg_time_s = time - now.leg_start_time_s;
@@ -523,6 +532,30 @@ mod tests {
         assert_eq!(triggers, 1);
         assert_eq!(m.get("legStartDistance"), 150.0, "the planned end distance, not the overshoot");
         assert_eq!(m.get("leg.distance"), 7.0 * 30.0 - 150.0);
+    }
+
+    #[test]
+    fn a_master_that_reads_the_outputs_before_it_sets_the_distance_sees_every_trigger() {
+        // fmpy's FMU container exchanges connection by connection: here the mission's outputs are read
+        // at each communication point before the vehicle's distance is set there (found running the
+        // demonstration vehicle in it: 5 of the combat mission's 15 shots fired).
+        let json = r#"{"legs": [{"distance": 100, "speed": 10}, {"distance": 50, "speed": 5, "weapon": true},
+                                {"distance": 60, "speed": 3}, {"distance": 1000, "speed": 4, "weapon": true}]}"#;
+        let mut m = with_mission("m_read_first.json", json);
+        let (mut triggers, mut legs) = (0, vec![]);
+        for k in 1..=40 {
+            let (trigger, leg, reference) = (m.get_bool("weapon.trigger"), m.get_int("leg"), m.get("speed.reference"));
+            triggers += trigger as i32;
+            legs.push(leg);
+            m.set("distance", 7.0 * k as f64);
+            // Setting the distance changes nothing a master has read at this point.
+            assert_eq!((m.get_bool("weapon.trigger"), m.get_int("leg"), m.get("speed.reference")), (trigger, leg, reference));
+            m.step(0.5);
+        }
+        assert_eq!(triggers, 2, "legs seen: {legs:?}");
+        // Each distance leg shows from the output time after the point where its start distance was set.
+        // 105 m, set at the 15th point (index 14), switches the leg there; read at the next one.
+        assert_eq!(legs.iter().position(|&l| l == 2), Some(15));
     }
 
     #[test]
