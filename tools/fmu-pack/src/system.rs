@@ -221,6 +221,12 @@ fn leak(text: &str) -> &'static str {
     Box::leak(text.to_owned().into_boxed_str())
 }
 
+/// "an input", "a parameter": a causality in a message.
+fn a_causality(causality: Causality) -> String {
+    let name = causality.xml_name();
+    format!("{} {name}", if name.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" })
+}
+
 fn is_identifier(name: &str) -> bool {
     let mut chars = name.chars();
     chars.next().is_some_and(|c| c.is_ascii_alphabetic()) && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
@@ -317,21 +323,11 @@ pub fn load(text: &str, blocks: &[PackagedBlock]) -> Result<System, String> {
             }
         };
         let (a, b) = (variable(&components, from), variable(&components, to));
-        if a.spec.causality != Causality::Output {
-            errors.push(format!(
-                "{what}: {} is a{} {}, not an output",
-                path(&components, from),
-                if a.spec.causality == Causality::Input { "n" } else { "" },
-                a.spec.causality.xml_name()
-            ));
-        }
-        if b.spec.causality != Causality::Input {
-            errors.push(format!(
-                "{what}: {} is a{} {}, not an input",
-                path(&components, to),
-                if b.spec.causality == Causality::Output { "n" } else { "" },
-                b.spec.causality.xml_name()
-            ));
+        for (e, v, wanted) in [(from, &a, Causality::Output), (to, &b, Causality::Input)] {
+            if v.spec.causality != wanted {
+                let (is, not) = (a_causality(v.spec.causality), a_causality(wanted));
+                errors.push(format!("{what}: {} is {is}, not {not}", path(&components, e)));
+            }
         }
         if a.var_type != b.var_type {
             errors.push(format!("{what}: types differ ({} to {})", a.var_type.xml_name(), b.var_type.xml_name()));
@@ -356,11 +352,7 @@ pub fn load(text: &str, blocks: &[PackagedBlock]) -> Result<System, String> {
             Causality::Parameter if v.variability != Variability::Constant => Ok(v),
             Causality::Input if !connected(e) => Ok(v),
             Causality::Input => Err("is an input driven by a connection".into()),
-            other => Err(format!(
-                "is a{} {} and cannot be set",
-                if other == Causality::Output { "n" } else { "" },
-                other.xml_name()
-            )),
+            other => Err(format!("is {} and cannot be set", a_causality(other))),
         }
     };
     for c in &file.components {

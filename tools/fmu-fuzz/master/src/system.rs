@@ -35,6 +35,10 @@ pub struct SystemRun {
     pub wall_seconds: f64,
     /// (exposed name, final, min, max).
     pub outputs: Vec<(String, f64, f64, f64)>,
+    /// With profiling: per component, the wall time spent inside its
+    /// fmi2DoStep calls (the rest of `wall_seconds` is the master's: the
+    /// transfers through get/set, the output samples, the loop).
+    pub do_step_seconds: Option<Vec<f64>>,
 }
 
 /// The values of one type moving along the connections: read from sources
@@ -135,7 +139,9 @@ fn transfer(system: &System, instances: &mut [InstanceCS], lane: &mut Lane, ty: 
 
 /// Runs `system` from its start time to `stop` with communication step `h`,
 /// the FMUs read from `fmus_dir/<Identifier>.fmu`.
-pub fn run(system: &System, fmus_dir: &Path, h: f64, stop: f64) -> Result<SystemRun, String> {
+/// With `profile`, each fmi2DoStep is timed (two clock reads per call, tens
+/// of nanoseconds, left out otherwise).
+pub fn run(system: &System, fmus_dir: &Path, h: f64, stop: f64, profile: bool) -> Result<SystemRun, String> {
     if system.connections.iter().any(|(from, _)| system.variable(*from).var_type == VarType::String) {
         return Err("String connections are not supported by this runner".into());
     }
@@ -152,9 +158,12 @@ pub fn run(system: &System, fmus_dir: &Path, h: f64, stop: f64) -> Result<System
     let mut instances = Vec::with_capacity(system.components.len());
     for c in &system.components {
         let fmu = &fmus.iter().find(|(id, _)| *id == c.info.identifier).expect("loaded").1;
-        let mut instance = fmu.import.instantiate_cs(&c.name, false, false).map_err(fail(format!("{}: fmi2Instantiate", c.name)))?;
-        Common::setup_experiment(&mut instance, None, t0, None).map_err(fail(format!("{}: fmi2SetupExperiment", c.name)))?;
-        Common::enter_initialization_mode(&mut instance).map_err(fail(format!("{}: fmi2EnterInitializationMode", c.name)))?;
+        let mut instance =
+            fmu.import.instantiate_cs(&c.name, false, false).map_err(fail(format!("{}: fmi2Instantiate", c.name)))?;
+        Common::setup_experiment(&mut instance, None, t0, None)
+            .map_err(fail(format!("{}: fmi2SetupExperiment", c.name)))?;
+        Common::enter_initialization_mode(&mut instance)
+            .map_err(fail(format!("{}: fmi2EnterInitializationMode", c.name)))?;
         for (vr, value) in &c.bindings {
             let what = format!("{}: setting {}", c.name, c.info.variables[*vr as usize].spec.name);
             match value {
@@ -186,9 +195,12 @@ pub fn run(system: &System, fmus_dir: &Path, h: f64, stop: f64) -> Result<System
     }
 
     // The exposed outputs, read after every step (as Reals: a Boolean as 0/1).
-    let probes: Vec<(usize, u32, VarType)> =
-        system.outputs.iter().map(|o| (o.targets[0].component, o.targets[0].value_reference, system.variable(o.targets[0]).var_type)).collect();
-    let mut sample = |instances: &mut [InstanceCS], values: &mut [f64]| -> Result<(), String> {
+    let probes: Vec<(usize, u32, VarType)> = system
+        .outputs
+        .iter()
+        .map(|o| (o.targets[0].component, o.targets[0].value_reference, system.variable(o.targets[0]).var_type))
+        .collect();
+    let sample = |instances: &mut [InstanceCS], values: &mut [f64]| -> Result<(), String> {
         for ((c, vr, ty), value) in probes.iter().zip(values.iter_mut()) {
             let instance = &mut instances[*c];
             let mut x = [0.0];
@@ -208,14 +220,20 @@ pub fn run(system: &System, fmus_dir: &Path, h: f64, stop: f64) -> Result<System
     let (mut low, mut high) = (values.clone(), values.clone());
 
     let steps = ((stop - t0) / h).round() as usize;
+    let mut inside = vec![0.0; if profile { instances.len() } else { 0 }];
     let started = Instant::now();
     let mut t = t0;
     for k in 0..steps {
         if k > 0 {
             transfer_all(&mut instances)?;
         }
-        for (c, instance) in system.components.iter().zip(instances.iter()) {
-            CoSimulation::do_step(instance, t, h, true).map_err(|e| format!("{}: fmi2DoStep at t = {t}: {e:?}", c.name))?;
+        for (i, (c, instance)) in system.components.iter().zip(instances.iter()).enumerate() {
+            let call = profile.then(Instant::now);
+            CoSimulation::do_step(instance, t, h, true)
+                .map_err(|e| format!("{}: fmi2DoStep at t = {t}: {e:?}", c.name))?;
+            if let Some(call) = call {
+                inside[i] += call.elapsed().as_secs_f64();
+            }
         }
         t += h;
         sample(&mut instances, &mut values)?;
@@ -231,5 +249,5 @@ pub fn run(system: &System, fmus_dir: &Path, h: f64, stop: f64) -> Result<System
         .zip(values.iter().zip(low.iter().zip(&high)))
         .map(|(o, (v, (lo, hi)))| (o.name.clone(), *v, *lo, *hi))
         .collect();
-    Ok(SystemRun { time: t, steps, wall_seconds, outputs })
+    Ok(SystemRun { time: t, steps, wall_seconds, outputs, do_step_seconds: profile.then_some(inside) })
 }

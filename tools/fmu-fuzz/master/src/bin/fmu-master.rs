@@ -4,12 +4,13 @@
 //! object: the final time and every Real output, as the hex of its IEEE-754
 //! bits (exact) and as a number (readable).
 //!
-//! `fmu-master system DESCRIPTION.json [--fmus DIR] [--step H] [--stop T]`
+//! `fmu-master system DESCRIPTION.json [--fmus DIR] [--step H] [--stop T] [--profile]`
 //!
 //! Runs a system description (tools/systems/README.md) with fixed-step
 //! Jacobi (fmu_master::system) and prints one JSON object: the final time,
 //! the steps, the wall time of the stepping loop, and each exposed output's
-//! final, smallest and largest value.
+//! final, smallest and largest value; with `--profile`, the time spent
+//! inside each component's fmi2DoStep calls.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,14 +19,22 @@ use fmu_master::{Fmu, Session, Value};
 
 fn system(args: &[String]) -> Result<String, String> {
     let mut it = args.iter();
-    let file = it.next().ok_or("usage: fmu-master system DESCRIPTION.json [--fmus DIR] [--step H] [--stop T]")?;
+    let file =
+        it.next().ok_or("usage: fmu-master system DESCRIPTION.json [--fmus DIR] [--step H] [--stop T] [--profile]")?;
     let text = std::fs::read_to_string(file).map_err(|e| format!("{file}: {e}"))?;
     let blocks = fmu_pack::libraries::all_blocks(fmu_pack::libraries::LIBRARIES);
     let system = fmu_pack::system::load(&text, &blocks).map_err(|e| format!("{file}: {e}"))?;
-    let (mut fmus, mut step, mut stop) = (PathBuf::from("dist"), system.experiment.step_size, system.experiment.stop_time);
+    let (mut fmus, mut step, mut stop) =
+        (PathBuf::from("dist"), system.experiment.step_size, system.experiment.stop_time);
+    let mut profile = false;
     while let Some(flag) = it.next() {
+        if flag == "--profile" {
+            profile = true;
+            continue;
+        }
         let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
-        let number = || value.parse::<f64>().ok().filter(|x| *x > 0.0 && x.is_finite()).ok_or(format!("bad {flag} {value}"));
+        let number =
+            || value.parse::<f64>().ok().filter(|x| *x > 0.0 && x.is_finite()).ok_or(format!("bad {flag} {value}"));
         match flag.as_str() {
             "--fmus" => fmus = PathBuf::from(value),
             "--step" => step = number()?,
@@ -33,14 +42,22 @@ fn system(args: &[String]) -> Result<String, String> {
             _ => return Err(format!("unknown option {flag}")),
         }
     }
-    let run = fmu_master::system::run(&system, &fmus, step, stop)?;
+    let run = fmu_master::system::run(&system, &fmus, step, stop, profile)?;
     let number = |x: f64| serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into);
     let mut outputs = serde_json::Map::new();
     for (name, last, low, high) in &run.outputs {
-        outputs.insert(name.clone(), serde_json::json!({"final": number(*last), "min": number(*low), "max": number(*high)}));
+        outputs.insert(
+            name.clone(),
+            serde_json::json!({"final": number(*last), "min": number(*low), "max": number(*high)}),
+        );
     }
+    let inside: Option<serde_json::Map<String, serde_json::Value>> = run
+        .do_step_seconds
+        .as_ref()
+        .map(|seconds| system.components.iter().zip(seconds).map(|(c, s)| (c.name.clone(), number(*s))).collect());
     let out = serde_json::json!({
         "system": system.name,
+        "doStepSeconds": inside,
         "coupling": "jacobi",
         "step": step,
         "time": run.time,
