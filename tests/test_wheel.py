@@ -28,7 +28,7 @@ import zipfile
 import pytest
 from fmpy import read_model_description
 
-from fmi_harness import DIST, ROOT, fmu_paths
+from fmi_harness import DIST, ROOT, every_fmu_path
 
 # The fmpy the fresh venv gets: the project's own pin, said once in tests/requirements.txt.
 FMPY_PIN = next(
@@ -97,7 +97,7 @@ def test_the_wheel_is_named_for_the_workspace_version_and_the_binaries_platform(
     # The tag's glibc is the newest symbol version some binary needs: every binary needs no newer one.
     glibc_minor = int(match["platform"].split("_")[2])
     needed = set()
-    for fmu in fmu_paths():
+    for fmu in every_fmu_path():
         with zipfile.ZipFile(fmu) as archive:
             for name in archive.namelist():
                 if name.startswith("binaries/linux64/"):
@@ -123,16 +123,21 @@ def test_the_installed_package_is_the_venv_s_and_lists_every_block(venv):
     assert not any(pathlib.Path(p).resolve().is_relative_to(ROOT) for p in found["path"] if p), found["path"]
     assert found["version"] == workspace_version()
     blocks = {b["identifier"]: b for b in found["blocks"]}
-    assert sorted(blocks) == sorted(p.stem for p in fmu_paths())
-    for fmu in fmu_paths():
+    assert sorted(blocks) == sorted(p.stem for p in every_fmu_path())
+    for fmu in every_fmu_path():
         # Library and IMPACT name against the FMU's own documentation page,
         # description against its modelDescription (fmpy's reading).
-        with zipfile.ZipFile(fmu) as archive:
-            page = archive.read("documentation/index.html").decode()
-        facts = dict(re.findall(r"<dt>([^<]+)</dt><dd>([^<]*)</dd>", page))
         block = blocks[fmu.stem]
-        assert block["library"] == facts["Library"], fmu.stem
-        assert block["impact_name"] == html.unescape(facts["IMPACT block"]), fmu.stem
+        with zipfile.ZipFile(fmu) as archive:
+            has_page = "documentation/index.html" in archive.namelist()
+            page = archive.read("documentation/index.html").decode() if has_page else ""
+        facts = dict(re.findall(r"<dt>([^<]+)</dt><dd>([^<]*)</dd>", page))
+        if has_page:
+            assert block["library"] == facts["Library"], fmu.stem
+            assert block["impact_name"] == html.unescape(facts["IMPACT block"]), fmu.stem
+        else:
+            # Not one block (the demonstration vehicle's container FMU): listed apart.
+            assert (block["library"], block["impact_name"]) == ("systems", ""), fmu.stem
         assert block["description"] == read_model_description(str(fmu)).description, fmu.stem
 
 
@@ -189,12 +194,13 @@ def test_the_installed_engine_holds_its_rated_point_under_the_matching_load(simu
 
 def test_impact_fmu_list_path_info_and_doc(venv):
     listed = venv.command("list").stdout
-    for fmu in fmu_paths():
+    for fmu in every_fmu_path():
         assert re.search(rf"^{fmu.stem}\s", listed, re.MULTILINE), fmu.stem
-    assert f"{len(fmu_paths())} blocks, impact-fmu {workspace_version()}" in listed
+    assert f"{len(every_fmu_path())} FMUs, impact-fmu {workspace_version()}" in listed
 
     path = pathlib.Path(venv.command("path", "Battery").stdout.strip())
-    assert path == pathlib.Path(venv.python_json("import impact_fmu, json; print(json.dumps(str(impact_fmu.path('Battery'))))"))
+    from_python = venv.python_json("import impact_fmu, json; print(json.dumps(str(impact_fmu.path('Battery'))))")
+    assert path == pathlib.Path(from_python)
     assert path.is_relative_to(venv.directory) and path.read_bytes() == (DIST / "Battery.fmu").read_bytes()
 
     info = venv.command("info", "Battery").stdout

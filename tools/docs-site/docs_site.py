@@ -67,8 +67,8 @@ def _port(v: model_description.Variable) -> dict:
 
 def catalogue(dist: pathlib.Path, listing: list[dict], version: str) -> list[dict]:
     """One entry per FMU of `dist`, in the listing's (catalogue) order, with
-    what its modelDescription.xml says; an FMU whose GUID or version differs
-    from the declarations is stale, and refused."""
+    what its modelDescription.xml says; a block's FMU whose GUID or version
+    differs from the declarations is stale, and refused."""
     declared = {block["identifier"]: block for block in listing}
     order = {block["identifier"]: i for i, block in enumerate(listing)}
     fmus = sorted(dist.glob("*.fmu"), key=lambda p: (order.get(p.stem, len(order)), p.stem))
@@ -78,7 +78,7 @@ def catalogue(dist: pathlib.Path, listing: list[dict], version: str) -> list[dic
         block = declared.get(fmu.stem)
         if block is not None and block["GUID"] != md.guid:
             raise StaleDistError(f"{fmu} has GUID {md.guid}, its declaration {block['GUID']}: run `make fmus`")
-        if md.version and md.version != version:
+        if block is not None and md.version and md.version != version:
             raise StaleDistError(f"{fmu} has version {md.version}, the workspace {version}: run `make fmus`")
         with zipfile.ZipFile(fmu) as archive:
             has_page = DOCUMENTATION_DIR + "index.html" in archive.namelist()
@@ -92,7 +92,11 @@ def catalogue(dist: pathlib.Path, listing: list[dict], version: str) -> list[dic
                 "guid": md.guid,
                 "file": fmu.name,
                 "page": f"blocks/{fmu.stem}/index.html" if has_page else None,
-                "defaultExperiment": {"startTime": e.start_time_s, "stopTime": e.stop_time_s, "stepSize": e.step_size_s},
+                "defaultExperiment": {
+                    "startTime": e.start_time_s,
+                    "stopTime": e.stop_time_s,
+                    "stepSize": e.step_size_s,
+                },
                 "inputs": [_port(v) for v in md.by_causality("input")],
                 "outputs": [_port(v) for v in md.by_causality("output")],
                 "parameters": len(md.by_causality("parameter")),
@@ -170,11 +174,17 @@ def index_page(entries: list[dict], version: str) -> str:
         for entry in (e for e in entries if e["library"] == library):
             name = html.escape(entry["identifier"])
             link = f'<a href="{html.escape(entry["page"])}">{name}</a>' if entry["page"] else name
-            lines.append(
-                f'  <tr id="block-{name}"><td>{link}</td><td>{html.escape(entry["impactName"]) or "-"}</td>'
-                f"<td>{html.escape(entry['description'])}</td><td>{_ports_cell(entry['inputs'])}</td>"
-                f"<td>{_ports_cell(entry['outputs'])}</td><td>{_experiment_text(entry['defaultExperiment'])}</td></tr>"
-            )
+            cells = [
+                link,
+                html.escape(entry["impactName"]) or "-",
+                html.escape(entry["description"]),
+                _ports_cell(entry["inputs"]),
+                _ports_cell(entry["outputs"]),
+                _experiment_text(entry["defaultExperiment"]),
+            ]
+            classes = ["", "", "", ' class="ports"', ' class="ports"', ""]
+            row = "".join(f"<td{c}>{cell}</td>" for c, cell in zip(classes, cells))
+            lines.append(f'  <tr id="block-{name}">{row}</tr>')
         lines.append("</table>")
     lines += ['<script src="search-index.js"></script>', '<script src="search.js"></script>', "</body>", "</html>"]
     return "\n".join(lines) + "\n"

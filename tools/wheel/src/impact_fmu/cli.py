@@ -10,6 +10,7 @@ show its interface, open its documentation page.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import webbrowser
 
@@ -27,7 +28,7 @@ def _list(_arguments) -> None:
     listed = impact_fmu.blocks()
     rows = [[b.identifier, b.library, b.impact_name, b.description] for b in listed]
     print(_table(["identifier", "library", "IMPACT name", "description"], rows))
-    print(f"{len(listed)} blocks, impact-fmu {impact_fmu.__version__}")
+    print(f"{len(listed)} FMUs, impact-fmu {impact_fmu.__version__}")
 
 
 def _path(arguments) -> None:
@@ -89,6 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     except impact_fmu.UnknownBlockError as error:
         print(f"impact-fmu: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader left early (`impact-fmu list | head`): not an error. Python's
+        # signal docs: point stdout at devnull so the exit flush does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 
