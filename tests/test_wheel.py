@@ -203,6 +203,11 @@ def test_impact_fmu_list_path_info_and_doc(venv):
     assert path == pathlib.Path(from_python)
     assert path.is_relative_to(venv.directory) and path.read_bytes() == (DIST / "Battery.fmu").read_bytes()
 
+    # An SSP (the demonstration vehicle's) is named with its suffix.
+    for ssp in DIST.glob("*.ssp"):
+        shipped = pathlib.Path(venv.command("path", ssp.name).stdout.strip())
+        assert shipped.is_relative_to(venv.directory) and shipped.read_bytes() == ssp.read_bytes()
+
     info = venv.command("info", "Battery").stdout
     md = read_model_description(str(DIST / "Battery.fmu"))
     e = md.defaultExperiment

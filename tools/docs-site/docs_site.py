@@ -219,7 +219,7 @@ def main() -> int:
     args = parser.parse_args()
     entries = build(pathlib.Path(args.dist), pathlib.Path(args.out))
     libraries = len({entry["library"] for entry in entries})
-    print(f"docs site: {len(entries)} blocks in {libraries} libraries -> {pathlib.Path(args.out) / 'index.html'}")
+    print(f"docs site: {len(entries)} FMUs in {libraries} libraries -> {pathlib.Path(args.out) / 'index.html'}")
     return 0
 
 
