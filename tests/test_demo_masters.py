@@ -140,6 +140,15 @@ def run_rust(exe) -> dict:
             "finished": o["mission.finished"]["final"] == 1.0}
 
 
+def planned_shots() -> int:
+    """Weapon events of the mission file times the shots of the weapon's sequence."""
+    resources = ROOT / "crates" / "missions" / "resources"
+    parameters = {c["name"]: c.get("parameters", {}) for c in DESCRIPTION["components"]}
+    mission = json.loads((resources / parameters["mission"]["missionFile"]).read_text())
+    shots = json.loads((resources / parameters["weapon"]["shotFile"]).read_text())
+    return sum(bool(leg.get("weapon")) for leg in mission["legs"]) * len(shots["offset"])
+
+
 @pytest.fixture(scope="module")
 def outcomes(request):
     """Each master's outcome, run once on first use."""
@@ -164,31 +173,16 @@ def test_each_master_drives_the_whole_mission(master, outcomes):
     assert o["distance"] > 0 and o["fuel"] > 0 and 0 < o["soc_min"] < start_of("battery", "socInitial"), o
 
 
-# ecos 0.7.2 loses MissionMobility's weapon.trigger, a Boolean held for one
-# communication step, at two of the mission's three weapon events (seen at
-# t = 1368.3 s and 2330.5 s: the mission's output is true for the step, the
-# weapon's and the controller's inputs never are), so it fires 5 shots of 15
-# and, without two PFN recharges, burns 7 % less fuel. Its distance and
-# minimum SOC agree with the others to 1e-4; the cause is inside ecos (the
-# same FMUs pass the pulse in the other three masters).
-ECOS_LOSES_ONE_STEP_PULSES = ("fuel", "shots")
-
-
 def test_the_four_masters_agree_on_the_mission_outcome(outcomes):
     runs = {m: outcomes(m) for m in MASTERS}
     reference = runs["rust-master"]
     for key in ("distance", "fuel", "soc_min"):
         print(key, {m: f"{o[key] / reference[key] - 1:+.1e}" for m, o in runs.items()})
     for master, o in runs.items():
-        for key in ("distance", "fuel", "soc_min", "shots"):
-            if master == "ecos-ssp" and key in ECOS_LOSES_ONE_STEP_PULSES:
-                continue
+        for key in ("distance", "fuel", "soc_min"):
             assert o[key] == pytest.approx(reference[key], rel=OUTCOME_TOLERANCE), (master, key, o, reference)
-
-
-@pytest.mark.xfail(strict=True, reason="ecos 0.7.2 loses one-step Boolean pulses (see ECOS_LOSES_ONE_STEP_PULSES)")
-def test_ecos_passes_every_weapon_trigger(outcomes):
-    assert outcomes("ecos-ssp")["shots"] == outcomes("rust-master")["shots"]
+        # Every weapon event of the mission fires its whole shot sequence in every master.
+        assert o["shots"] == planned_shots(), (master, o)
 
 
 # --------------------------------------------------------------------- the archives
