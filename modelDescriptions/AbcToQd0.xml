@@ -5,6 +5,7 @@
   modelName="AbcToQd0"
   guid="{b9c75a8b-8f88-2930-1b9c-839728f2fccb}"
   description="Reference frame transformation abc to qd0 (Park&apos;s transformation, Krause&apos;s 2/3 factor) at a given angle"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="AcAcConverter"
   guid="{46577a98-25d5-708a-3312-eebae993d18d}"
   description="AC to AC converter: commanded power moved between two three-phase AC buses at unity power factor with an efficiency in the direction of flow"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="AcDumpResistor"
   guid="{055191d1-7c65-0793-99e5-f824c6ec9804}"
   description="Three-phase AC dump resistor: wye resistors drawing the requested rms current up to voltage / (sqrt(3) resistance)"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

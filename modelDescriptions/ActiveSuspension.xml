@@ -5,6 +5,7 @@
   modelName="ActiveSuspension"
   guid="{12e924cf-032f-e3c2-ba17-441bcc952a67}"
   description="Active suspension: electric power load over vehicle speed and terrain class (table), drawn as a bus current"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="AmphibiousVehicle"
   guid="{2457176d-abed-53f5-7194-4b44f79ef686}"
   description="Amphibious vehicle: sprocket drive and road loads on land, pumpjet thrust (table) and hull drag afloat"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

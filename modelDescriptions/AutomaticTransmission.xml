@@ -5,6 +5,7 @@
   modelName="AutomaticTransmission"
   guid="{282ef82a-c372-e28d-1ab6-d7f0f52a9fba}"
   description="Automatic transmission: gear ratios, shifting on engine speed and throttle with hysteresis, no hunting"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

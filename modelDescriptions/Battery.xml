@@ -5,6 +5,7 @@
   modelName="Battery"
   guid="{fb7cf11e-9928-6d80-2c2a-7a2551267245}"
   description="Generic battery: V0(SOC) behind R(SOC), unit data scaled to a string, SOC by coulomb counting"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

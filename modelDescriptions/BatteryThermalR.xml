@@ -5,6 +5,7 @@
   modelName="BatteryThermalR"
   guid="{ab7b3b95-21b9-8c0b-9fd9-dbd30e8a2a02}"
   description="Generic battery with temperature-dependent resistance: V0(SOC) behind R(T, SOC), scaled to a string"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="ControlledConverter"
   guid="{9cd7ef57-99e0-6fd8-282b-2fed367860dd}"
   description="Controlled converter: dq voltage commands limited by the DC bus, bus current from the machine power and a constant efficiency"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="DcBusJunction"
   guid="{79aff045-b6d2-c82e-f2bf-0dc3fab62045}"
   description="DC bus junction: the currents of up to eight loads summed into the one bus.current of the voltage-holding block"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="DcDcConverter"
   guid="{ec41e0ed-8620-5db2-2b9e-68c5a08b1653}"
   description="DC to DC converter: commanded power moved between two DC buses with an efficiency in the direction of flow"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="DcDumpResistor"
   guid="{066d8829-224a-d7fe-7eb9-70be8b79e787}"
   description="DC dump resistor: a chopper-switched resistor drawing the requested current up to bus.voltage / resistance"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="DiodeRectifier3Ph"
   guid="{19bc1bb9-f604-3954-4089-79772dda7e1d}"
   description="Three-phase diode rectifier: ideal full bridge, dc.voltage = max - min phase voltage, the DC current through the highest and lowest phases"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="DynamicBusController"
   guid="{0e1e9293-0769-e6b0-0dfe-dcb7357a53b7}"
   description="Dynamic electrical controller: torque command through a first-order lag, limited in torque and power, and the bus current it draws"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="EmArmor"
   guid="{3d76cfff-0fd3-cbf6-6610-1d7b836305e7}"
   description="Electromagnetic armor: capacitor charged by a current from another block, discharged on a hit, latent voltage reused, dump resistor"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="EmArmorDcCharger"
   guid="{0071d441-4a05-e24f-bb7f-1cea8f516b20}"
   description="Electromagnetic armor with a DC-DC charger: capacitor charged at constant power from the bus, discharged on a hit, latent voltage reused, dump resistor"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

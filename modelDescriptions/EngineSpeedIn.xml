@@ -5,6 +5,7 @@
   modelName="EngineSpeedIn"
   guid="{658cc71c-a9eb-4f2e-20a2-a739710f22ad}"
   description="Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

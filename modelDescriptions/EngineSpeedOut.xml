@@ -5,6 +5,7 @@
   modelName="EngineSpeedOut"
   guid="{2571522d-db4e-c372-9102-a35fb2c5e40f}"
   description="Scalable engine with speed output: throttle lag, normalized torque/SFC map, drag, inertia, fuel tank"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="FilterCapacitor"
   guid="{c915470b-96c2-5dc5-4bbe-21604f0d731c}"
   description="Filter capacitor: a parallel capacitor and resistor holding the bus voltage from the net current, integrated exactly"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="Flywheel"
   guid="{5c1f6d1b-ef09-3bda-4ae7-eeca1fb38647}"
   description="Flywheel: a rotor with internal viscous drag, torque in, speed and stored energy out"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

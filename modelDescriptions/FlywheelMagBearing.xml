@@ -5,6 +5,7 @@
   modelName="FlywheelMagBearing"
   guid="{c4a8002b-5ac1-b19f-4afb-d00b69f66b76}"
   description="Flywheel with magnetic bearings: viscous drag plus the bearings&apos; eddy and hysteresis losses"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

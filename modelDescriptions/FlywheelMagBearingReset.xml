@@ -5,6 +5,7 @@
   modelName="FlywheelMagBearingReset"
   guid="{9cfffce8-52cb-a1be-4f3e-409b187880eb}"
   description="Flywheel with magnetic bearings and reset speed: bearing losses plus a triggered step in stored energy"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="FlywheelReset"
   guid="{f072fd3b-ba31-7da0-1613-d4fa5a553531}"
   description="Flywheel with reset speed: a trigger steps the stored energy by resetEnergy within one step (pulsed alternator)"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

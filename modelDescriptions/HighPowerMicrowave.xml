@@ -5,6 +5,7 @@
   modelName="HighPowerMicrowave"
   guid="{de9dbaec-a819-e17d-a86e-e542a266a150}"
   description="High powered microwave: peak power drawn from a high-voltage source on a 0.5 s on, 1 s off duty cycle inside 80..113 kV"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="HybridController"
   guid="{0292e210-c9d1-b05b-016a-9d3e80bd9546}"
   description="Series-hybrid vehicle controller: PI speed-following driver with anti-windup, charge-sustaining engine/generator energy manager, PFN charging ahead of the weapon events"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="ImGmtaDcCurrent"
   guid="{4b463b96-9702-b68e-b136-3d0a0959bd99}"
   description="Global maximum torque per ampere DC current controller for the induction machine: the torque that draws the commanded bus current, with the least stator current"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

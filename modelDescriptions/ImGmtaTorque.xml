@@ -5,6 +5,7 @@
   modelName="ImGmtaTorque"
   guid="{078377df-8d96-58da-e2b2-0840b1bc8c6b}"
   description="Global maximum torque per ampere torque controller for the induction machine: the dq voltage and frequency commands of the commanded torque with the least stator current"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="ImRfoDcCurrent"
   guid="{90401963-b5ed-b548-e08e-07b2719d8ea7}"
   description="Rotor flux orientation DC current controller for the induction machine: the torque that draws the commanded bus current, and its dq voltage and frequency commands"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

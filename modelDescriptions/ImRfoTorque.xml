@@ -5,6 +5,7 @@
   modelName="ImRfoTorque"
   guid="{07ece4d6-60e1-644c-2c4b-ea0eb0aeac11}"
   description="Rotor flux orientation torque vector controller for the induction machine: constant rotor flux, the dq voltage and frequency commands of the commanded torque"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

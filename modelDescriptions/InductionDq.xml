@@ -5,6 +5,7 @@
   modelName="InductionDq"
   guid="{d341af68-040d-a9ee-4f23-8dbc1365a1d3}"
   description="Three-phase induction machine, steady-state dq equations in the synchronous frame: currents, torque, slip and power from dq voltages, frequency and speed"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="InductionDynamic"
   guid="{7acb8b04-d155-c68f-95e4-a4f61d4dff7e}"
   description="Dynamic induction machine: Krause&apos;s flux-linkage equations in the rotor qd0 frame, abc voltages and load torque in, abc currents, torque, speed and rotor angle out"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

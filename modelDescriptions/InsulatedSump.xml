@@ -5,6 +5,7 @@
   modelName="InsulatedSump"
   guid="{0f12ba24-f759-9b80-296a-1c9326404973}"
   description="Insulated sump: perfectly mixed volume fed and drained by two cooling loops, outlet at the sump temperature"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

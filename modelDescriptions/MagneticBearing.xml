@@ -5,6 +5,7 @@
   modelName="MagneticBearing"
   guid="{64bb0a6d-ca68-fbc9-2123-4152dc4be9f8}"
   description="Active magnetic bearing: electric and rotating losses over force at a base speed, eddy ~ w^2, hysteresis ~ w"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

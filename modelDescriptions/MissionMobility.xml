@@ -5,6 +5,7 @@
   modelName="MissionMobility"
   guid="{056f1bd1-ae12-e362-520e-e04880ecb58b}"
   description="Mission mobility: reference speed leg by leg over time and distance from a mission file, weapon trigger at weapon legs"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PmSfoDcCurrent"
   guid="{3a552c58-f39b-21b6-6563-f03a26bf4619}"
   description="Stator flux orientation DC current controller for the PM machine: the torque that draws the commanded bus current"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PmSfoDcCurrentFw"
   guid="{6e45e095-fce1-6931-1f2a-dfa7ac91c4e8}"
   description="Stator flux orientation DC current controller with flux weakening for the PM machine"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PmSfoTorque"
   guid="{01f0e82d-9757-8df2-00df-2ec5760a3d79}"
   description="Stator flux orientation torque controller for the PM machine: ids held, iqs for the torque, dq voltage commands"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

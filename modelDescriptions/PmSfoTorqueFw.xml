@@ -5,6 +5,7 @@
   modelName="PmSfoTorqueFw"
   guid="{61c74372-71f3-2e2f-975d-d9c2c16c1328}"
   description="Stator flux orientation torque controller with flux weakening for the PM machine: |vs| held at the converter&apos;s limit above base speed"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

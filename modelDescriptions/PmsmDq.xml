@@ -5,6 +5,7 @@
   modelName="PmsmDq"
   guid="{35344a96-873f-01a7-e50e-f94528a456b4}"
   description="Three-phase PM synchronous machine, steady-state dq equations: currents, torque and power from dq voltages and speed"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PmsmScalable"
   guid="{eddc8f6c-c90b-477c-1876-06b05ac1b33d}"
   description="Scalable PM synchronous machine: normalized efficiency and current maps scaled by rated torque and speed, torque limited by the envelope"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PulseBattery"
   guid="{e20c464d-fe65-2407-9567-42b053a8ca44}"
   description="Pulse battery: V0(SOC), Re(T, V0) in series, C parallel to Rt(T, V0), scaled to a string"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PulseBatteryChargeR"
   guid="{f5f39bf8-b965-3e35-82c5-3c9a340be378}"
   description="Pulse battery with charge resistor: V0(SOC), Re(T, V0), C with Rc in series, parallel to Rt(T, V0)"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

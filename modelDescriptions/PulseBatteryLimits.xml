@@ -5,6 +5,7 @@
   modelName="PulseBatteryLimits"
   guid="{5c22380c-d166-0884-7144-b50a7d8d133b}"
   description="Pulse battery with charge resistor and its present maximum discharge and charge currents"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

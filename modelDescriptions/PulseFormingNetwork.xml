@@ -5,6 +5,7 @@
   modelName="PulseFormingNetwork"
   guid="{22f7d562-a230-b299-60cf-26117e136596}"
   description="Pulse forming network: a capacitor charged from the DC bus by a bounded current, discharged completely on a shot"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

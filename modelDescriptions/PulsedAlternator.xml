@@ -5,6 +5,7 @@
   modelName="PulsedAlternator"
   guid="{14551b00-44a5-131c-4646-5058e154bff5}"
   description="Pulsed alternator: a flywheel charged from the DC bus by a PM motor, discharged in shots as steps in speed"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="PulsedWeapon"
   guid="{546c80b0-10b8-3c39-b5af-6fbbb4dca3e6}"
   description="Pulsed weapon: on a trigger, a time-based shot sequence, each shot&apos;s energy for exactly one communication step"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

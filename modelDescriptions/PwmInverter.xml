@@ -5,6 +5,7 @@
   modelName="PwmInverter"
   guid="{e2461ae0-a40d-599a-3ae8-5ac2e2bb6251}"
   description="Three-phase PWM voltage-source inverter: references limited to +-bus.voltage/2, bus current from the power balance, no rectifier mode"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

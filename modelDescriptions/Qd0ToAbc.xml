@@ -5,6 +5,7 @@
   modelName="Qd0ToAbc"
   guid="{3a3e9c94-d5d8-ef0b-0d9b-72dc72bb072e}"
   description="Inverse reference frame transformation qd0 to abc (inverse Park&apos;s transformation) at a given angle"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="Radiator"
   guid="{692d1b43-b953-f8b7-0523-a0d488c8af4c}"
   description="Radiator: cross-flow liquid-to-air heat exchanger (epsilon-NTU), outlet temperatures and heat, flows passed on"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="RollerBearing"
   guid="{bd2b379c-a07e-082d-28a0-efbb55bd180a}"
   description="Roller bearing: drag torque from thrust load, radial load and viscous drag"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

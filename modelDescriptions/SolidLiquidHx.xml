@@ -5,6 +5,7 @@
   modelName="SolidLiquidHx"
   guid="{c7c3764c-9b25-1708-cac2-de75d7b29edf}"
   description="Solid to liquid heat exchanger: lumped solid with heat in, forced turbulent coolant scaled from a calibration point"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

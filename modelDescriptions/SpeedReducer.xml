@@ -5,6 +5,7 @@
   modelName="SpeedReducer"
   guid="{9142ed4b-7953-c1af-1fe1-178bad3fdf70}"
   description="Speed reducer: gear ratio between two shafts, constant efficiency in the direction of power flow"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

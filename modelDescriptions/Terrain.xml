@@ -5,6 +5,7 @@
   modelName="Terrain"
   guid="{caf796d7-f96c-d54c-32c9-565dfae962d7}"
   description="Terrain: local grade and rolling resistance by bilinear interpolation in a map over x and y position"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

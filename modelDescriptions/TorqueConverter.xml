@@ -5,6 +5,7 @@
   modelName="TorqueConverter"
   guid="{376a6131-7755-2528-3c73-d47ad8e1ca83}"
   description="Torque converter: pump and turbine torques from capacity-factor and torque-ratio tables over speed ratio"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="TrackedVehicleTurning"
   guid="{10768dd9-53a0-4202-4999-a1d5e0c610c7}"
   description="Turning tracked vehicle: skid-steer longitudinal and yaw dynamics from the left and right sprocket torques"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="Vehicle2Dof"
   guid="{0a43b010-5090-1222-b6e4-dca2fb8c076d}"
   description="Vehicle dynamics (2 DOF): point mass driven at the sprocket against drag, rolling resistance, grade and brake"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="VoltageSource3Ph"
   guid="{d6d1a97b-1149-43f0-a4ec-c1beb2e35df7}"
   description="Three-phase voltage source: balanced abc voltages of given amplitude and frequency"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -5,6 +5,7 @@
   modelName="Windage"
   guid="{5d7bcc44-a3ad-32e9-3394-2f25c87d5a7c}"
   description="Windage: gas friction loss of a rotor at constant vacuum pressure, ~ p w^3"
+  version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">

@@ -18,7 +18,7 @@ pub struct BlockEntry {
     /// A fresh instance, for Rust callers (tests, benchmarks).
     pub instantiate: fn(PathBuf) -> Result<Box<dyn Model>, String>,
     /// A fresh instance behind the C boundary (`fmi2Instantiate`).
-    pub(crate) bind: fn(PathBuf) -> Result<fmi_sys::fmi2::fmi2Component, String>,
+    pub(crate) bind: fn(PathBuf) -> Result<crate::fmi2::fmi2Component, String>,
 }
 
 fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {

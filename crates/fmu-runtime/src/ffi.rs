@@ -16,7 +16,7 @@ use std::fmt;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
-use fmi_sys::fmi2::*;
+use crate::fmi2::*;
 
 use crate::block::Log;
 use crate::component::{BlockEntry, dispatch, find_by_guid};
@@ -998,7 +998,7 @@ pub unsafe fn get_string_status(c: fmi2Component, kind: fmi2StatusKind, value: *
 ///
 /// Each function is a one-line shim into [`crate::ffi`]; its signature is
 /// checked against the typedef of the standard's header
-/// (`fmi2FunctionTypes.h`, through `fmi-sys`).
+/// (`fmi2FunctionTypes.h`, as transcribed in [`crate::fmi2`]).
 #[macro_export]
 macro_rules! export_fmi2 {
     ($blocks:expr) => {
@@ -1051,7 +1051,7 @@ macro_rules! export_fmi2 {
 
 /// The shims of [`export_fmi2!`]: each an `extern "C"` function that only
 /// forwards its arguments, checked at compile time against the standard's
-/// typedef (`fmi2FunctionTypes.h`, through `fmi-sys`).
+/// typedef (`fmi2FunctionTypes.h`, as transcribed in [`crate::fmi2`]).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __fmi2_exports {

@@ -14,6 +14,7 @@ pub mod block;
 pub mod component;
 pub mod error;
 pub mod ffi;
+pub mod fmi2;
 pub mod instance;
 pub mod integrator;
 pub mod model_info;
@@ -34,4 +35,4 @@ pub use variables::Variables;
 
 /// Re-exported for the [`export_fmi2!`] macro's expansion.
 #[doc(hidden)]
-pub use fmi_sys::fmi2 as __fmi2;
+pub use fmi2 as __fmi2;
