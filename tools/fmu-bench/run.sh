@@ -85,3 +85,9 @@ fi
 mkdir -p docs
 "$PY" "$BENCH_DIR/report.py" --results "$RESULTS" --out docs/benchmarks.md --seconds $(( $(date +%s) - started ))
 echo "fmu-bench: wrote docs/benchmarks.md" >&2
+
+# The demonstration vehicle's whole mission in the four masters (issue 15),
+# docs/system_benchmarks.md; BENCH_SYSTEM_STEPS=0.01 skips the 1 ms runs (about 20 min).
+cargo build --quiet --release -p fmu-master
+"$PY" "$BENCH_DIR/system_bench.py" --out docs/system_benchmarks.md
+echo "fmu-bench: wrote docs/system_benchmarks.md" >&2
