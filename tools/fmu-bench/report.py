@@ -22,6 +22,9 @@ import sys
 
 FIXTURE = "PassThroughC"
 FLOOR = "BenchPassThrough"
+# The cheapest shipped block (a gear ratio): its step is nearly all fixed
+# cost, so it is compared with the C fixture too (issue 17).
+CHEAPEST_BLOCK = "SpeedReducer"
 TARGET = 1.5
 
 
@@ -204,7 +207,8 @@ def main() -> int:
     w("## Machine")
     w("")
     w(f"- CPU: {mach['cpu']}; {mach['cores']}; hypervisor: {mach['virtualization']}")
-    w(f"- Linux {mach['kernel']}; {mach['rustc']} (release profile of the workspace); gcc {mach['gcc']} -O2; "
+    w(f"- Linux {mach['kernel']}; {mach['rustc']} (the FMUs in dist/: the workspace's fmu profile, fat LTO; "
+      f"the floor and the Rust columns: its release profile); gcc {mach['gcc']} -O2; "
       f"Python {mach['python']}, fmpy {mach['fmpy']}")
     if loadavg:
         w(f"- load average before / after the run: {loadavg[0]} / {loadavg[-1]} (other processes on this machine "
@@ -214,6 +218,8 @@ def main() -> int:
     # ---- targets
     fixture, floor = get(FIXTURE, "c_abi"), get(FLOOR, "c_abi")
     floor_ratio, floor_ok = ratio_cell(median(floor), median(fixture))
+    cheapest = get(CHEAPEST_BLOCK, "c_abi")
+    cheapest_ratio, cheapest_ok = ratio_cell(median(cheapest), median(fixture))
     block_rows = []
     for i in fmus:
         r, ok = ratio_cell(median(get(i, "c_abi")), median(get(i, "physics")))
@@ -222,12 +228,15 @@ def main() -> int:
     alloc_total = sum((get(i, "c_abi") or {}).get("allocations", 0) for i in fmus + [FLOOR])
     alloc_steps = sum((get(i, "c_abi") or {}).get("counted_steps", 0) for i in fmus + [FLOOR])
     alloc_errors = [i for i in fmus + [FLOOR] if (get(i, "c_abi") or {}).get("error")]
-    w("## Targets (issue 6)")
+    w("## Targets (issues 6 and 17)")
     w("")
     w("| target | measured | result |")
     w("|---|---|---|")
     w(f"| the runtime's floor within {TARGET}x of the minimal C FMU (same harness, same run) | "
       f"{cell(floor)} ns vs {cell(fixture)} ns: {floor_ratio} | {verdict(floor_ok)} |")
+    w(f"| {CHEAPEST_BLOCK}, a shipped FMU, within {TARGET}x of the minimal C FMU (issue 17; same harness, same run) | "
+      f"{cell(cheapest)} ns vs {cell(fixture)} ns: {cheapest_ratio} (minima {ratio_of_minima(cheapest, fixture)}) | "
+      f"{verdict(cheapest_ok)} |")
     w(f"| no heap allocation on fmi2SetReal + fmi2DoStep + fmi2GetReal, logging off | "
       f"{alloc_total} allocations in {alloc_steps:,} steps of {len(fmus) + 1} Rust FMUs through the C ABI "
       f"(counting malloc in the harness); `cargo test -p fmu-bench --test no_allocation` for the safe side | "
