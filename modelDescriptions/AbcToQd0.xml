@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="AbcToQd0"
-  guid="{b9c75a8b-8f88-2930-1b9c-839728f2fccb}"
+  guid="{dabd8b5d-0661-4b84-61c8-6bd3939d0da3}"
   description="Reference frame transformation abc to qd0 (Park&apos;s transformation, Krause&apos;s 2/3 factor) at a given angle"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="AbcToQd0"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="AbcToQd0"
     canHandleVariableCommunicationStepSize="true"

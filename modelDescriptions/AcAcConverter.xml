@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="AcAcConverter"
-  guid="{46577a98-25d5-708a-3312-eebae993d18d}"
+  guid="{eac7bc42-9bf4-1c3e-7997-644bf27d1fe5}"
   description="AC to AC converter: commanded power moved between two three-phase AC buses at unity power factor with an efficiency in the direction of flow"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="AcAcConverter"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="AcAcConverter"
     canHandleVariableCommunicationStepSize="true"

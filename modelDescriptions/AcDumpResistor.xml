@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="AcDumpResistor"
-  guid="{055191d1-7c65-0793-99e5-f824c6ec9804}"
+  guid="{74b6300f-a31b-4d3b-1035-053f55d89b98}"
   description="Three-phase AC dump resistor: wye resistors drawing the requested rms current up to voltage / (sqrt(3) resistance)"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="AcDumpResistor"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="AcDumpResistor"
     canHandleVariableCommunicationStepSize="true"

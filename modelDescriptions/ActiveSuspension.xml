@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ActiveSuspension"
-  guid="{12e924cf-032f-e3c2-ba17-441bcc952a67}"
+  guid="{7b3c8cc5-9aad-e342-8cbc-b7808df0aee3}"
   description="Active suspension: electric power load over vehicle speed and terrain class (table), drawn as a bus current"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="ActiveSuspension"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="ActiveSuspension"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="AmphibiousVehicle"
-  guid="{2457176d-abed-53f5-7194-4b44f79ef686}"
+  guid="{55371d18-5f79-07ac-8a08-4b7b541dbb23}"
   description="Amphibious vehicle: sprocket drive and road loads on land, pumpjet thrust (table) and hull drag afloat"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="AmphibiousVehicle"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="AmphibiousVehicle"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="AutomaticTransmission"
-  guid="{282ef82a-c372-e28d-1ab6-d7f0f52a9fba}"
+  guid="{c936dc68-ea6f-9d7b-6afb-03425bb914e0}"
   description="Automatic transmission: gear ratios, shifting on engine speed and throttle with hysteresis, no hunting"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="AutomaticTransmission"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="AutomaticTransmission"
     canHandleVariableCommunicationStepSize="true"

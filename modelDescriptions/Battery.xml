@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Battery"
-  guid="{fb7cf11e-9928-6d80-2c2a-7a2551267245}"
+  guid="{d7bf900e-4c3f-2c2e-9c3e-b66110363e03}"
   description="Generic battery: V0(SOC) behind R(SOC), unit data scaled to a string, SOC by coulomb counting"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="Battery"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Battery"
     canHandleVariableCommunicationStepSize="true"

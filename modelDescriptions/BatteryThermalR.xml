@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="BatteryThermalR"
-  guid="{ab7b3b95-21b9-8c0b-9fd9-dbd30e8a2a02}"
+  guid="{50ed0be6-671f-67b9-dae0-b206b9437b58}"
   description="Generic battery with temperature-dependent resistance: V0(SOC) behind R(T, SOC), scaled to a string"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="BatteryThermalR"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="BatteryThermalR"
     canHandleVariableCommunicationStepSize="true"

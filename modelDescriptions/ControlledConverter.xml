@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ControlledConverter"
-  guid="{9cd7ef57-99e0-6fd8-282b-2fed367860dd}"
+  guid="{53023817-4994-a24c-8a4d-00c22130a8f5}"
   description="Controlled converter: dq voltage commands limited by the DC bus, bus current from the machine power and a constant efficiency"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="ControlledConverter"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="ControlledConverter"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DcBusJunction"
-  guid="{79aff045-b6d2-c82e-f2bf-0dc3fab62045}"
+  guid="{1b4e4a7b-c7ef-6bae-a92c-1aaf68200a61}"
   description="DC bus junction: the currents of up to eight loads summed into the one bus.current of the voltage-holding block"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="DcBusJunction"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="DcBusJunction"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DcDcConverter"
-  guid="{ec41e0ed-8620-5db2-2b9e-68c5a08b1653}"
+  guid="{f521a6e9-c145-3036-49f9-2a855a284c8b}"
   description="DC to DC converter: commanded power moved between two DC buses with an efficiency in the direction of flow"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="DcDcConverter"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="DcDcConverter"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DcDumpResistor"
-  guid="{066d8829-224a-d7fe-7eb9-70be8b79e787}"
+  guid="{b29c3fdf-ef85-209a-3258-3394ff026137}"
   description="DC dump resistor: a chopper-switched resistor drawing the requested current up to bus.voltage / resistance"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="DcDumpResistor"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="DcDumpResistor"
     canHandleVariableCommunicationStepSize="true"

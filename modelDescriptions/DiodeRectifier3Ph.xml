@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DiodeRectifier3Ph"
-  guid="{19bc1bb9-f604-3954-4089-79772dda7e1d}"
+  guid="{c6da33c3-21f1-96bc-0044-d4a9819ca211}"
   description="Three-phase diode rectifier: ideal full bridge, dc.voltage = max - min phase voltage, the DC current through the highest and lowest phases"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="DiodeRectifier3Ph"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="DiodeRectifier3Ph"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DynamicBusController"
-  guid="{0e1e9293-0769-e6b0-0dfe-dcb7357a53b7}"
+  guid="{ecec4ad4-f2c2-a100-376c-c7bfc783e50b}"
   description="Dynamic electrical controller: torque command through a first-order lag, limited in torque and power, and the bus current it draws"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="DynamicBusController"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="DynamicBusController"
     canHandleVariableCommunicationStepSize="true"

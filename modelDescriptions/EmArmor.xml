@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EmArmor"
-  guid="{3d76cfff-0fd3-cbf6-6610-1d7b836305e7}"
+  guid="{6950f359-c721-5f21-7c6f-9ebef3abe828}"
   description="Electromagnetic armor: capacitor charged by a current from another block, discharged on a hit, latent voltage reused, dump resistor"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="EmArmor"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="EmArmor"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EmArmorDcCharger"
-  guid="{0071d441-4a05-e24f-bb7f-1cea8f516b20}"
+  guid="{d16aec74-3845-adec-20f0-5e767d0e1507}"
   description="Electromagnetic armor with a DC-DC charger: capacitor charged at constant power from the bus, discharged on a hit, latent voltage reused, dump resistor"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="EmArmorDcCharger"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="EmArmorDcCharger"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EngineSpeedIn"
-  guid="{658cc71c-a9eb-4f2e-20a2-a739710f22ad}"
+  guid="{3f66bc08-9620-77b6-20fb-574bd91cdad9}"
   description="Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="4">
+  <ModelExchange
+    modelIdentifier="EngineSpeedIn"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="EngineSpeedIn"
     canHandleVariableCommunicationStepSize="true"

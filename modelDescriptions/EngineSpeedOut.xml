@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EngineSpeedOut"
-  guid="{2571522d-db4e-c372-9102-a35fb2c5e40f}"
+  guid="{40b36ca8-22ff-d303-50d6-0aa121876fa2}"
   description="Scalable engine with speed output: throttle lag, normalized torque/SFC map, drag, inertia, fuel tank"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="5">
+  <ModelExchange
+    modelIdentifier="EngineSpeedOut"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="EngineSpeedOut"
     canHandleVariableCommunicationStepSize="true"

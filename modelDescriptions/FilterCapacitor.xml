@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FilterCapacitor"
-  guid="{c915470b-96c2-5dc5-4bbe-21604f0d731c}"
+  guid="{88b07dea-fe4b-3331-3fc7-0e15df2abdec}"
   description="Filter capacitor: a parallel capacitor and resistor holding the bus voltage from the net current, integrated exactly"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="FilterCapacitor"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="FilterCapacitor"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Flywheel"
-  guid="{5c1f6d1b-ef09-3bda-4ae7-eeca1fb38647}"
+  guid="{e0596b8b-ec78-f217-afac-da985a4f7fa6}"
   description="Flywheel: a rotor with internal viscous drag, torque in, speed and stored energy out"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="Flywheel"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Flywheel"
     canHandleVariableCommunicationStepSize="true"

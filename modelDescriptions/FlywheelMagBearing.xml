@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlywheelMagBearing"
-  guid="{c4a8002b-5ac1-b19f-4afb-d00b69f66b76}"
+  guid="{21704331-498c-1ba2-f0b8-aa8f649546cf}"
   description="Flywheel with magnetic bearings: viscous drag plus the bearings&apos; eddy and hysteresis losses"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="FlywheelMagBearing"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="FlywheelMagBearing"
     canHandleVariableCommunicationStepSize="true"

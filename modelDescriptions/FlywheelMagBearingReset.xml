@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlywheelMagBearingReset"
-  guid="{9cfffce8-52cb-a1be-4f3e-409b187880eb}"
+  guid="{cdebbf56-e22e-93bd-1397-4663a5173b80}"
   description="Flywheel with magnetic bearings and reset speed: bearing losses plus a triggered step in stored energy"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="FlywheelMagBearingReset"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="FlywheelMagBearingReset"
     canHandleVariableCommunicationStepSize="true"

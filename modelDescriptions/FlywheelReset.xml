@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlywheelReset"
-  guid="{f072fd3b-ba31-7da0-1613-d4fa5a553531}"
+  guid="{5b17b268-9094-5d87-7c86-1778c4f0256e}"
   description="Flywheel with reset speed: a trigger steps the stored energy by resetEnergy within one step (pulsed alternator)"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="FlywheelReset"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="FlywheelReset"
     canHandleVariableCommunicationStepSize="true"

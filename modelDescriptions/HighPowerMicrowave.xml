@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HighPowerMicrowave"
-  guid="{de9dbaec-a819-e17d-a86e-e542a266a150}"
+  guid="{a265bf81-6b67-d2c9-f285-246295651c70}"
   description="High powered microwave: peak power drawn from a high-voltage source on a 0.5 s on, 1 s off duty cycle inside 80..113 kV"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="HighPowerMicrowave"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="HighPowerMicrowave"
     canHandleVariableCommunicationStepSize="true"

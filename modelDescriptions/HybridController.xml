@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridController"
-  guid="{0292e210-c9d1-b05b-016a-9d3e80bd9546}"
+  guid="{4c77bf89-c08c-36d7-f0e9-81c74093a936}"
   description="Series-hybrid vehicle controller: PI speed-following driver with anti-windup, charge-sustaining engine/generator energy manager, PFN charging ahead of the weapon events"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="HybridController"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="HybridController"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImGmtaDcCurrent"
-  guid="{4b463b96-9702-b68e-b136-3d0a0959bd99}"
+  guid="{7d2c35b9-f451-a28e-aa78-f9a1257d0c3d}"
   description="Global maximum torque per ampere DC current controller for the induction machine: the torque that draws the commanded bus current, with the least stator current"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="ImGmtaDcCurrent"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="ImGmtaDcCurrent"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImGmtaTorque"
-  guid="{078377df-8d96-58da-e2b2-0840b1bc8c6b}"
+  guid="{acd3555f-7c0c-0c72-8986-011879029daf}"
   description="Global maximum torque per ampere torque controller for the induction machine: the dq voltage and frequency commands of the commanded torque with the least stator current"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="ImGmtaTorque"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="ImGmtaTorque"
     canHandleVariableCommunicationStepSize="true"

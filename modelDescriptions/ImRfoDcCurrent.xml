@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImRfoDcCurrent"
-  guid="{90401963-b5ed-b548-e08e-07b2719d8ea7}"
+  guid="{974ed8b7-fb88-a460-83ba-5b94c144616b}"
   description="Rotor flux orientation DC current controller for the induction machine: the torque that draws the commanded bus current, and its dq voltage and frequency commands"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="ImRfoDcCurrent"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="ImRfoDcCurrent"
     canHandleVariableCommunicationStepSize="true"

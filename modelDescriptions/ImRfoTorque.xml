@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImRfoTorque"
-  guid="{07ece4d6-60e1-644c-2c4b-ea0eb0aeac11}"
+  guid="{b2df3643-4b8a-0c4c-286b-8b452d279445}"
   description="Rotor flux orientation torque vector controller for the induction machine: constant rotor flux, the dq voltage and frequency commands of the commanded torque"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="ImRfoTorque"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="ImRfoTorque"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="InductionDq"
-  guid="{d341af68-040d-a9ee-4f23-8dbc1365a1d3}"
+  guid="{a5fb8549-c1e7-51d2-a401-3176b1fe1953}"
   description="Three-phase induction machine, steady-state dq equations in the synchronous frame: currents, torque, slip and power from dq voltages, frequency and speed"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="InductionDq"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="InductionDq"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="InductionDynamic"
-  guid="{7acb8b04-d155-c68f-95e4-a4f61d4dff7e}"
+  guid="{bd37e3e4-97ca-e0f3-7552-e4766f81fece}"
   description="Dynamic induction machine: Krause&apos;s flux-linkage equations in the rotor qd0 frame, abc voltages and load torque in, abc currents, torque, speed and rotor angle out"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="InductionDynamic"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="InductionDynamic"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="InsulatedSump"
-  guid="{0f12ba24-f759-9b80-296a-1c9326404973}"
+  guid="{958d8328-e4ec-14cc-1ba7-b4873fefb973}"
   description="Insulated sump: perfectly mixed volume fed and drained by two cooling loops, outlet at the sump temperature"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="InsulatedSump"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="InsulatedSump"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="LineCommutatedInverter"
-  guid="{e5a3fe0e-f424-73f1-29e7-6a541ec4ac9c}"
+  guid="{905d0640-6eef-32fd-351f-d43128e8a9b4}"
   description="Three-phase line-commutated (six-step) inverter: levels +-Vdc/3, +-2Vdc/3 at the integrated angle, fundamental 2Vdc/pi, bus current from the power balance"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="LineCommutatedInverter"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="LineCommutatedInverter"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="MagneticBearing"
-  guid="{64bb0a6d-ca68-fbc9-2123-4152dc4be9f8}"
+  guid="{9f1c477d-ada1-db3d-f1a7-4a637a1387f8}"
   description="Active magnetic bearing: electric and rotating losses over force at a base speed, eddy ~ w^2, hysteresis ~ w"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="MagneticBearing"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="MagneticBearing"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PmSfoDcCurrent"
-  guid="{3a552c58-f39b-21b6-6563-f03a26bf4619}"
+  guid="{3c76feef-74f8-4546-bd90-7c8c7016e755}"
   description="Stator flux orientation DC current controller for the PM machine: the torque that draws the commanded bus current"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PmSfoDcCurrent"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PmSfoDcCurrent"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PmSfoDcCurrentFw"
-  guid="{6e45e095-fce1-6931-1f2a-dfa7ac91c4e8}"
+  guid="{674a4dff-603f-b865-17c2-4d6a1121e400}"
   description="Stator flux orientation DC current controller with flux weakening for the PM machine"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PmSfoDcCurrentFw"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PmSfoDcCurrentFw"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PmSfoTorque"
-  guid="{01f0e82d-9757-8df2-00df-2ec5760a3d79}"
+  guid="{2ed3e95a-7ff6-c5ba-64d1-777b9f54eb7d}"
   description="Stator flux orientation torque controller for the PM machine: ids held, iqs for the torque, dq voltage commands"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PmSfoTorque"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PmSfoTorque"
     canHandleVariableCommunicationStepSize="true"

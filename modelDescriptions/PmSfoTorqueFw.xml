@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PmSfoTorqueFw"
-  guid="{61c74372-71f3-2e2f-975d-d9c2c16c1328}"
+  guid="{1c20e5e6-9491-2ddb-9de5-bd95bc297f48}"
   description="Stator flux orientation torque controller with flux weakening for the PM machine: |vs| held at the converter&apos;s limit above base speed"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PmSfoTorqueFw"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PmSfoTorqueFw"
     canHandleVariableCommunicationStepSize="true"

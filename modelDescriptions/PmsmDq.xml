@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PmsmDq"
-  guid="{35344a96-873f-01a7-e50e-f94528a456b4}"
+  guid="{9cc1870a-b40a-ca03-9b21-a9801ece865c}"
   description="Three-phase PM synchronous machine, steady-state dq equations: currents, torque and power from dq voltages and speed"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PmsmDq"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PmsmDq"
     canHandleVariableCommunicationStepSize="true"

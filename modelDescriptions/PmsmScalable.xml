@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PmsmScalable"
-  guid="{eddc8f6c-c90b-477c-1876-06b05ac1b33d}"
+  guid="{1617dca6-97bc-5288-ee9a-03371a9536bd}"
   description="Scalable PM synchronous machine: normalized efficiency and current maps scaled by rated torque and speed, torque limited by the envelope"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PmsmScalable"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PmsmScalable"
     canHandleVariableCommunicationStepSize="true"

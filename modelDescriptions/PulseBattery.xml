@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulseBattery"
-  guid="{e20c464d-fe65-2407-9567-42b053a8ca44}"
+  guid="{ec3ad0b3-b1f6-3cb9-5848-8e504ea0e402}"
   description="Pulse battery: V0(SOC), Re(T, V0) in series, C parallel to Rt(T, V0), scaled to a string"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="PulseBattery"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PulseBattery"
     canHandleVariableCommunicationStepSize="true"

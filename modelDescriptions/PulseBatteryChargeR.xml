@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulseBatteryChargeR"
-  guid="{f5f39bf8-b965-3e35-82c5-3c9a340be378}"
+  guid="{5acb7e3f-9455-9f87-86f6-d04929493f1a}"
   description="Pulse battery with charge resistor: V0(SOC), Re(T, V0), C with Rc in series, parallel to Rt(T, V0)"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="PulseBatteryChargeR"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PulseBatteryChargeR"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulseBatteryLimits"
-  guid="{5c22380c-d166-0884-7144-b50a7d8d133b}"
+  guid="{5f53b880-69e5-f7ba-03e9-d6829c3e0b3d}"
   description="Pulse battery with charge resistor and its present maximum discharge and charge currents"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="PulseBatteryLimits"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PulseBatteryLimits"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulseFormingNetwork"
-  guid="{22f7d562-a230-b299-60cf-26117e136596}"
+  guid="{38e1ebbb-75c8-6ed4-f071-c990cec7c307}"
   description="Pulse forming network: a capacitor charged from the DC bus by a bounded current, discharged completely on a shot"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="PulseFormingNetwork"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PulseFormingNetwork"
     canHandleVariableCommunicationStepSize="true"

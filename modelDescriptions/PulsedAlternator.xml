@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulsedAlternator"
-  guid="{14551b00-44a5-131c-4646-5058e154bff5}"
+  guid="{d597345a-8790-5f05-f013-b51fe89c74c0}"
   description="Pulsed alternator: a flywheel charged from the DC bus by a PM motor, discharged in shots as steps in speed"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="PulsedAlternator"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PulsedAlternator"
     canHandleVariableCommunicationStepSize="true"

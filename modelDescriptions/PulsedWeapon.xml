@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulsedWeapon"
-  guid="{546c80b0-10b8-3c39-b5af-6fbbb4dca3e6}"
+  guid="{24f5f5b8-e92e-7f49-6ca3-ab8b9ab6abba}"
   description="Pulsed weapon: on a trigger, a time-based shot sequence, each shot&apos;s energy for exactly one communication step"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PulsedWeapon"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PulsedWeapon"
     canHandleVariableCommunicationStepSize="true"

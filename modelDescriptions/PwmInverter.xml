@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PwmInverter"
-  guid="{e2461ae0-a40d-599a-3ae8-5ac2e2bb6251}"
+  guid="{17d7967b-3069-a632-ca3f-d06b69033c25}"
   description="Three-phase PWM voltage-source inverter: references limited to +-bus.voltage/2, bus current from the power balance, no rectifier mode"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="PwmInverter"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="PwmInverter"
     canHandleVariableCommunicationStepSize="true"

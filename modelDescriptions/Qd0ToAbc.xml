@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Qd0ToAbc"
-  guid="{3a3e9c94-d5d8-ef0b-0d9b-72dc72bb072e}"
+  guid="{b35ab42d-81c3-3727-fdc9-32fc9604d146}"
   description="Inverse reference frame transformation qd0 to abc (inverse Park&apos;s transformation) at a given angle"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="Qd0ToAbc"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Qd0ToAbc"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Radiator"
-  guid="{692d1b43-b953-f8b7-0523-a0d488c8af4c}"
+  guid="{b62d02f0-d427-da13-2b75-fa94ca1d0c9c}"
   description="Radiator: cross-flow liquid-to-air heat exchanger (epsilon-NTU), outlet temperatures and heat, flows passed on"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="Radiator"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Radiator"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="RollerBearing"
-  guid="{bd2b379c-a07e-082d-28a0-efbb55bd180a}"
+  guid="{33a68b45-5c64-e3e1-81a4-aa511d686672}"
   description="Roller bearing: drag torque from thrust load, radial load and viscous drag"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="RollerBearing"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="RollerBearing"
     canHandleVariableCommunicationStepSize="true"

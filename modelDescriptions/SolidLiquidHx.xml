@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="SolidLiquidHx"
-  guid="{c7c3764c-9b25-1708-cac2-de75d7b29edf}"
+  guid="{30604b58-fff3-e4f0-a03f-5b840400896b}"
   description="Solid to liquid heat exchanger: lumped solid with heat in, forced turbulent coolant scaled from a calibration point"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="SolidLiquidHx"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="SolidLiquidHx"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="SpeedReducer"
-  guid="{9142ed4b-7953-c1af-1fe1-178bad3fdf70}"
+  guid="{19968b70-0ac7-7097-f19e-be64e28c9d3c}"
   description="Speed reducer: gear ratio between two shafts, constant efficiency in the direction of power flow"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="SpeedReducer"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="SpeedReducer"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Terrain"
-  guid="{caf796d7-f96c-d54c-32c9-565dfae962d7}"
+  guid="{71ea66cc-8f97-91bc-05f7-578354a31f23}"
   description="Terrain: local grade and rolling resistance by bilinear interpolation in a map over x and y position"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="Terrain"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Terrain"
     canHandleVariableCommunicationStepSize="true"

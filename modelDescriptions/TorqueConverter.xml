@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="TorqueConverter"
-  guid="{376a6131-7755-2528-3c73-d47ad8e1ca83}"
+  guid="{66c831d7-fe66-cc84-7bba-09f1a41c4cfb}"
   description="Torque converter: pump and turbine torques from capacity-factor and torque-ratio tables over speed ratio"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="TorqueConverter"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="TorqueConverter"
     canHandleVariableCommunicationStepSize="true"

@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="TrackedVehicleTurning"
-  guid="{10768dd9-53a0-4202-4999-a1d5e0c610c7}"
+  guid="{615db8f5-deea-f65c-db63-ae8cdf1db529}"
   description="Turning tracked vehicle: skid-steer longitudinal and yaw dynamics from the left and right sprocket torques"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="2">
+  <ModelExchange
+    modelIdentifier="TrackedVehicleTurning"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="TrackedVehicleTurning"
     canHandleVariableCommunicationStepSize="true"

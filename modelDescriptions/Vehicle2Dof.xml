@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Vehicle2Dof"
-  guid="{0a43b010-5090-1222-b6e4-dca2fb8c076d}"
+  guid="{f57e02f9-6bfe-0a0b-88c5-d3713d7d2288}"
   description="Vehicle dynamics (2 DOF): point mass driven at the sprocket against drag, rolling resistance, grade and brake"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="Vehicle2Dof"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Vehicle2Dof"
     canHandleVariableCommunicationStepSize="true"

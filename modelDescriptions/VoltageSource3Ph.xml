@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="VoltageSource3Ph"
-  guid="{d6d1a97b-1149-43f0-a4ec-c1beb2e35df7}"
+  guid="{5f84e6a0-82dd-805c-9c27-0c0d163379bf}"
   description="Three-phase voltage source: balanced abc voltages of given amplitude and frequency"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="VoltageSource3Ph"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="VoltageSource3Ph"
     canHandleVariableCommunicationStepSize="true"

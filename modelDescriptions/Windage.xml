@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Windage"
-  guid="{5d7bcc44-a3ad-32e9-3394-2f25c87d5a7c}"
+  guid="{51b0d06b-dbbc-bf79-c435-1e08973dddc0}"
   description="Windage: gas friction loss of a rotor at constant vacuum pressure, ~ p w^3"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
+  <ModelExchange
+    modelIdentifier="Windage"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="Windage"
     canHandleVariableCommunicationStepSize="true"

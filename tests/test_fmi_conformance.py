@@ -6,7 +6,7 @@ import math
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2ModelExchange, fmi2LastSuccessfulTime, fmi2Terminated
+from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
 from fmpy.validation import validate_fmu
 
 from fmi_harness import DIST, Slave, default_step, finite, fmu_paths
@@ -53,10 +53,10 @@ def test_a_wrong_guid_is_refused_with_a_message(unpacked):
     assert all(m[0] == "raw" for m in s.log.messages), "messages carry the instance name"
 
 
-def test_model_exchange_is_refused_with_a_message(unpacked):
+def test_an_unknown_fmu_type_is_refused_with_a_message(unpacked):
     s = Slave(unpacked, instantiate=False)
-    assert s.raw_instantiate(kind=fmi2ModelExchange) is None
-    assert "Co-Simulation (fmi2CoSimulation = 1) only" in s.log.text()
+    assert s.raw_instantiate(kind=7) is None
+    assert "fmuType 7 requested; this FMU implements fmi2ModelExchange (0) and fmi2CoSimulation (1)" in s.log.text()
 
 
 def test_a_missing_resource_location_is_refused(unpacked):

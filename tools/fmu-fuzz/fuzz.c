@@ -1261,7 +1261,7 @@ static void op_instantiate(Ctx *x, int chaos) {
         double u = rng_unit(r);
         if (u < 0.02) name = NULL, culprit = "argument \"instanceName\" is NULL";
         else if (u < 0.03) name = NOT_UTF8, culprit = "instanceName";
-        else if (u < 0.05) type = rng_chance(r, 0.5) ? fmi2ModelExchange : 7, culprit = "fmuType";
+        else if (u < 0.05) type = rng_chance(r, 0.5) ? -1 : 7, culprit = "fmuType";
         else if (u < 0.08) guid = "{00000000-0000-0000-0000-000000000000}", culprit = "matches no block";
         else if (u < 0.09) guid = NULL, culprit = "argument \"fmuGUID\" is NULL";
         else if (u < 0.11) res = "file:///no/such/impact/resources", culprit = "cannot be read";

@@ -207,7 +207,8 @@ variable_group! {
 /// The items of `impl Block` that both engines write alike, expanded inside
 /// each one's `impl Block`: the default experiment, the shipped map as the
 /// block's table (loaded from `mapFile`), the empty-tank warning at each
-/// communication point, and the block's own `evaluate` for the derivatives
+/// communication point (Co-Simulation) or event (Model Exchange, with the
+/// empty tank's event indicator), and the block's own `evaluate` for the derivatives
 /// and the outputs. Each engine writes its identity, documentation,
 /// `validate` and `initialize` itself.
 macro_rules! engine_block_items {
@@ -230,6 +231,18 @@ macro_rules! engine_block_items {
         ) -> Result<(), fmu_runtime::BlockError> {
             self.warn_once_when_the_tank_is_empty(time, log);
             Ok(())
+        }
+
+        // Model Exchange: the tank running dry is the engine's one
+        // discontinuity of its own (map::is_running switches at fuel.mass =
+        // EPSILON, just inside the state's bound 0, which the runtime makes an
+        // event of its own). Its inputs enter the equations continuously
+        // and `on` is a Boolean, set at events: nothing to sample at steps.
+        const EVENT_INDICATORS: usize = 1;
+        const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
+
+        fn event_indicators(&self, _time: f64, _: &Self::Tables, z: &mut [f64]) {
+            z[0] = self.fuel_mass_kg - crate::map::EPSILON;
         }
 
         fn derivatives(&mut self, _time: f64, engine_map: &Self::Tables) {

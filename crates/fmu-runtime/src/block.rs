@@ -1,14 +1,21 @@
 //! The trait a block implements: its physics, apart from any FMI concern.
 //!
 //! The split follows the FMI 2.0 Model Exchange view of a model, so that
-//! Model Exchange can later be exported from the same blocks:
+//! both interfaces are exported from the same blocks:
 //! - [`Block::derivatives`] — the continuous dynamics `dx/dt = f(t, x, u)`;
 //! - [`Block::outputs`] — the algebraic outputs `y = g(t, x, u)`;
 //! - [`Block::discrete_update`] — reactions to inputs at a communication
-//!   point (triggers, on/off), before the states are integrated over the step.
+//!   point (Co-Simulation) or at an event (Model Exchange,
+//!   `fmi2NewDiscreteStates`): triggers, on/off, resets;
+//! - [`Block::event_indicators`] and [`Block::next_event_time`] — where the
+//!   block's own discontinuities lie, for a Model Exchange master's event
+//!   locator (a gear shift point, a time leg's end). The declared `[min,
+//!   max]` of a state needs none of these: the runtime makes it an event of
+//!   its own (`crate::limits`).
 //!
 //! The co-simulation stepping (holding inputs, sub-stepping, landing on
-//! `t + h`) lives in [`crate::instance`], never in a block.
+//! `t + h`) and the Model Exchange modes live in [`crate::instance`], never
+//! in a block.
 
 use std::fmt;
 use std::path::Path;
@@ -137,6 +144,32 @@ pub trait Block: Variables + Clone + Send + 'static {
 
     /// Writes the derivative variables from the states and inputs.
     fn derivatives(&mut self, _time: f64, _tables: &Self::Tables) {}
+
+    /// The number of the block's own event indicators (Model Exchange,
+    /// FMI 2.0 section 3.1), beyond the runtime's one per finite bound of
+    /// each state.
+    const EVENT_INDICATORS: usize = 0;
+
+    /// Whether, in Model Exchange, `discrete_update` samples the inputs at
+    /// every completed integrator step (`fmi2CompletedIntegratorStep` then
+    /// asks for an event), as the Co-Simulation step samples them at every
+    /// communication point. True unless the block states all its discrete
+    /// changes as event indicators and time events (or reacts only to
+    /// Boolean and Integer inputs, which a master sets in Event Mode).
+    const SAMPLES_AT_INTEGRATOR_STEPS: bool = true;
+
+    /// Writes the block's [`Block::EVENT_INDICATORS`] indicators into `z`,
+    /// from the values the latest `derivatives` and `outputs` left: an
+    /// event is where one changes sign, and `discrete_update` then reacts
+    /// to it.
+    fn event_indicators(&self, _time: f64, _tables: &Self::Tables, _z: &mut [f64]) {}
+
+    /// The time of the block's next time event after `time` (a mission
+    /// leg's end, a shot), if it knows one; Model Exchange reports it in
+    /// `fmi2NewDiscreteStates`.
+    fn next_event_time(&self, _time: f64, _tables: &Self::Tables) -> Option<f64> {
+        None
+    }
 
     /// Writes the outputs from the states and inputs.
     fn outputs(&mut self, time: f64, tables: &Self::Tables);

@@ -18,7 +18,7 @@ pub struct BlockEntry {
     /// A fresh instance, for Rust callers (tests, benchmarks).
     pub instantiate: fn(PathBuf) -> Result<Box<dyn Model>, String>,
     /// A fresh instance behind the C boundary (`fmi2Instantiate`).
-    pub(crate) bind: fn(PathBuf) -> Result<crate::fmi2::fmi2Component, String>,
+    pub(crate) bind: fn(PathBuf, crate::state_machine::Interface) -> Result<crate::fmi2::fmi2Component, String>,
 }
 
 fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {
@@ -50,7 +50,7 @@ pub fn dispatch<M: Model + ?Sized, R>(
     function: FmiFunction,
     body: impl FnOnce(&mut M) -> Result<R, FmiError>,
 ) -> Result<R, FmiError> {
-    let result = match state_machine::check(function, model.state()) {
+    let result = match state_machine::check(function, model.state(), model.interface()) {
         Ok(()) => body(model),
         Err(e) => Err(e),
     };

@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use crate::state_machine::ModelState;
+use crate::state_machine::{Interface, ModelState};
 
 /// What a block can get wrong: its parameters, its data, its physics.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,12 +58,16 @@ impl From<ErrorKind> for FmiError {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ErrorKind {
     IllegalCall { state: ModelState },
+    /// A function of the other interface (fmi2DoStep on a Model Exchange instance, ...).
+    WrongInterface { interface: Interface },
     UnknownValueReference { vr: u32 },
     WrongType { variable: &'static str, declared: &'static str, requested: &'static str },
     NotFinite { variable: &'static str, value: f64 },
     OutOfRange { variable: &'static str, value: f64, min: f64, max: f64 },
     NotSettable { variable: &'static str, causality: &'static str, state: ModelState },
     NullPointer { argument: &'static str },
+    /// An array argument of the wrong length (Model Exchange's state and indicator vectors).
+    WrongLength { argument: &'static str, given: usize, expected: usize },
     BadStep { reason: String },
     Unsupported { why: &'static str },
     BadState { reason: String },
@@ -87,6 +91,11 @@ impl fmt::Display for ErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ErrorKind::IllegalCall { state } => write!(f, "illegal call in state {}", state.name()),
+            ErrorKind::WrongInterface { interface } => write!(
+                f,
+                "not a function of this instance's interface (it was instantiated as {})",
+                interface.name()
+            ),
             ErrorKind::UnknownValueReference { vr } => write!(f, "unknown value reference {vr}"),
             ErrorKind::WrongType { variable, declared, requested } => write!(
                 f,
@@ -105,6 +114,9 @@ impl fmt::Display for ErrorKind {
                 state.name()
             ),
             ErrorKind::NullPointer { argument } => write!(f, "argument \"{argument}\" is NULL"),
+            ErrorKind::WrongLength { argument, given, expected } => {
+                write!(f, "argument \"{argument}\" = {given}: this FMU has {expected}")
+            }
             ErrorKind::BadStep { reason } => f.write_str(reason),
             ErrorKind::Unsupported { why } => write!(f, "not supported: {why}"),
             ErrorKind::BadState { reason } => write!(f, "FMU state: {reason}"),

@@ -1,8 +1,8 @@
 //! The C boundary: the only module of the project with `unsafe` code.
 //!
 //! [`export_fmi2!`](crate::export_fmi2) expands, in a library's cdylib, into
-//! every function of the FMI 2.0 common and Co-Simulation interfaces, each a
-//! one-line shim into a function here. Each of those:
+//! every function of the FMI 2.0 common, Co-Simulation and Model Exchange
+//! interfaces, each a one-line shim into a function here. Each of those:
 //! 1. turns the `fmi2Component` pointer back into a [`Component`] (checking
 //!    it is one of ours) and finds its block's table of calls, `Calls`,
 //! 2. runs inside `catch_unwind` (a panic becomes `fmi2Fatal`, logged),
@@ -25,7 +25,7 @@ use crate::block::Block;
 use crate::instance::{Instance, Model};
 use crate::model_info::LOG_CATEGORIES;
 use crate::snapshot::Snapshot;
-use crate::state_machine::{FmiFunction, ModelState};
+use crate::state_machine::{FmiFunction, Interface, ModelState};
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const WARNING: fmi2Status = fmi2Status_fmi2Warning;
@@ -177,9 +177,9 @@ struct Calls {
     do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real) -> fmi2Status,
 }
 
-/// A fresh instance of block `B` behind the boundary, with a silent
-/// logger ([`instantiate`] gives it the master's); `BlockEntry::bind`.
-pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<fmi2Component, String> {
+/// A fresh instance of block `B` for `interface` behind the boundary, with
+/// a silent logger ([`instantiate`] gives it the master's); `BlockEntry::bind`.
+pub(crate) fn bind<B: Block>(resources: PathBuf, interface: Interface) -> Result<fmi2Component, String> {
     let logger = Logger {
         callback: None,
         environment: std::ptr::null_mut(),
@@ -189,7 +189,7 @@ pub(crate) fn bind<B: Block>(resources: PathBuf) -> Result<fmi2Component, String
     };
     let component = Box::new(Component {
         header: Header { magic: COMPONENT_MAGIC, calls: &Component::<Instance<B>>::CALLS },
-        parts: Parts { model: Instance::<B>::new(resources)?, logger, strings: Vec::new() },
+        parts: Parts { model: Instance::<B>::with_interface(resources, interface)?, logger, strings: Vec::new() },
     });
     Ok(Box::into_raw(component) as fmi2Component)
 }
@@ -519,11 +519,16 @@ pub unsafe fn instantiate(
             logger.send(ERROR, LogFilter::ERROR, &format!("fmi2Instantiate: {message}"));
             std::ptr::null_mut()
         };
-        if fmu_type != fmi2Type_fmi2CoSimulation {
-            return refuse(format!(
-                "fmuType {fmu_type} requested; this FMU implements Co-Simulation (fmi2CoSimulation = 1) only"
-            ));
-        }
+        #[allow(non_upper_case_globals)]
+        let interface = match fmu_type {
+            fmi2Type_fmi2ModelExchange => Interface::ModelExchange,
+            fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            _ => {
+                return refuse(format!(
+                    "fmuType {fmu_type} requested; this FMU implements fmi2ModelExchange (0) and fmi2CoSimulation (1)"
+                ));
+            }
+        };
         // SAFETY: as above.
         let guid = match unsafe { c_str(guid, "fmuGUID") } {
             Ok(g) => g,
@@ -549,7 +554,7 @@ pub unsafe fn instantiate(
             Ok(d) => d,
             Err(e) => return refuse(e),
         };
-        let component = match (entry.bind)(dir) {
+        let component = match (entry.bind)(dir, interface) {
             Ok(m) => m,
             Err(e) => return refuse(e),
         };
@@ -918,6 +923,139 @@ pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior:
     }
 }
 
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn enter_event_mode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::EnterEventMode, |m, _, _| ok(m.enter_event_mode()))
+}
+
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`]; `event_info`, if
+/// not NULL, is writable.
+pub unsafe fn new_discrete_states(c: fmi2Component, event_info: *mut fmi2EventInfo) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::NewDiscreteStates, |m, logger, _| {
+        // SAFETY: `event_info`, if not NULL, is writable (this function's contract).
+        let out = unsafe { event_info.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "fmi2eventInfo" })?;
+        let info = m.new_discrete_states(logger)?;
+        *out = fmi2EventInfo {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: info.values_of_continuous_states_changed as fmi2Boolean,
+            nextEventTimeDefined: info.next_event_time.is_some() as fmi2Boolean,
+            nextEventTime: info.next_event_time.unwrap_or(0.0),
+        };
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn enter_continuous_time_mode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::EnterContinuousTimeMode, |m, _, _| {
+        ok(m.enter_continuous_time_mode())
+    })
+}
+
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`]; the two flags, if
+/// not NULL, are writable.
+pub unsafe fn completed_integrator_step(
+    c: fmi2Component,
+    _no_set_prior: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::CompletedIntegratorStep, |m, _, _| {
+        // SAFETY: the flags, if not NULL, are writable (this function's contract).
+        let (enter, terminate) = unsafe { (enter_event_mode.as_mut(), terminate_simulation.as_mut()) };
+        let enter = enter.ok_or(ErrorKind::NullPointer { argument: "enterEventMode" })?;
+        let terminate = terminate.ok_or(ErrorKind::NullPointer { argument: "terminateSimulation" })?;
+        *enter = m.completed_integrator_step()? as fmi2Boolean;
+        *terminate = 0;
+        Ok(OK)
+    })
+}
+
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`].
+pub unsafe fn set_time(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetTime, |m, _, _| ok(m.set_time(time)))
+}
+
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`]; `x` holds `nx` values.
+pub unsafe fn set_continuous_states(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, FmiFunction::SetContinuousStates, |m, _, _| {
+        // SAFETY: `x` holds `nx` values (this function's contract).
+        let x = unsafe { slice(x, nx, "x") }?;
+        ok(m.set_continuous_states(x))
+    })
+}
+
+/// The four getters of a Model Exchange vector (derivatives, event
+/// indicators, states, nominals) in one: `read` fills the master's array.
+///
+/// # Safety
+/// `c` is NULL or a live component from [`instantiate`]; `values` has room
+/// for `n` values.
+#[inline]
+unsafe fn get_vector(
+    c: fmi2Component,
+    function: FmiFunction,
+    values: *mut fmi2Real,
+    n: usize,
+    argument: &'static str,
+    read: impl FnOnce(&mut (dyn Model + 'static), &mut [f64]) -> Result<(), FmiError>,
+) -> fmi2Status {
+    // SAFETY: `c` is passed on under this function's own contract.
+    guarded(unsafe { component(c) }, function, |m, _, _| {
+        // SAFETY: `values` has room for `n` values (this function's contract).
+        let out = unsafe { slice_mut(values, n, argument) }?;
+        ok(read(m, out))
+    })
+}
+
+/// # Safety
+/// As [`get_vector`].
+pub unsafe fn get_derivatives(c: fmi2Component, dx: *mut fmi2Real, nx: usize) -> fmi2Status {
+    // SAFETY: passed on under this function's own contract.
+    unsafe { get_vector(c, FmiFunction::GetDerivatives, dx, nx, "derivatives", |m, v| m.get_derivatives(v)) }
+}
+
+/// # Safety
+/// As [`get_vector`].
+pub unsafe fn get_event_indicators(c: fmi2Component, z: *mut fmi2Real, ni: usize) -> fmi2Status {
+    // SAFETY: passed on under this function's own contract.
+    unsafe {
+        get_vector(c, FmiFunction::GetEventIndicators, z, ni, "eventIndicators", |m, v| m.get_event_indicators(v))
+    }
+}
+
+/// # Safety
+/// As [`get_vector`].
+pub unsafe fn get_continuous_states(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
+    // SAFETY: passed on under this function's own contract.
+    unsafe { get_vector(c, FmiFunction::GetContinuousStates, x, nx, "x", |m, v| m.get_continuous_states(v)) }
+}
+
+/// # Safety
+/// As [`get_vector`].
+pub unsafe fn get_nominals_of_continuous_states(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
+    // SAFETY: passed on under this function's own contract.
+    unsafe {
+        get_vector(c, FmiFunction::GetNominalsOfContinuousStates, x, nx, "x_nominal", |m, v| {
+            m.get_nominals_of_continuous_states(v)
+        })
+    }
+}
+
 /// The five status getters in one: `answer` gives the value of the kinds
 /// this FMU knows (for its value type), and every other kind is answered
 /// with fmi2Discard (FMI 2.0 section 4.2.3: status information that is not
@@ -1044,6 +1182,16 @@ macro_rules! export_fmi2 {
                 fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status = ffi::get_integer_status(c, k, v);
                 fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status = ffi::get_boolean_status(c, k, v);
                 fmi2GetStringStatus: fmi2GetStringStatusTYPE (c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status = ffi::get_string_status(c, k, v);
+                fmi2EnterEventMode: fmi2EnterEventModeTYPE (c: fmi2Component) -> fmi2Status = ffi::enter_event_mode(c);
+                fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE (c: fmi2Component, e: *mut fmi2EventInfo) -> fmi2Status = ffi::new_discrete_states(c, e);
+                fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE (c: fmi2Component) -> fmi2Status = ffi::enter_continuous_time_mode(c);
+                fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE (c: fmi2Component, nsp: fmi2Boolean, em: *mut fmi2Boolean, ts: *mut fmi2Boolean) -> fmi2Status = ffi::completed_integrator_step(c, nsp, em, ts);
+                fmi2SetTime: fmi2SetTimeTYPE (c: fmi2Component, t: fmi2Real) -> fmi2Status = ffi::set_time(c, t);
+                fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE (c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status = ffi::set_continuous_states(c, x, nx);
+                fmi2GetDerivatives: fmi2GetDerivativesTYPE (c: fmi2Component, dx: *mut fmi2Real, nx: usize) -> fmi2Status = ffi::get_derivatives(c, dx, nx);
+                fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE (c: fmi2Component, z: *mut fmi2Real, ni: usize) -> fmi2Status = ffi::get_event_indicators(c, z, ni);
+                fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE (c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status = ffi::get_continuous_states(c, x, nx);
+                fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE (c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status = ffi::get_nominals_of_continuous_states(c, x, nx);
             }
         };
     };
@@ -1162,8 +1310,13 @@ mod tests {
             let c = instantiate(BLOCKS, c"t".as_ptr(), fmi2Type_fmi2CoSimulation, c"{nope}".as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
             assert!(c.is_null());
             let guid = CString::new(crate::model_info::guid::<Faulty>().unwrap()).unwrap();
-            let c = instantiate(BLOCKS, c"t".as_ptr(), fmi2Type_fmi2ModelExchange, guid.as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
+            let c = instantiate(BLOCKS, c"t".as_ptr(), 7, guid.as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
             assert!(c.is_null());
+            // Both interfaces of the same binary.
+            let c = instantiate(BLOCKS, c"t".as_ptr(), fmi2Type_fmi2ModelExchange, guid.as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
+            assert!(!c.is_null());
+            assert_eq!(do_step(c, 0.0, 0.1, 0), ERROR);
+            free_instance(c);
         }
     }
 

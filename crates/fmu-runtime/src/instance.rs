@@ -1,5 +1,5 @@
-//! One FMU instance of a block, in safe Rust: values, time, the step, and
-//! FMU states. The FFI module holds it inside its component (the step path
+//! One FMU instance of a block, in safe Rust: values, time, the
+//! Co-Simulation step, the Model Exchange modes, and FMU states. The FFI module holds it inside its component (the step path
 //! calls it as `Instance<B>`, every other call as `dyn Model`); Rust code
 //! (tests, benchmarks, `crate::testing`) can drive it directly with the
 //! same calls.
@@ -13,15 +13,30 @@ use std::path::PathBuf;
 use crate::block::{Block, Log, Resources};
 use crate::error::{ErrorKind, FmiError};
 use crate::integrator::{Rk4, max_step_vr};
+use crate::limits::Limit;
 use crate::model_info::describe;
 use crate::snapshot::Snapshot;
-use crate::state_machine::ModelState;
+use crate::state_machine::{Interface, ModelState};
 use crate::variables::{Causality, Field, VarType, Variability, Variable};
+
+/// What `fmi2NewDiscreteStates` reports (FMI 2.0 section 3.2.2,
+/// `fmi2EventInfo`): one pass of `discrete_update` settles an event, so no
+/// further pass is ever needed, and no block ends the simulation itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventInfo {
+    /// The event changed a continuous state (a reset, a clamp onto a
+    /// bound): the master must restart its integrator from the new values.
+    pub values_of_continuous_states_changed: bool,
+    /// The next time event, if the block has one ahead.
+    pub next_event_time: Option<f64>,
+}
 
 /// The object-safe face of an instance, used by the C boundary.
 pub trait Model: Send {
     fn state(&self) -> ModelState;
     fn set_state(&mut self, state: ModelState);
+    /// The interface it was instantiated for.
+    fn interface(&self) -> Interface;
     fn identifier(&self) -> &'static str;
     fn guid(&self) -> &str;
     fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), FmiError>;
@@ -46,6 +61,22 @@ pub trait Model: Send {
     /// `fmi2GetBooleanStatus(fmi2Terminated)` reports). No block of this
     /// project does: a physical impossibility is an error instead.
     fn terminated_by_model(&self) -> bool;
+
+    // Model Exchange (FMI 2.0 chapter 3); the guard admits these only on a
+    // Model Exchange instance.
+    fn enter_event_mode(&mut self) -> Result<(), FmiError>;
+    /// Runs `discrete_update` at the event, clamps the states onto the
+    /// bounds they passed, and reports the next time event.
+    fn new_discrete_states(&mut self, log: &mut dyn Log) -> Result<EventInfo, FmiError>;
+    fn enter_continuous_time_mode(&mut self) -> Result<(), FmiError>;
+    /// Whether the master must enter Event Mode after this integrator step.
+    fn completed_integrator_step(&mut self) -> Result<bool, FmiError>;
+    fn set_time(&mut self, time: f64) -> Result<(), FmiError>;
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), FmiError>;
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmiError>;
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmiError>;
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), FmiError>;
+    fn get_nominals_of_continuous_states(&mut self, nominals: &mut [f64]) -> Result<(), FmiError>;
 }
 
 /// The values `fmi2SetReal` accepts for one value reference in one class
@@ -134,6 +165,19 @@ pub struct Instance<B: Block> {
     step_end_limit: f64,
     /// Where `integrator.maxStep` is in `reals`, if the block declares it.
     max_step_vr: Option<usize>,
+    interface: Interface,
+    /// (state, derivative) value references, in state order: Model
+    /// Exchange's state vector.
+    states: Box<[(usize, usize)]>,
+    /// The states' finite bounds (Model Exchange events, `crate::limits`).
+    limits: Box<[Limit]>,
+    /// `numberOfEventIndicators`: the limits', then the block's own.
+    event_indicators: usize,
+    /// Model Exchange: each state's derivative as the block computed it,
+    /// before the limits held it (the limits' event indicators need it).
+    raw_derivatives: Box<[f64]>,
+    /// Model Exchange: the states before an event, to tell whether it changed them.
+    states_before_event: Box<[f64]>,
 }
 
 /// Relative tolerance on the communication point: the master's `t` may
@@ -146,11 +190,19 @@ fn step_end_limit(stop: Option<f64>) -> f64 {
 }
 
 impl<B: Block> Instance<B> {
-    /// A fresh instance, in state `Instantiated`, every variable at its start.
+    /// A fresh Co-Simulation instance, in state `Instantiated`, every
+    /// variable at its start.
     pub fn new(resources_dir: PathBuf) -> Result<Self, String> {
+        Self::with_interface(resources_dir, Interface::CoSimulation)
+    }
+
+    /// A fresh instance for `interface`, in state `Instantiated`, every
+    /// variable at its start.
+    pub fn with_interface(resources_dir: PathBuf, interface: Interface) -> Result<Self, String> {
         let info = describe::<B>()?;
         let states: Vec<(usize, usize)> =
             info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect();
+        let n = states.len();
         let block = B::from_start_values();
         let mut reals = vec![0.0; B::VARIABLES.len()].into_boxed_slice();
         for (slot, var) in reals.iter_mut().zip(B::VARIABLES) {
@@ -173,9 +225,15 @@ impl<B: Block> Instance<B> {
             time: 0.0,
             terminated_by_model: false,
             outputs_stale: true,
-            integrator: Rk4::new(states),
+            integrator: Rk4::new(states.clone()),
             step_end_limit: f64::INFINITY,
             max_step_vr: max_step_vr::<B>(),
+            interface,
+            states: states.into_boxed_slice(),
+            limits: info.limits.into_boxed_slice(),
+            event_indicators: info.event_indicators,
+            raw_derivatives: vec![0.0; n].into_boxed_slice(),
+            states_before_event: vec![0.0; n].into_boxed_slice(),
         })
     }
 
@@ -256,8 +314,11 @@ impl<B: Block> Instance<B> {
         Ok(())
     }
 
-    /// Brings the outputs up to date with inputs and states. In
-    /// initialization mode the states are first set from the parameters.
+    /// Brings the derivatives and outputs up to date with time, inputs and
+    /// states. In initialization mode the states are first set from the
+    /// parameters. In Model Exchange the limits hold the derivatives
+    /// (`crate::limits`), and a value that is not finite is an error (the
+    /// Co-Simulation step checks its own at the step's end).
     #[inline]
     fn refresh_outputs(&mut self) -> Result<(), FmiError> {
         if !self.outputs_stale {
@@ -270,9 +331,23 @@ impl<B: Block> Instance<B> {
         }
         self.block.derivatives(self.time, tables);
         self.block.outputs(self.time, tables);
-        self.store_computed();
+        // After `outputs`, which may write the derivatives again.
+        let model_exchange = self.interface == Interface::ModelExchange;
+        if model_exchange {
+            hold_at_limits(&mut self.block, &self.states, &self.limits, &mut self.raw_derivatives);
+        }
+        let finite = self.store_computed();
         self.outputs_stale = false;
+        if model_exchange && !finite {
+            return Err(self.not_finite_after_step());
+        }
         Ok(())
+    }
+
+    /// Refuses a state or indicator array of the wrong length.
+    #[inline]
+    fn check_length(argument: &'static str, given: usize, expected: usize) -> Result<(), FmiError> {
+        if given == expected { Ok(()) } else { Err(wrong_length(argument, given, expected)) }
     }
 
     /// Whether `var` may be set in the present state (FMI 2.0 section 4.2.4,
@@ -412,6 +487,12 @@ fn wrong_type<B>(var: &Variable<B>, requested: VarType) -> FmiError {
 
 #[cold]
 #[inline(never)]
+fn wrong_length(argument: &'static str, given: usize, expected: usize) -> FmiError {
+    ErrorKind::WrongLength { argument, given, expected }.into()
+}
+
+#[cold]
+#[inline(never)]
 fn length_differs() -> FmiError {
     ErrorKind::BadState { reason: "value array length differs".into() }.into()
 }
@@ -497,13 +578,14 @@ impl<B: Block> Model for Instance<B> {
     fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
         self.ensure_tables()?;
         self.validate_parameters()?;
-        let tables = self.tables.as_ref().expect("tables loaded above");
-        self.block.initialize(tables);
-        self.block.derivatives(self.time, tables);
-        self.block.outputs(self.time, tables);
-        self.store_computed();
-        self.outputs_stale = false;
-        self.state = ModelState::StepComplete;
+        // Still in initialization mode: the states are set from the parameters.
+        self.outputs_stale = true;
+        self.refresh_outputs()?;
+        // FMI 2.0 sections 4.2.4 and 3.2.3: stepping, or the first event.
+        self.state = match self.interface {
+            Interface::CoSimulation => ModelState::StepComplete,
+            Interface::ModelExchange => ModelState::EventMode,
+        };
         Ok(())
     }
 
@@ -514,7 +596,7 @@ impl<B: Block> Model for Instance<B> {
 
     fn reset(&mut self) {
         let dir = std::mem::take(&mut self.resources_dir);
-        *self = Instance::new(dir).expect("the declaration was valid at instantiation");
+        *self = Instance::with_interface(dir, self.interface).expect("the declaration was valid at instantiation");
     }
 
     // Inlined into the boundary's step path (the block's `ffi::Calls`).
@@ -717,6 +799,15 @@ impl<B: Block> Model for Instance<B> {
                 reason: format!("the state claims state {}, which no saved FMU state can hold", s.state.name()),
             }.into());
         }
+        if !s.state.belongs_to(self.interface) {
+            return Err(ErrorKind::BadState {
+                reason: format!(
+                    "the state was saved in state {}, which an instance of {} never has",
+                    s.state.name(),
+                    self.interface.name()
+                ),
+            }.into());
+        }
         // A stop time of +inf is legal (fmi2SetupExperiment accepts it); the
         // times themselves are always finite.
         if !s.time.is_finite() || !s.start_time.is_finite() || s.stop_time.is_some_and(f64::is_nan) {
@@ -741,8 +832,17 @@ impl<B: Block> Model for Instance<B> {
         self.stop_time = s.stop_time;
         self.step_end_limit = step_end_limit(s.stop_time);
         self.terminated_by_model = s.terminated_by_model;
-        self.outputs_stale = s.outputs_stale;
-        if matches!(self.state, ModelState::StepComplete | ModelState::StepFailed | ModelState::Terminated) {
+        // Model Exchange recomputes, so that the limits' raw derivatives
+        // (not saved: they follow from the rest) are those of the state.
+        self.outputs_stale = s.outputs_stale || self.interface == Interface::ModelExchange;
+        if matches!(
+            self.state,
+            ModelState::StepComplete
+                | ModelState::StepFailed
+                | ModelState::EventMode
+                | ModelState::ContinuousTimeMode
+                | ModelState::Terminated
+        ) {
             self.ensure_tables()?;
         }
         Ok(())
@@ -754,5 +854,132 @@ impl<B: Block> Model for Instance<B> {
 
     fn terminated_by_model(&self) -> bool {
         self.terminated_by_model
+    }
+
+    fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    fn enter_event_mode(&mut self) -> Result<(), FmiError> {
+        self.state = ModelState::EventMode;
+        Ok(())
+    }
+
+    fn new_discrete_states(&mut self, log: &mut dyn Log) -> Result<EventInfo, FmiError> {
+        self.ensure_tables()?;
+        for (before, &(s, _)) in self.states_before_event.iter_mut().zip(self.states.iter()) {
+            *before = self.block.real_field(s);
+        }
+        let tables = self.tables.as_ref().expect("tables loaded above");
+        self.block.discrete_update(self.time, tables, log)?;
+        // The state event of a limit: the state back onto the bound it passed.
+        for limit in self.limits.iter() {
+            let s = self.states[limit.state].0;
+            let x = self.block.real_field(s);
+            if limit.passed(x) {
+                self.block.set_real_field(s, limit.clamp(x));
+            }
+        }
+        let changed = self
+            .states_before_event
+            .iter()
+            .zip(self.states.iter())
+            .any(|(before, &(s, _))| before.to_bits() != self.block.real_field(s).to_bits());
+        let next_event_time = self.block.next_event_time(self.time, tables).filter(|&t| t > self.time);
+        self.outputs_stale = true;
+        self.refresh_outputs()?;
+        Ok(EventInfo { values_of_continuous_states_changed: changed, next_event_time })
+    }
+
+    fn enter_continuous_time_mode(&mut self) -> Result<(), FmiError> {
+        self.state = ModelState::ContinuousTimeMode;
+        Ok(())
+    }
+
+    fn completed_integrator_step(&mut self) -> Result<bool, FmiError> {
+        self.refresh_outputs()?;
+        let passed_a_limit = self.limits.iter().any(|l| l.passed(self.block.real_field(self.states[l.state].0)));
+        Ok(B::SAMPLES_AT_INTEGRATOR_STEPS || passed_a_limit)
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), FmiError> {
+        if !time.is_finite() {
+            return Err(ErrorKind::NotFinite { variable: "time", value: time }.into());
+        }
+        self.time = time;
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    #[inline]
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), FmiError> {
+        Self::check_length("nx", x.len(), self.states.len())?;
+        for (&value, &(s, _)) in x.iter().zip(self.states.iter()) {
+            if !value.is_finite() {
+                return Err(ErrorKind::NotFinite { variable: B::VARIABLES[s].spec.name, value }.into());
+            }
+        }
+        for (&value, &(s, _)) in x.iter().zip(self.states.iter()) {
+            self.block.set_real_field(s, value);
+            self.reals[s] = value;
+        }
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmiError> {
+        Self::check_length("nx", x.len(), self.states.len())?;
+        for (slot, &(s, _)) in x.iter_mut().zip(self.states.iter()) {
+            *slot = self.block.real_field(s);
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmiError> {
+        Self::check_length("nx", dx.len(), self.states.len())?;
+        self.refresh_outputs()?;
+        for (slot, &(_, d)) in dx.iter_mut().zip(self.states.iter()) {
+            *slot = self.reals[d];
+        }
+        Ok(())
+    }
+
+    fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), FmiError> {
+        Self::check_length("ni", z.len(), self.event_indicators)?;
+        self.refresh_outputs()?;
+        let (of_limits, own) = z.split_at_mut(self.limits.len());
+        for (slot, limit) in of_limits.iter_mut().zip(self.limits.iter()) {
+            let x = self.block.real_field(self.states[limit.state].0);
+            *slot = limit.indicator(x, self.raw_derivatives[limit.state]);
+        }
+        let tables = self.tables.as_ref().expect("tables loaded by refresh_outputs");
+        self.block.event_indicators(self.time, tables, own);
+        Ok(())
+    }
+
+    fn get_nominals_of_continuous_states(&mut self, nominals: &mut [f64]) -> Result<(), FmiError> {
+        Self::check_length("nx", nominals.len(), self.states.len())?;
+        // No state declares a nominal: FMI 2.0's default, 1.
+        nominals.fill(1.0);
+        Ok(())
+    }
+}
+
+/// The limits' rule on the derivatives the block just computed
+/// (`crate::limits`): keeps each raw derivative in `raw`, and holds at 0
+/// the derivative of a state that sits on a bound it is pushed through.
+#[inline]
+fn hold_at_limits<B: Block>(block: &mut B, states: &[(usize, usize)], limits: &[Limit], raw: &mut [f64]) {
+    for (slot, &(_, d)) in raw.iter_mut().zip(states) {
+        *slot = block.real_field(d);
+    }
+    for limit in limits {
+        let (s, d) = states[limit.state];
+        let dx = raw[limit.state];
+        let held = limit.held(block.real_field(s), dx);
+        if held != dx {
+            block.set_real_field(d, held);
+        }
     }
 }

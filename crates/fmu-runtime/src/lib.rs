@@ -1,4 +1,4 @@
-//! The FMI 2.0 Co-Simulation runtime of IMPACT-FMU.
+//! The FMI 2.0 Co-Simulation and Model Exchange runtime of IMPACT-FMU.
 //!
 //! A block is written against [`block::Block`] and [`block_variables!`];
 //! a library lists its blocks in a `BLOCKS` table of [`component::BlockEntry`];
@@ -17,6 +17,7 @@ pub mod ffi;
 pub mod fmi2;
 pub mod instance;
 pub mod integrator;
+pub mod limits;
 pub mod model_info;
 pub mod snapshot;
 pub mod state_machine;
@@ -28,7 +29,8 @@ pub mod variables;
 pub use block::{Block, DefaultExperiment, Documentation, Equation, Log, NoLog, Resource, Resources};
 pub use component::{BlockEntry, entry};
 pub use error::{BlockError, ErrorKind, FmiError};
-pub use instance::{Instance, Model};
+pub use instance::{EventInfo, Instance, Model};
+pub use state_machine::Interface;
 pub use model_info::{ModelInfo, describe};
 pub use table::{Table1D, Table2D};
 pub use variables::Variables;

@@ -5,6 +5,7 @@
 //! XML and the binary cannot disagree.
 
 use crate::block::{Block, DefaultExperiment, Documentation, Resource};
+use crate::limits::{Limit, limits_of};
 use crate::units;
 use crate::variables::{Causality, Initial, Start, VarSpec, VarType, Variability};
 
@@ -45,6 +46,10 @@ pub struct ModelInfo {
     pub variables: Vec<VariableInfo>,
     /// (state, derivative) value-reference pairs, in declaration order.
     pub states: Vec<(u32, u32)>,
+    /// The states' finite bounds, each an event indicator in Model Exchange.
+    pub limits: Vec<Limit>,
+    /// `numberOfEventIndicators`: one per limit, then the block's own.
+    pub event_indicators: usize,
 }
 
 impl ModelInfo {
@@ -155,7 +160,9 @@ pub fn describe<B: Block>() -> Result<ModelInfo, String> {
             }
         }
     }
-    let guid = guid_of(B::IDENTIFIER, &variables);
+    let limits = limits_of(&states, &variables);
+    let event_indicators = limits.len() + B::EVENT_INDICATORS;
+    let guid = guid_of(B::IDENTIFIER, &variables, event_indicators);
     Ok(ModelInfo {
         identifier: B::IDENTIFIER,
         description: B::DESCRIPTION,
@@ -165,20 +172,24 @@ pub fn describe<B: Block>() -> Result<ModelInfo, String> {
         resources: B::RESOURCES,
         variables,
         states,
+        limits,
+        event_indicators,
     })
 }
 
 /// The GUID: a 128-bit FNV-1a hash (two 64-bit lanes with different offset
-/// bases) over the identifier and every attribute of every variable, so it
+/// bases) over the identifier, every attribute of every variable and the
+/// number of event indicators, so it
 /// changes whenever the interface changes and never otherwise. FNV-1a is
 /// defined by Fowler, Noll and Vo (IETF draft-eastlake-fnv); it is used here
 /// because it is stable across Rust versions, unlike `DefaultHasher`.
 /// Public for fmu-pack's system FMU, whose GUID is made the same way.
-pub fn guid_of(identifier: &str, variables: &[VariableInfo]) -> String {
+pub fn guid_of(identifier: &str, variables: &[VariableInfo], event_indicators: usize) -> String {
+    use std::fmt::Write;
     let mut text = String::new();
     text.push_str(identifier);
+    let _ = write!(text, "|z:{event_indicators}");
     for v in variables {
-        use std::fmt::Write;
         let _ = write!(
             text,
             "|{}:{}:{}:{}:{:?}:{:?}:{}:{}:{:e}:{:e}:{:?}:{:?}:{:?}",

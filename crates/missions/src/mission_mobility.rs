@@ -404,6 +404,29 @@ impl Block for MissionMobility {
         self.distance_held_m = self.distance_m;
     }
 
+    // Model Exchange: a time leg's end is a time event and a distance leg's
+    // end a state event (of the distance input), so the next leg starts
+    // exactly on time. The steps are still sampled: weapon.trigger lasts
+    // from one step to the next, as it lasts one communication step.
+    const EVENT_INDICATORS: usize = 1;
+
+    /// Positive until the present distance leg's end distance is reached
+    /// (1 on a time leg and after the last leg).
+    fn event_indicators(&self, _time: f64, mission: &Mission, z: &mut [f64]) {
+        z[0] = match mission.legs.get(self.leg_index as usize).map(|leg| leg.end) {
+            Some(LegEnd::Distance(x)) => self.leg_start_distance_m + x - self.distance_m,
+            _ => 1.0,
+        };
+    }
+
+    /// The present time leg's planned end.
+    fn next_event_time(&self, _time: f64, mission: &Mission) -> Option<f64> {
+        match mission.legs.get(self.leg_index as usize)?.end {
+            LegEnd::Duration(d) => Some(self.leg_start_time_s + d),
+            LegEnd::Distance(_) => None,
+        }
+    }
+
     fn discrete_update(&mut self, time: f64, mission: &Mission, log: &mut dyn Log) -> Result<(), BlockError> {
         // The leg shown at the last output time has been reported (its trigger, if any, was sent).
         self.leg_reported = self.leg - 1;

@@ -686,7 +686,7 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
     for (a, b) in &system.connections {
         inside += &format!("|{}:{}>{}:{}", a.component, a.value_reference, b.component, b.value_reference);
     }
-    let guid = fmu_runtime::model_info::guid_of(&inside, &variables);
+    let guid = fmu_runtime::model_info::guid_of(&inside, &variables, 0);
     Ok(ModelInfo {
         identifier: CONTAINER_IDENTIFIER,
         description: leak(&system.description),
@@ -702,6 +702,8 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
         resources: &[],
         variables,
         states: Vec::new(),
+        limits: Vec::new(),
+        event_indicators: 0,
     })
 }
 

@@ -1,4 +1,4 @@
-//! `modelDescription.xml` (FMI 2.0 Co-Simulation), written from a block's
+//! `modelDescription.xml` (FMI 2.0 Model Exchange and Co-Simulation), written from a block's
 //! resolved declaration ([`ModelInfo`]).
 //!
 //! The text is a pure function of the declaration — no date, no path, no
@@ -203,12 +203,25 @@ pub fn model_description(info: &ModelInfo) -> Result<String, String> {
     let _ = writeln!(
         x,
         "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  description=\"{}\"\n  \
-         version=\"{}\"\n  generationTool=\"{}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">",
+         version=\"{}\"\n  generationTool=\"{}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"{}\">",
         escape(id),
         escape(&info.guid),
         escape(&one_line(info.description)),
         escape(VERSION),
-        escape(GENERATION_TOOL)
+        escape(GENERATION_TOOL),
+        info.event_indicators
+    );
+    // Section 3.3.1, before CoSimulation as the schema orders them: the
+    // same binary (modelIdentifier) serves both. completedIntegratorStep is
+    // needed: it asks for the events of blocks that sample their inputs at
+    // integrator steps (Block::SAMPLES_AT_INTEGRATOR_STEPS) and of a state
+    // that passed a bound.
+    let _ = writeln!(
+        x,
+        "  <ModelExchange\n    modelIdentifier=\"{}\"\n    completedIntegratorStepNotNeeded=\"false\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
+         canGetAndSetFMUstate=\"true\"\n    canSerializeFMUstate=\"true\"\n    providesDirectionalDerivative=\"false\"/>",
+        escape(id)
     );
     // Section 4.3.1. The runtime handles any step size, keeps no pointer to
     // the master's memory functions, and can save, restore and serialize

@@ -306,6 +306,28 @@ impl Block for AutomaticTransmission {
         Ok(())
     }
 
+    // Model Exchange: the shift points as state events and the end of the
+    // dwell in a gear as a time event, so each shift happens where the
+    // schedule puts it, not at the next integrator step.
+    const EVENT_INDICATORS: usize = 2;
+    const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
+
+    /// Positive while no shift is due: z0 = upshift[gear](throttle) -
+    /// engineSpeed, z1 = engineSpeed - downshift[gear - 1](throttle) (the
+    /// conditions of [`shift`]); 1 where the gear has no neighbour.
+    fn event_indicators(&self, _time: f64, s: &Schedule, z: &mut [f64]) {
+        let theta = self.throttle.clamp(0.0, 1.0);
+        let n = s.gears() as i32;
+        z[0] = if self.gear < n { s.upshift[(self.gear - 1) as usize].eval(theta) - self.engine_speed_rad_s } else { 1.0 };
+        z[1] = if self.gear > 1 { self.engine_speed_rad_s - s.downshift[(self.gear - 2) as usize].eval(theta) } else { 1.0 };
+    }
+
+    /// The end of the dwell after a shift: a shift that fell due within it
+    /// happens then.
+    fn next_event_time(&self, _time: f64, _: &Schedule) -> Option<f64> {
+        self.has_shifted.then_some(self.last_shift_time_s + self.min_time_in_gear_s)
+    }
+
     fn outputs(&mut self, _time: f64, s: &Schedule) {
         self.ratio = s.ratio(self.gear);
         self.transmit(self.ratio);

@@ -440,6 +440,11 @@ macro_rules! reset_items {
         fn discrete_update(&mut self, time: f64, _: &Self::Tables, log: &mut dyn fmu_runtime::Log) -> Result<(), fmu_runtime::BlockError> {
             self.reset_when_triggered(time, log)
         }
+
+        // Model Exchange: `reset` is a Boolean, set at an event, where
+        // discrete_update takes the energy out once; rest is the speed's
+        // bound 0, an event of the runtime's. Nothing to sample at steps.
+        const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
     };
 }
 pub(crate) use reset_items;
