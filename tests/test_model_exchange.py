@@ -35,6 +35,20 @@ from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmi_harness import DIST, callbacks_with, Log, unpack, fmu_paths
 
 
+# fmpy's native logger proxy calls the last logger registered with it,
+# whichever instance logs, also after that logger's instance is gone; the
+# callbacks made here are kept for the whole session, so that a later FMU
+# that logs (the engine's empty tank under simulate_fmu) never calls a
+# freed one.
+_callbacks_kept = []
+
+
+def kept_callbacks(log: Log):
+    callbacks = callbacks_with(log)
+    _callbacks_kept.append(callbacks)
+    return callbacks
+
+
 def states_of(md):
     """The continuous states in the order of <Derivatives>."""
     return [d.variable.derivative for d in md.derivatives]
@@ -77,7 +91,7 @@ class Model:
     def __init__(self, u, name="me"):
         self.u = u
         self.log = Log()
-        self.callbacks = callbacks_with(self.log)
+        self.callbacks = kept_callbacks(self.log)
         self.fmu = FMU2Model(
             guid=u.md.guid, unzipDirectory=u.directory, modelIdentifier=u.identifier, instanceName=name
         )
@@ -157,7 +171,7 @@ def test_a_co_simulation_instance_refuses_model_exchange_calls(unpacked):
     log = Log()
     s = FMU2Slave(guid=unpacked.md.guid, unzipDirectory=unpacked.directory,
                   modelIdentifier=unpacked.identifier, instanceName="cs")
-    s.instantiate(callbacks=callbacks_with(log))
+    s.instantiate(callbacks=kept_callbacks(log))
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -244,7 +258,7 @@ def test_a_co_simulation_state_is_refused_by_a_model_exchange_instance():
     u = unpack(DIST / "Flywheel.fmu")
     log = Log()
     s = FMU2Slave(guid=u.md.guid, unzipDirectory=u.directory, modelIdentifier=u.identifier, instanceName="cs")
-    s.instantiate(callbacks=callbacks_with(log))
+    s.instantiate(callbacks=kept_callbacks(log))
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -426,10 +440,10 @@ def test_mission_legs_end_at_their_time_and_distance():
     path = DIST / "MissionMobility.fmu"
     inputs = signals([0.0, 60.0, 2000.0], distance=[0.0, 0.0, 15.0 * 1940.0])
     result = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=1400.0, output_interval=7.0,
-                          input=inputs, record_events=True, output=["leg", "legTime"])
+                          input=inputs, record_events=True, output=["leg", "leg.time"])
     starts = {2: 60.0, 3: 60.0 + 12000.0 / 15.0, 4: 60.0 + 16000.0 / 15.0, 5: 60.0 + 16000.0 / 15.0 + 120.0}
     for leg, expected in starts.items():
         t = first_time(result, lambda r: r["leg"] >= leg)
         assert abs(t - expected) <= 1e-6, (leg, t, expected)
         row = np.flatnonzero(result["leg"] >= leg)[0]
-        assert result["legTime"][row] == pytest.approx(0.0, abs=1e-6)
+        assert result["leg.time"][row] == pytest.approx(0.0, abs=1e-6)

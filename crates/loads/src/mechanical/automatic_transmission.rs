@@ -154,10 +154,12 @@ fn union(a: &[f64], b: &[f64]) -> Vec<f64> {
 pub fn shift(schedule: &Schedule, gear: i32, throttle: f64, engine_speed_rad_s: f64) -> i32 {
     let n = schedule.gears() as i32;
     let theta = throttle.clamp(0.0, 1.0);
-    // Seed section 7: shifting on engine speed and throttle.
-    if gear < n && engine_speed_rad_s > schedule.upshift[(gear - 1) as usize].eval(theta) {
+    // Seed section 7: shifting on engine speed and throttle. On the shift
+    // speed itself the shift is due: a Model Exchange event locator stops
+    // exactly there, where the indicator crosses zero.
+    if gear < n && engine_speed_rad_s >= schedule.upshift[(gear - 1) as usize].eval(theta) {
         1
-    } else if gear > 1 && engine_speed_rad_s < schedule.downshift[(gear - 2) as usize].eval(theta) {
+    } else if gear > 1 && engine_speed_rad_s <= schedule.downshift[(gear - 2) as usize].eval(theta) {
         -1
     } else {
         0
@@ -165,9 +167,10 @@ pub fn shift(schedule: &Schedule, gear: i32, throttle: f64, engine_speed_rad_s: 
 }
 
 const EQ_SHIFT: Equation = Equation {
-    text: "at each communication point, once minTimeInGear has passed since the last shift: gear -> gear + 1 if \
-           engineSpeed > upshift[gear](throttle); gear -> gear - 1 if engineSpeed < downshift[gear - 1](throttle); \
-           one gear at a time",
+    text: "at each communication point or event, once minTimeInGear has passed since the last shift: gear -> gear + 1 if \
+           engineSpeed >= upshift[gear](throttle); gear -> gear - 1 if engineSpeed <= downshift[gear - 1](throttle); \
+           one gear at a time (in Model Exchange at the crossing itself, a state event, and at the dwell's end, a \
+           time event)",
     source: "seed section 7 (shifting determined by engine speed and throttle setting); schedules over throttle \
              as in Gillespie, Fundamentals of Vehicle Dynamics (1992), ch. 2 (automatic transmissions)",
 };
