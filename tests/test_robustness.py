@@ -80,18 +80,29 @@ def run_json(cmd: list[str], timeout: float, env: dict | None = None) -> tuple[i
 
 def rust_state_table() -> dict[str, set[str]]:
     """FmiFunction::allowed_in of crates/fmu-runtime/src/state_machine.rs,
-    read from the source: function name -> the names of its states."""
+    read from the source, for the Co-Simulation interface the fuzzer drives:
+    function name -> the names of its states. The Model Exchange functions
+    (FmiFunction::interfaces) and states (EventMode, ContinuousTimeMode) are
+    left out."""
     src = (ROOT / "crates/fmu-runtime/src/state_machine.rs").read_text()
     src = re.sub(r"//[^\n]*", "", src)
-    abbreviations = dict(re.findall(r"const (\w+): u8 = ModelState::(\w+)\.bit\(\);", src))
+    src = src[: src.index("#[cfg(test)]")]
+    abbreviations = dict(re.findall(r"const (\w+): u16 = ModelState::(\w+)\.bit\(\);", src))
     names = dict(re.findall(r"FmiFunction::(\w+) => \"(fmi2\w+)\"", src))
+    interfaces = src[src.index("pub const fn interfaces") : src.index("pub const fn allowed_in")]
+    model_exchange_only = {
+        variant.strip()
+        for left in re.findall(r"((?:\w+\s*\|\s*)*\w+)\s*=>\s*ME,", interfaces)
+        for variant in left.split("|")
+    }
     body = src[src.index("pub const fn allowed_in") :]
     body = body[body.index("match self") : body.index("\n    }\n}")]
     table: dict[str, set[str]] = {}
     for left, right in re.findall(r"((?:\w+\s*\|\s*)*\w+)\s*=>\s*\{?\s*((?:[A-Z]+\s*\|\s*)*[A-Z]+)\s*\}?", body):
-        states = {abbreviations[a.strip()] for a in right.split("|")}
+        states = {abbreviations[a.strip()] for a in right.split("|")} - {"EventMode", "ContinuousTimeMode"}
         for variant in left.split("|"):
-            table[names[variant.strip()]] = states
+            if variant.strip() not in model_exchange_only:
+                table[names[variant.strip()]] = states
     return table
 
 
