@@ -3,12 +3,20 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="MissionMobility"
-  guid="{056f1bd1-ae12-e362-520e-e04880ecb58b}"
+  guid="{04c0b556-e532-25f5-1343-fd050d4ec794}"
   description="Mission mobility: reference speed leg by leg over time and distance from a mission file, weapon trigger at weapon legs"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+  <ModelExchange
+    modelIdentifier="MissionMobility"
+    completedIntegratorStepNotNeeded="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
   <CoSimulation
     modelIdentifier="MissionMobility"
     canHandleVariableCommunicationStepSize="true"
