@@ -8,26 +8,38 @@ use crate::error::FmiError;
 use crate::ffi::bind;
 use crate::instance::{Instance, Model};
 use crate::model_info::{ModelInfo, describe};
-use crate::state_machine::{self, FmiFunction, ModelState};
+use crate::state_machine::{self, FmiFunction, Interface, ModelState};
 
 /// One block of a library, as `fmi2Instantiate` and the packaging tool see it.
 #[derive(Clone, Copy)]
 pub struct BlockEntry {
     pub identifier: &'static str,
     pub describe: fn() -> Result<ModelInfo, String>,
-    /// A fresh instance, for Rust callers (tests, benchmarks).
+    /// A fresh Co-Simulation instance, for Rust callers (tests, benchmarks).
     pub instantiate: fn(PathBuf) -> Result<Box<dyn Model>, String>,
+    /// A fresh instance for either interface, for Rust callers.
+    pub instantiate_for: fn(PathBuf, Interface) -> Result<Box<dyn Model>, String>,
     /// A fresh instance behind the C boundary (`fmi2Instantiate`).
     pub(crate) bind: fn(PathBuf, crate::state_machine::Interface) -> Result<crate::fmi2::fmi2Component, String>,
 }
 
 fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {
-    Ok(Box::new(Instance::<B>::new(resources)?))
+    instantiate_for::<B>(resources, Interface::CoSimulation)
+}
+
+fn instantiate_for<B: Block>(resources: PathBuf, interface: Interface) -> Result<Box<dyn Model>, String> {
+    Ok(Box::new(Instance::<B>::with_interface(resources, interface)?))
 }
 
 /// The registry entry of block `B`: `pub const BLOCKS: &[BlockEntry] = &[entry::<MyBlock>()];`
 pub const fn entry<B: Block>() -> BlockEntry {
-    BlockEntry { identifier: B::IDENTIFIER, describe: describe::<B>, instantiate: instantiate::<B>, bind: bind::<B> }
+    BlockEntry {
+        identifier: B::IDENTIFIER,
+        describe: describe::<B>,
+        instantiate: instantiate::<B>,
+        instantiate_for: instantiate_for::<B>,
+        bind: bind::<B>,
+    }
 }
 
 /// Finds the block whose GUID is `guid`.

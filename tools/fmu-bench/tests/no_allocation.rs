@@ -150,3 +150,53 @@ fn an_allocation_inside_the_runtime_is_seen() {
     assert!(n >= 1, "{n}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block() {
+    // Issue 16: the calls of a Model Exchange integrator's right-hand side
+    // and event detection, on every block, after the initial event.
+    use fmu_runtime::component::dispatch;
+    use fmu_runtime::state_machine::FmiFunction as F;
+    use fmu_runtime::{FmiError, Interface, NoLog};
+    let mut failures = Vec::new();
+    for entry in all_blocks() {
+        let info = (entry.describe)().unwrap();
+        let dir = resources_of(&info);
+        let plan = Plan::from_info(&info, &dir.join("none.so"), &dir);
+        let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::ModelExchange).unwrap();
+        let m = model.as_mut();
+        let initial = (|| {
+            dispatch(m, F::SetupExperiment, |m| m.setup_experiment(plan.start, None))?;
+            dispatch(m, F::EnterInitializationMode, |m| m.enter_initialization_mode())?;
+            dispatch(m, F::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
+            dispatch(m, F::ExitInitializationMode, |m| m.exit_initialization_mode())?;
+            dispatch(m, F::NewDiscreteStates, |m| m.new_discrete_states(&mut NoLog))?;
+            dispatch(m, F::EnterContinuousTimeMode, |m| m.enter_continuous_time_mode())
+        })();
+        initial.unwrap_or_else(|e| panic!("{}: {e}", info.identifier));
+        let (mut x, mut dx, mut z) = (vec![0.0; info.states.len()], vec![0.0; info.states.len()], vec![0.0; info.event_indicators]);
+        // Explicit Euler steps far below any block's time constant: the
+        // values do not matter here, only that each call is made.
+        let h = plan.step * 1e-3;
+        let (n, result) = allocations_in(|| {
+            for k in 1..=200 {
+                dispatch(m, F::SetTime, |m| m.set_time(plan.start + k as f64 * h))?;
+                dispatch(m, F::GetContinuousStates, |m| m.get_continuous_states(&mut x))?;
+                dispatch(m, F::GetDerivatives, |m| m.get_derivatives(&mut dx))?;
+                for (xi, di) in x.iter_mut().zip(&dx) {
+                    *xi += h * di;
+                }
+                dispatch(m, F::SetContinuousStates, |m| m.set_continuous_states(&x))?;
+                dispatch(m, F::GetEventIndicators, |m| m.get_event_indicators(&mut z))?;
+                dispatch(m, F::CompletedIntegratorStep, |m| m.completed_integrator_step())?;
+            }
+            Ok::<(), FmiError>(())
+        });
+        result.unwrap_or_else(|e| panic!("{}: {e}", info.identifier));
+        if n != 0 {
+            failures.push(format!("{}: {n} allocations in 200 Model Exchange steps", info.identifier));
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+    assert!(failures.is_empty(), "allocations on the Model Exchange path:\n{}", failures.join("\n"));
+}
