@@ -153,7 +153,7 @@ def callgrind(results: pathlib.Path) -> dict:
     called from them by exclusive instructions per step (aggregated over
     the source files callgrind splits an inlined function into)."""
     out = {}
-    for name in (FIXTURE, FLOOR):
+    for name in (FIXTURE, FLOOR, CHEAPEST_BLOCK):
         incl, excl, run = (results / f"callgrind_{name}.{k}" for k in ("inclusive", "exclusive", "json"))
         if not (incl.is_file() and excl.is_file() and run.is_file()):
             continue

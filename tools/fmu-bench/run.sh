@@ -65,8 +65,8 @@ echo "fmu-bench: fmpy" >&2
     > "$RESULTS/fmpy.jsonl"
 
 if command -v valgrind > /dev/null && command -v callgrind_annotate > /dev/null; then
-    echo "fmu-bench: callgrind: instructions per step of the floor and the C fixture" >&2
-    for id in PassThroughC BenchPassThrough; do
+    echo "fmu-bench: callgrind: instructions per step of the floor, the C fixture and the cheapest block" >&2
+    for id in PassThroughC BenchPassThrough SpeedReducer; do
         awk -F'\t' -v id="$id" '$1 == id' "$WORK/plan.tsv" > "$WORK/plan_$id.tsv"
         # Collected only inside the three calls of the step loop.
         valgrind --tool=callgrind --callgrind-out-file="$WORK/callgrind.$id" \
