@@ -7,10 +7,12 @@ with a logger that keeps every message, so tests can check what an FMU said.
 from __future__ import annotations
 
 import ctypes
+import itertools
 import math
 import pathlib
 import shutil
 import tempfile
+import weakref
 from dataclasses import dataclass, field
 
 from fmpy import extract, read_model_description
@@ -96,9 +98,29 @@ class Log:
         self.messages.clear()
 
 
+# fmpy's native logger proxy (it formats the variadic message in C) keeps one
+# Python callback for the whole process, the last one registered: so every
+# Slave's callbacks go through one dispatcher, and each message is filed in
+# the Log whose key the instance hands back as its componentEnvironment.
+_logs: "weakref.WeakValueDictionary[int, Log]" = weakref.WeakValueDictionary()
+_log_keys = itertools.count(1)
+
+
+def _dispatch(env, instance, status, category, message):
+    log = _logs.get(env or 0)
+    if log is not None:
+        log(env, instance, status, category, message)
+
+
+_dispatcher = fmi2CallbackLoggerTYPE(_dispatch)
+
+
 def callbacks_with(log: Log) -> fmi2CallbackFunctions:
     cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(log)
+    key = next(_log_keys)
+    _logs[key] = log
+    cb.componentEnvironment = key
+    cb.logger = _dispatcher
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.cdll.LoadLibrary(None).calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.cdll.LoadLibrary(None).free)
     # fmpy's native proxy formats the variadic message before calling Python.
