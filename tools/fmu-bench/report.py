@@ -264,16 +264,16 @@ def main() -> int:
     w("")
     w("| FMU | sub-steps per step | C ABI, ns | runtime without C ABI, ns | physics only, ns | "
       f"C ABI / physics, medians (target <= {TARGET}x) | same, minima | C ABI / runtime | "
-      "allocations in the step loop | "
+      "allocations in the step loop | Model Exchange SetTime + GetDerivatives, ns | "
       "fmpy FMU2Slave loop, µs | fmpy simulate_fmu, µs per step |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for i, r, ok in block_rows:
         c, rm, ph = get(i, "c_abi"), get(i, "rust_model"), get(i, "physics")
         sub = next((m.get("sub_steps") for m in (rm, ph) if m and m.get("sub_steps") is not None), "-")
         r2, _ = ratio_cell(median(c), median(rm))
         allocs = alloc_cell(c)
         w(f"| {i} | {sub} | {cell(c)} | {cell(rm)} | {cell(ph)} | {r} {verdict(ok)} | {ratio_of_minima(c, ph)} | "
-          f"{r2} | {allocs} | "
+          f"{r2} | {allocs} | {cell(get(i, 'me_derivatives'))} | "
           f"{cell(get(i, 'fmpy_slave'), 1e-3, 2)} | {simulate_cell(get(i, 'fmpy_simulate'))} |")
     w("")
 
@@ -358,6 +358,11 @@ def main() -> int:
       "are read after the loop (`fmu_bench::physics`). This is the block's own work and nothing else: no value "
       "references, no copies in or out, no checks, no state machine, no dynamic dispatch. It is \"its direct "
       "Rust call\" of the target, taken at its cheapest.")
+    w("- **Model Exchange SetTime + GetDerivatives** (blocks with states; `-` without): one right-hand side "
+      "evaluation of a Model Exchange instance in Continuous-Time Mode as an integrator asks for it, "
+      "`fmi2SetTime` (the outputs go stale, so the block is evaluated afresh) then `fmi2GetDerivatives`, from "
+      "Rust through `component::dispatch` like the runtime column (`fmu_bench::derivatives_run`), ns per "
+      "evaluation. One communication step of the C ABI column makes 4 such evaluations per RK4 sub-step.")
     w("- **fmpy**: `FMU2Slave` running the same loop from Python (µs per step), and one whole "
       "`simulate_fmu(validate=False)` of the DefaultExperiment on the extracted FMU divided by its steps "
       "(includes reading the XML, loading, instantiating and recording).")

@@ -15,6 +15,9 @@
 //!   runtime's RK4 over the step, `derivatives` and `outputs`, the outputs
 //!   read back — what `Instance::do_step` does, without any FMI layer
 //!   (no value references, no checks, no state machine);
+//! - **Model Exchange derivatives** ([`derivatives_run`], blocks with
+//!   states): one `fmi2SetTime` + `fmi2GetDerivatives` of a Model Exchange
+//!   instance in Continuous-Time Mode, through `component::dispatch`;
 //! - **fmpy** (`fmpy_bench.py`): the same loop from Python through
 //!   `FMU2Slave`, and a whole `simulate_fmu` of the DefaultExperiment;
 //! - the **floor** (`bench-floor`, a pass-through block) against a minimal
@@ -33,7 +36,7 @@ use std::time::Instant;
 
 use fmu_runtime::component::dispatch;
 use fmu_runtime::state_machine::FmiFunction;
-use fmu_runtime::{BlockEntry, FmiError, Model, ModelInfo, NoLog};
+use fmu_runtime::{BlockEntry, FmiError, Interface, Model, ModelInfo, NoLog};
 
 pub use plan::{Plan, input_value};
 
@@ -247,6 +250,43 @@ pub fn model_run_on<M: Model + ?Sized>(model: &mut M, plan: &Plan, steps: u64) -
     check_finite(plan, &out)?;
     call(model, FmiFunction::Terminate, |m| m.terminate())?;
     Ok(ns)
+}
+
+/// Takes a Model Exchange instance `m` through initialization and the
+/// initial event iteration into Continuous-Time Mode with the plan's inputs
+/// set: where a master's integrator starts.
+pub fn initialize_model_exchange<M: Model + ?Sized>(m: &mut M, plan: &Plan) -> Result<(), String> {
+    call(m, FmiFunction::SetupExperiment, |m| m.setup_experiment(plan.start, None))?;
+    call(m, FmiFunction::EnterInitializationMode, |m| m.enter_initialization_mode())?;
+    call(m, FmiFunction::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
+    call(m, FmiFunction::ExitInitializationMode, |m| m.exit_initialization_mode())?;
+    call(m, FmiFunction::NewDiscreteStates, |m| m.new_discrete_states(&mut NoLog))?;
+    call(m, FmiFunction::EnterContinuousTimeMode, |m| m.enter_continuous_time_mode())
+}
+
+/// The "Model Exchange derivatives" column (issue 16): one right-hand side
+/// evaluation as a master's integrator asks for it, `fmi2SetTime` (which
+/// makes the outputs stale, so the block is evaluated afresh) and
+/// `fmi2GetDerivatives`, `evaluations` times on a fresh Model Exchange
+/// instance of a block with `states` continuous states; returns the ns of
+/// the loop. The time advances by a thousandth of the step per evaluation,
+/// inside the DefaultExperiment.
+pub fn derivatives_run(entry: &BlockEntry, plan: &Plan, states: usize, evaluations: u64) -> Result<f64, String> {
+    let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::ModelExchange)?;
+    let m = model.as_mut();
+    initialize_model_exchange(m, plan)?;
+    let mut dx = vec![0.0; states];
+    let dt = plan.step * 1e-3;
+    let started = Instant::now();
+    for k in 1..=evaluations {
+        call(m, FmiFunction::SetTime, |m| m.set_time(plan.start + k as f64 * dt))?;
+        call(m, FmiFunction::GetDerivatives, |m| m.get_derivatives(&mut dx))?;
+    }
+    let ns = started.elapsed().as_nanos() as f64;
+    match dx.iter().position(|d| !d.is_finite()) {
+        Some(i) => Err(format!("derivative {i} is {} after the run", dx[i])),
+        None => Ok(ns),
+    }
 }
 
 /// [`model_run_on`] for a block known only by its registry entry.

@@ -165,15 +165,7 @@ fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block
         let plan = Plan::from_info(&info, &dir.join("none.so"), &dir);
         let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::ModelExchange).unwrap();
         let m = model.as_mut();
-        let initial = (|| {
-            dispatch(m, F::SetupExperiment, |m| m.setup_experiment(plan.start, None))?;
-            dispatch(m, F::EnterInitializationMode, |m| m.enter_initialization_mode())?;
-            dispatch(m, F::SetReal, |m| m.set_real(&plan.input_vrs, &plan.input_values))?;
-            dispatch(m, F::ExitInitializationMode, |m| m.exit_initialization_mode())?;
-            dispatch(m, F::NewDiscreteStates, |m| m.new_discrete_states(&mut NoLog))?;
-            dispatch(m, F::EnterContinuousTimeMode, |m| m.enter_continuous_time_mode())
-        })();
-        initial.unwrap_or_else(|e| panic!("{}: {e}", info.identifier));
+        fmu_bench::initialize_model_exchange(m, &plan).unwrap_or_else(|e| panic!("{}: {e}", info.identifier));
         let (mut x, mut dx, mut z) = (vec![0.0; info.states.len()], vec![0.0; info.states.len()], vec![0.0; info.event_indicators]);
         // Explicit Euler steps far below any block's time constant: the
         // values do not matter here, only that each call is made.

@@ -1,6 +1,7 @@
 //! The direct Rust columns of the benchmark, for every plan line whose
 //! identifier is a Rust block: "runtime, no C ABI" (`fmu_bench::model_run_on`)
-//! and "physics only" (`fmu_bench::physics`). Repetitions of every block
+//! and "physics only" (`fmu_bench::physics`), and for a block with states
+//! the Model Exchange right-hand side (`fmu_bench::derivatives_run`). Repetitions of every block
 //! and column are interleaved. One JSON line per FMU and column on stdout.
 //!
 //! usage: bench-direct --plan FILE [--target-ms MS] [--reps N]
@@ -9,7 +10,7 @@
 
 use std::process::ExitCode;
 
-use fmu_bench::{Job, Plan, find_block, json_line, model_run, physics, run_interleaved, sub_steps};
+use fmu_bench::{Job, Plan, derivatives_run, find_block, json_line, model_run, physics, run_interleaved, sub_steps};
 
 const USAGE: &str = "usage: bench-direct --plan FILE [--target-ms MS] [--reps N]";
 
@@ -67,6 +68,11 @@ fn main() -> ExitCode {
             );
             jobs.push(Job::failed(plan, "rust_model", subs, e));
             continue;
+        }
+        let states = info.states.len();
+        if states > 0 {
+            let run = Box::new(move |n| derivatives_run(&entry, plan, states, n));
+            jobs.push(Job::new(plan, "me_derivatives", None, run));
         }
         match physics::find(&plan.identifier) {
             Some(p) => {
