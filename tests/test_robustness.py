@@ -34,8 +34,10 @@ FUZZ_SEQUENCES = int(os.environ.get("FUZZ_SEQUENCES", "4000"))
 VALGRIND_CYCLES = int(os.environ.get("VALGRIND_CYCLES", "100"))
 # Every (function, state) pair the fuzzer can reach: 31 functions in the 5
 # states these FMUs enter (StepFailed needs a Discard and Fatal a panic;
-# neither happens).
+# neither happens); with Model Exchange, 41 functions (each called on
+# instances of both interfaces) in those and EventMode, ContinuousTimeMode.
 REACHABLE_PAIRS = 31 * 5
+REACHABLE_PAIRS_WITH_MODEL_EXCHANGE = 41 * 7
 
 
 def library_groups() -> dict[str, list[pathlib.Path]]:
@@ -78,39 +80,46 @@ def run_json(cmd: list[str], timeout: float, env: dict | None = None) -> tuple[i
 # --------------------------------------------------------------------- the state table
 
 
-def rust_state_table() -> dict[str, set[str]]:
+# The states each interface never enters (ModelState::belongs_to).
+FOREIGN_STATES = {"ME": {"StepComplete", "StepFailed"}, "CS": {"EventMode", "ContinuousTimeMode"}}
+
+
+def rust_state_table(interface: str) -> dict[str, set[str]]:
     """FmiFunction::allowed_in of crates/fmu-runtime/src/state_machine.rs,
-    read from the source, for the Co-Simulation interface the fuzzer drives:
-    function name -> the names of its states. The Model Exchange functions
-    (FmiFunction::interfaces) and states (EventMode, ContinuousTimeMode) are
-    left out."""
+    read from the source, for one interface ("CS" or "ME"): function name ->
+    the names of its states. The other interface's own functions
+    (FmiFunction::interfaces) and states are left out."""
     src = (ROOT / "crates/fmu-runtime/src/state_machine.rs").read_text()
     src = re.sub(r"//[^\n]*", "", src)
     src = src[: src.index("#[cfg(test)]")]
     abbreviations = dict(re.findall(r"const (\w+): u16 = ModelState::(\w+)\.bit\(\);", src))
     names = dict(re.findall(r"FmiFunction::(\w+) => \"(fmi2\w+)\"", src))
     interfaces = src[src.index("pub const fn interfaces") : src.index("pub const fn allowed_in")]
-    model_exchange_only = {
+    other_only = {
         variant.strip()
-        for left in re.findall(r"((?:\w+\s*\|\s*)*\w+)\s*=>\s*ME,", interfaces)
+        for left in re.findall(r"((?:\w+\s*\|\s*)*\w+)\s*=>\s*" + ("CS" if interface == "ME" else "ME") + ",", interfaces)
         for variant in left.split("|")
     }
     body = src[src.index("pub const fn allowed_in") :]
     body = body[body.index("match self") : body.index("\n    }\n}")]
     table: dict[str, set[str]] = {}
     for left, right in re.findall(r"((?:\w+\s*\|\s*)*\w+)\s*=>\s*\{?\s*((?:[A-Z]+\s*\|\s*)*[A-Z]+)\s*\}?", body):
-        states = {abbreviations[a.strip()] for a in right.split("|")} - {"EventMode", "ContinuousTimeMode"}
+        states = {abbreviations[a.strip()] for a in right.split("|")} - FOREIGN_STATES[interface]
         for variant in left.split("|"):
-            if variant.strip() not in model_exchange_only:
+            if variant.strip() not in other_only:
                 table[names[variant.strip()]] = states
     return table
 
 
-def test_the_fuzzer_state_table_is_the_runtime_state_table(fuzz_work):
-    out = subprocess.run([str(fuzz_work / "bin/fmufuzz"), "table"], capture_output=True, text=True, check=True).stdout
+@pytest.mark.parametrize("interface, functions", [("CS", 31), ("ME", 32)])
+def test_the_fuzzer_state_table_is_the_runtime_state_table(fuzz_work, interface, functions):
+    """Co-Simulation: 22 common functions and 9 of its own; Model Exchange:
+    the 22 common ones and its 10."""
+    flag = ["--model-exchange"] if interface == "ME" else []
+    out = subprocess.run([str(fuzz_work / "bin/fmufuzz"), "table", *flag], capture_output=True, text=True, check=True).stdout
     fuzzer = {line.split()[0]: set(line.split()[1:]) for line in out.splitlines()}
-    rust = rust_state_table()
-    assert len(rust) == 31, sorted(rust)
+    rust = rust_state_table(interface)
+    assert len(rust) == functions, sorted(rust)
     assert fuzzer == rust
 
 
@@ -149,7 +158,11 @@ def test_fuzzed_call_sequences_find_nothing(fuzz_work, library):
     assert rc == 0, err[-4000:]
     assert summary["sequences"] == FUZZ_SEQUENCES
     assert summary["expected_errors"] > 0 and summary["status"]["OK"] > 0
-    assert summary["covered_function_states"] >= REACHABLE_PAIRS - 3, summary["uncovered"]
+    model_exchange = unpack(group[0]).md.modelExchange is not None
+    if model_exchange:
+        assert summary["me_instances"] > 0.3 * summary["instances"]
+    reachable = REACHABLE_PAIRS_WITH_MODEL_EXCHANGE if model_exchange else REACHABLE_PAIRS
+    assert summary["covered_function_states"] >= reachable - 3, summary["uncovered"]
 
 
 def first_fmu_with_states() -> pathlib.Path | None:

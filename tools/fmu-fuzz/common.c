@@ -9,6 +9,7 @@
 
 const char *const STATE_NAME[ST_COUNT] = {
     "Instantiated", "InitializationMode", "StepComplete", "StepFailed", "Terminated", "Error", "Fatal",
+    "EventMode",    "ContinuousTimeMode",
 };
 
 #define I_ (1u << ST_I)
@@ -18,47 +19,68 @@ const char *const STATE_NAME[ST_COUNT] = {
 #define T_ (1u << ST_T)
 #define E_ (1u << ST_E)
 #define F_ (1u << ST_F)
+#define EM (1u << ST_EM)
+#define CT (1u << ST_CT)
+#define BOTH (IF_CS | IF_ME)
+
+int state_belongs(int st, unsigned iface) {
+    if (st == ST_SC || st == ST_SF) return (iface & IF_CS) != 0;
+    if (st == ST_EM || st == ST_CT) return (iface & IF_ME) != 0;
+    return 1;
+}
 
 /* FMI 2.0.4 section 4.2.4, figure "Calling sequence of Co-Simulation C
- * functions" and the table below it; after Error / Fatal the project's
- * stricter rule (common.h). */
+ * functions" and the table below it, and section 3.2.3, the Model Exchange
+ * figure and table (EM, CT); after Error / Fatal the project's stricter
+ * rule (common.h). A common function's EM and CT bits come from section
+ * 3.2.3's table, its SC and SF bits from section 4.2.4's. */
 const FnInfo FN[F_COUNT] = {
-    [F_FreeInstance] = {"fmi2FreeInstance", I_ | IM | SC | SF | T_ | E_ | F_},
-    [F_SetDebugLogging] = {"fmi2SetDebugLogging", I_ | IM | SC | SF | T_},
-    [F_SetupExperiment] = {"fmi2SetupExperiment", I_},
-    [F_EnterInitializationMode] = {"fmi2EnterInitializationMode", I_},
-    [F_ExitInitializationMode] = {"fmi2ExitInitializationMode", IM},
-    [F_Terminate] = {"fmi2Terminate", SC | SF},
-    [F_Reset] = {"fmi2Reset", I_ | IM | SC | SF | T_ | E_},
-    [F_GetReal] = {"fmi2GetReal", IM | SC | SF | T_ | E_},
-    [F_GetInteger] = {"fmi2GetInteger", IM | SC | SF | T_ | E_},
-    [F_GetBoolean] = {"fmi2GetBoolean", IM | SC | SF | T_ | E_},
-    [F_GetString] = {"fmi2GetString", IM | SC | SF | T_ | E_},
-    [F_SetReal] = {"fmi2SetReal", I_ | IM | SC},
-    [F_SetInteger] = {"fmi2SetInteger", I_ | IM | SC},
-    [F_SetBoolean] = {"fmi2SetBoolean", I_ | IM | SC},
-    [F_SetString] = {"fmi2SetString", I_ | IM | SC},
-    [F_GetFMUstate] = {"fmi2GetFMUstate", I_ | IM | SC | SF | T_},
-    [F_SetFMUstate] = {"fmi2SetFMUstate", I_ | IM | SC | SF | T_},
-    [F_FreeFMUstate] = {"fmi2FreeFMUstate", I_ | IM | SC | SF | T_ | E_},
-    [F_SerializedFMUstateSize] = {"fmi2SerializedFMUstateSize", I_ | IM | SC | SF | T_},
-    [F_SerializeFMUstate] = {"fmi2SerializeFMUstate", I_ | IM | SC | SF | T_},
-    [F_DeSerializeFMUstate] = {"fmi2DeSerializeFMUstate", I_ | IM | SC | SF | T_},
-    [F_GetDirectionalDerivative] = {"fmi2GetDirectionalDerivative", IM | SC | SF | T_},
-    [F_SetRealInputDerivatives] = {"fmi2SetRealInputDerivatives", IM | SC | SF | T_},
-    [F_GetRealOutputDerivatives] = {"fmi2GetRealOutputDerivatives", IM | SC | SF | T_},
+    [F_FreeInstance] = {"fmi2FreeInstance", I_ | IM | SC | SF | EM | CT | T_ | E_ | F_, BOTH},
+    [F_SetDebugLogging] = {"fmi2SetDebugLogging", I_ | IM | SC | SF | EM | CT | T_, BOTH},
+    [F_SetupExperiment] = {"fmi2SetupExperiment", I_, BOTH},
+    [F_EnterInitializationMode] = {"fmi2EnterInitializationMode", I_, BOTH},
+    [F_ExitInitializationMode] = {"fmi2ExitInitializationMode", IM, BOTH},
+    [F_Terminate] = {"fmi2Terminate", SC | SF | EM | CT, BOTH},
+    [F_Reset] = {"fmi2Reset", I_ | IM | SC | SF | EM | CT | T_ | E_, BOTH},
+    [F_GetReal] = {"fmi2GetReal", IM | SC | SF | EM | CT | T_ | E_, BOTH},
+    [F_GetInteger] = {"fmi2GetInteger", IM | SC | SF | EM | CT | T_ | E_, BOTH},
+    [F_GetBoolean] = {"fmi2GetBoolean", IM | SC | SF | EM | CT | T_ | E_, BOTH},
+    [F_GetString] = {"fmi2GetString", IM | SC | SF | EM | CT | T_ | E_, BOTH},
+    [F_SetReal] = {"fmi2SetReal", I_ | IM | SC | EM | CT, BOTH},
+    [F_SetInteger] = {"fmi2SetInteger", I_ | IM | SC | EM | CT, BOTH},
+    [F_SetBoolean] = {"fmi2SetBoolean", I_ | IM | SC | EM | CT, BOTH},
+    [F_SetString] = {"fmi2SetString", I_ | IM | SC | EM | CT, BOTH},
+    [F_GetFMUstate] = {"fmi2GetFMUstate", I_ | IM | SC | SF | EM | CT | T_, BOTH},
+    [F_SetFMUstate] = {"fmi2SetFMUstate", I_ | IM | SC | SF | EM | CT | T_, BOTH},
+    [F_FreeFMUstate] = {"fmi2FreeFMUstate", I_ | IM | SC | SF | EM | CT | T_ | E_, BOTH},
+    [F_SerializedFMUstateSize] = {"fmi2SerializedFMUstateSize", I_ | IM | SC | SF | EM | CT | T_, BOTH},
+    [F_SerializeFMUstate] = {"fmi2SerializeFMUstate", I_ | IM | SC | SF | EM | CT | T_, BOTH},
+    [F_DeSerializeFMUstate] = {"fmi2DeSerializeFMUstate", I_ | IM | SC | SF | EM | CT | T_, BOTH},
+    [F_GetDirectionalDerivative] = {"fmi2GetDirectionalDerivative", IM | SC | SF | EM | CT | T_, BOTH},
+    [F_SetRealInputDerivatives] = {"fmi2SetRealInputDerivatives", IM | SC | SF | T_, IF_CS},
+    [F_GetRealOutputDerivatives] = {"fmi2GetRealOutputDerivatives", IM | SC | SF | T_, IF_CS},
 #ifdef FMUFUZZ_SELFTEST_WRONG_TABLE
     /* a deliberately wrong row: tests/test_robustness.py checks the oracle notices */
-    [F_DoStep] = {"fmi2DoStep", SC | IM},
+    [F_DoStep] = {"fmi2DoStep", SC | IM, IF_CS},
 #else
-    [F_DoStep] = {"fmi2DoStep", SC},
+    [F_DoStep] = {"fmi2DoStep", SC, IF_CS},
 #endif
-    [F_CancelStep] = {"fmi2CancelStep", IM | SC | SF | T_},
-    [F_GetStatus] = {"fmi2GetStatus", SC | SF | T_ | E_},
-    [F_GetRealStatus] = {"fmi2GetRealStatus", SC | SF | T_ | E_},
-    [F_GetIntegerStatus] = {"fmi2GetIntegerStatus", SC | SF | T_ | E_},
-    [F_GetBooleanStatus] = {"fmi2GetBooleanStatus", SC | SF | T_ | E_},
-    [F_GetStringStatus] = {"fmi2GetStringStatus", SC | SF | T_ | E_},
+    [F_CancelStep] = {"fmi2CancelStep", IM | SC | SF | T_, IF_CS},
+    [F_GetStatus] = {"fmi2GetStatus", SC | SF | T_ | E_, IF_CS},
+    [F_GetRealStatus] = {"fmi2GetRealStatus", SC | SF | T_ | E_, IF_CS},
+    [F_GetIntegerStatus] = {"fmi2GetIntegerStatus", SC | SF | T_ | E_, IF_CS},
+    [F_GetBooleanStatus] = {"fmi2GetBooleanStatus", SC | SF | T_ | E_, IF_CS},
+    [F_GetStringStatus] = {"fmi2GetStringStatus", SC | SF | T_ | E_, IF_CS},
+    [F_EnterEventMode] = {"fmi2EnterEventMode", EM | CT, IF_ME},
+    [F_NewDiscreteStates] = {"fmi2NewDiscreteStates", EM, IF_ME},
+    [F_EnterContinuousTimeMode] = {"fmi2EnterContinuousTimeMode", EM, IF_ME},
+    [F_CompletedIntegratorStep] = {"fmi2CompletedIntegratorStep", CT, IF_ME},
+    [F_SetTime] = {"fmi2SetTime", EM | CT, IF_ME},
+    [F_SetContinuousStates] = {"fmi2SetContinuousStates", CT, IF_ME},
+    [F_GetDerivatives] = {"fmi2GetDerivatives", EM | CT | T_ | E_, IF_ME},
+    [F_GetEventIndicators] = {"fmi2GetEventIndicators", IM | EM | CT | T_ | E_, IF_ME},
+    [F_GetContinuousStates] = {"fmi2GetContinuousStates", IM | EM | CT | T_ | E_, IF_ME},
+    [F_GetNominalsOfContinuousStates] = {"fmi2GetNominalsOfContinuousStates", I_ | EM | CT | T_ | E_, IF_ME},
 };
 
 int type_index(char t) {
@@ -109,6 +131,9 @@ int spec_load(Spec *sp, const char *path) {
         else if (strcmp(key, "resources") == 0) snprintf(sp->resources, sizeof sp->resources, "%s", rest);
         else if (strcmp(key, "step") == 0) sp->step = strtod(rest, NULL);
         else if (strcmp(key, "stop") == 0) sp->stop = strtod(rest, NULL);
+        else if (strcmp(key, "me") == 0) sp->me = atoi(rest);
+        else if (strcmp(key, "nx") == 0) sp->nx = atoi(rest);
+        else if (strcmp(key, "ni") == 0) sp->ni = atoi(rest);
         else if (strcmp(key, "var") == 0) {
             if (sp->nvars == cap) {
                 cap = cap ? 2 * cap : 32;
@@ -143,6 +168,10 @@ int spec_load(Spec *sp, const char *path) {
     fclose(f);
     if (!sp->id[0] || !sp->guid[0] || !sp->so[0] || !sp->nvars) {
         fprintf(stderr, "fmufuzz: incomplete spec %s\n", path);
+        return -1;
+    }
+    if (sp->nx < 0 || sp->nx >= 64 || sp->ni < 0 || sp->ni >= 64) { /* fuzz.c's MAXVEC */
+        fprintf(stderr, "fmufuzz: %s: nx %d / ni %d beyond the fuzzer's vectors\n", path, sp->nx, sp->ni);
         return -1;
     }
     for (int t = 0; t < 4; t++) sp->by_type[t] = calloc((size_t)sp->nvars, sizeof(unsigned));
@@ -182,6 +211,12 @@ const Var *spec_var(const Spec *sp, unsigned vr) {
         }                                                                                                    \
     } while (0)
 
+#define OPTIONAL_SYM(field, name)                                                                            \
+    do {                                                                                                     \
+        *(void **)(&lib->field) = dlsym(lib->dl, name);                                                     \
+        if (!lib->field) lib->me = 0;                                                                        \
+    } while (0)
+
 int lib_load(Lib *lib, const char *so_path) {
     memset(lib, 0, sizeof *lib);
     lib->dl = dlopen(so_path, RTLD_NOW | RTLD_LOCAL);
@@ -189,6 +224,7 @@ int lib_load(Lib *lib, const char *so_path) {
         fprintf(stderr, "fmufuzz: dlopen %s: %s\n", so_path, dlerror());
         return -1;
     }
+    lib->me = 1;
     SYM(GetTypesPlatform, "fmi2GetTypesPlatform");
     SYM(GetVersion, "fmi2GetVersion");
     SYM(SetDebugLogging, "fmi2SetDebugLogging");
@@ -223,6 +259,18 @@ int lib_load(Lib *lib, const char *so_path) {
     SYM(GetIntegerStatus, "fmi2GetIntegerStatus");
     SYM(GetBooleanStatus, "fmi2GetBooleanStatus");
     SYM(GetStringStatus, "fmi2GetStringStatus");
+    /* Model Exchange is fuzzed where the binary has all of its functions
+     * (a library built before it had none: Co-Simulation only). */
+    OPTIONAL_SYM(EnterEventMode, "fmi2EnterEventMode");
+    OPTIONAL_SYM(EnterContinuousTimeMode, "fmi2EnterContinuousTimeMode");
+    OPTIONAL_SYM(NewDiscreteStates, "fmi2NewDiscreteStates");
+    OPTIONAL_SYM(CompletedIntegratorStep, "fmi2CompletedIntegratorStep");
+    OPTIONAL_SYM(SetTime, "fmi2SetTime");
+    OPTIONAL_SYM(SetContinuousStates, "fmi2SetContinuousStates");
+    OPTIONAL_SYM(GetDerivatives, "fmi2GetDerivatives");
+    OPTIONAL_SYM(GetEventIndicators, "fmi2GetEventIndicators");
+    OPTIONAL_SYM(GetContinuousStates, "fmi2GetContinuousStates");
+    OPTIONAL_SYM(GetNominalsOfContinuousStates, "fmi2GetNominalsOfContinuousStates");
     return 0;
 }
 

@@ -8,15 +8,18 @@
 
 #include "fmi2abi.h"
 
-/* ---- the FMI 2.0 Co-Simulation state machine -------------------------
+/* ---- the FMI 2.0 state machines -------------------------------------
  * Written once here from the FMI 2.0.4 standard, section 4.2.4 (the state
  * machine of a Co-Simulation slave and the table of which function may be
- * called in which state), with this project's rule that after fmi2Error
+ * called in which state) and section 3.2.3 (the same for Model Exchange:
+ * EventMode and ContinuousTimeMode instead of StepComplete and StepFailed;
+ * each function belongs to one interface or both), with this project's rule that after fmi2Error
  * only the getters, fmi2Reset, fmi2FreeFMUstate, the status queries and
  * fmi2FreeInstance remain, and after fmi2Fatal only fmi2FreeInstance.
  * tests/test_robustness.py checks that it says exactly what
- * crates/fmu-runtime/src/state_machine.rs (FmiFunction::allowed_in) says. */
-enum State { ST_I, ST_IM, ST_SC, ST_SF, ST_T, ST_E, ST_F, ST_COUNT };
+ * crates/fmu-runtime/src/state_machine.rs (FmiFunction::allowed_in and ::interfaces) says. The numbers are those
+ * of the runtime's ModelState, which a serialized state holds. */
+enum State { ST_I, ST_IM, ST_SC, ST_SF, ST_T, ST_E, ST_F, ST_EM, ST_CT, ST_COUNT };
 extern const char *const STATE_NAME[ST_COUNT];
 
 enum Fn {
@@ -51,15 +54,31 @@ enum Fn {
     F_GetIntegerStatus,
     F_GetBooleanStatus,
     F_GetStringStatus,
+    F_EnterEventMode,
+    F_NewDiscreteStates,
+    F_EnterContinuousTimeMode,
+    F_CompletedIntegratorStep,
+    F_SetTime,
+    F_SetContinuousStates,
+    F_GetDerivatives,
+    F_GetEventIndicators,
+    F_GetContinuousStates,
+    F_GetNominalsOfContinuousStates,
     F_COUNT
 };
 
+/* The interfaces, as bits of FnInfo.interfaces. */
+enum { IF_CS = 1, IF_ME = 2 };
+
 typedef struct {
     const char *name;
-    unsigned allowed; /* bit s set: allowed in state s */
+    unsigned allowed;    /* bit s set: allowed in state s */
+    unsigned interfaces; /* IF_CS | IF_ME: the interfaces it belongs to */
 } FnInfo;
 extern const FnInfo FN[F_COUNT];
 #define ALLOWED(fn, st) ((FN[fn].allowed >> (st)) & 1u)
+/* Whether an instance of interface `iface` can ever be in state `st`. */
+int state_belongs(int st, unsigned iface);
 
 /* ---- specs ------------------------------------------------------------ */
 typedef struct {
@@ -90,6 +109,8 @@ typedef struct {
     unsigned *real_inputs, *real_outputs;
     int maxstep_vr; /* vr of "integrator.maxStep", or -1 */
     int n_reals;    /* Real variables: the length of a snapshot's Real vector */
+    int me;         /* offers Model Exchange */
+    int nx, ni;     /* continuous states, event indicators */
 } Spec;
 
 int type_index(char t); /* R I B S -> 0..3 */
@@ -130,6 +151,13 @@ typedef struct {
     fmi2GetIntegerStatusTYPE GetIntegerStatus;
     fmi2GetBooleanStatusTYPE GetBooleanStatus;
     fmi2GetStringStatusTYPE GetStringStatus;
+    fmi2VoidTYPE EnterEventMode, EnterContinuousTimeMode;
+    fmi2NewDiscreteStatesTYPE NewDiscreteStates;
+    fmi2CompletedIntegratorStepTYPE CompletedIntegratorStep;
+    fmi2SetTimeTYPE SetTime;
+    fmi2SetContinuousStatesTYPE SetContinuousStates;
+    fmi2GetVectorTYPE GetDerivatives, GetEventIndicators, GetContinuousStates, GetNominalsOfContinuousStates;
+    int me; /* exports every Model Exchange function */
 } Lib;
 
 int lib_load(Lib *lib, const char *so_path);

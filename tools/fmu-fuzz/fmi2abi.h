@@ -51,7 +51,8 @@ typedef fmi2Component (*fmi2InstantiateTYPE)(fmi2String, fmi2Type, fmi2String, f
 typedef void (*fmi2FreeInstanceTYPE)(fmi2Component);
 typedef fmi2Status (*fmi2SetupExperimentTYPE)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
                                               fmi2Real);
-typedef fmi2Status (*fmi2VoidTYPE)(fmi2Component); /* Enter/ExitInitializationMode, Terminate, Reset, CancelStep */
+typedef fmi2Status (*fmi2VoidTYPE)(fmi2Component); /* Enter/ExitInitializationMode, Terminate, Reset, CancelStep,
+                                                     EnterEventMode, EnterContinuousTimeMode */
 typedef fmi2Status (*fmi2GetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
 typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
 typedef fmi2Status (*fmi2GetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Boolean[]);
@@ -81,5 +82,21 @@ typedef fmi2Status (*fmi2GetRealStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2R
 typedef fmi2Status (*fmi2GetIntegerStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2Integer *);
 typedef fmi2Status (*fmi2GetBooleanStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2Boolean *);
 typedef fmi2Status (*fmi2GetStringStatusTYPE)(fmi2Component, fmi2StatusKind, fmi2String *);
+
+/* Model Exchange (FMI 2.0 section 3.2) */
+typedef struct {
+    fmi2Boolean newDiscreteStatesNeeded;
+    fmi2Boolean terminateSimulation;
+    fmi2Boolean nominalsOfContinuousStatesChanged;
+    fmi2Boolean valuesOfContinuousStatesChanged;
+    fmi2Boolean nextEventTimeDefined;
+    fmi2Real nextEventTime;
+} fmi2EventInfo;
+typedef fmi2Status (*fmi2NewDiscreteStatesTYPE)(fmi2Component, fmi2EventInfo *);
+typedef fmi2Status (*fmi2CompletedIntegratorStepTYPE)(fmi2Component, fmi2Boolean, fmi2Boolean *, fmi2Boolean *);
+typedef fmi2Status (*fmi2SetTimeTYPE)(fmi2Component, fmi2Real);
+typedef fmi2Status (*fmi2SetContinuousStatesTYPE)(fmi2Component, const fmi2Real[], size_t);
+/* GetDerivatives, GetEventIndicators, GetContinuousStates, GetNominalsOfContinuousStates */
+typedef fmi2Status (*fmi2GetVectorTYPE)(fmi2Component, fmi2Real[], size_t);
 
 #endif

@@ -82,6 +82,7 @@ typedef struct {
 typedef struct {
     uint32_t magic;
     int live;
+    unsigned iface; /* IF_CS or IF_ME: the fmuType it was instantiated with */
     fmi2Component c;
     int spi;
     char name[48];
@@ -285,13 +286,17 @@ static int post(Ctx *x, Inst *in, int fn, int status, unsigned expect, const cha
     return status;
 }
 
-/* The culprit text of an illegal call, as the runtime words it. */
-static const char *illegal(Inst *in, char *buf, size_t n) {
-    snprintf(buf, n, "illegal call in state %s", STATE_NAME[in->sh.state]);
+/* The culprit text of an illegal call, as the runtime words it: a function
+ * of the other interface is refused as such in every state. */
+static const char *illegal(Inst *in, int fn, char *buf, size_t n) {
+    if (!(FN[fn].interfaces & in->iface))
+        snprintf(buf, n, "not a function of this instance's interface (it was instantiated as %s)",
+                 in->iface == IF_ME ? "fmi2ModelExchange" : "fmi2CoSimulation");
+    else snprintf(buf, n, "illegal call in state %s", STATE_NAME[in->sh.state]);
     return buf;
 }
 
-static int allowed(Inst *in, int fn) { return ALLOWED(fn, in->sh.state); }
+static int allowed(Inst *in, int fn) { return ALLOWED(fn, in->sh.state) && (FN[fn].interfaces & in->iface); }
 
 /* ---------------------------------------------------------------- shadow helpers */
 
@@ -474,7 +479,7 @@ static void op_setup(Ctx *x, Inst *in, int chaos) {
     }
     unsigned expect;
     const char *culprit = NULL;
-    if (!allowed(in, F_SetupExperiment)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_SetupExperiment)) expect = B_ERR, culprit = illegal(in, F_SetupExperiment, ib, sizeof ib);
     else if (!isfinite(start)) expect = B_ERR, culprit = "startTime";
     else if (stop_def && (isnan(stop) || stop < start)) expect = B_ERR, culprit = "stopTime";
     else expect = B_OK;
@@ -494,10 +499,12 @@ static void op_plain(Ctx *x, Inst *in, int fn) {
                      : fn == F_ExitInitializationMode ? x->L->ExitInitializationMode
                      : fn == F_Terminate              ? x->L->Terminate
                      : fn == F_Reset                  ? x->L->Reset
+                     : fn == F_EnterEventMode         ? x->L->EnterEventMode
+                     : fn == F_EnterContinuousTimeMode ? x->L->EnterContinuousTimeMode
                                                       : x->L->CancelStep;
     unsigned expect = MUST_OK;
     const char *culprit = NULL;
-    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, fn, ib, sizeof ib);
     else if (fn == F_CancelStep) expect = B_ERR, culprit = "not supported";
     else if (fn == F_ExitInitializationMode && block_may_fail(&in->sh)) expect = MAY_FAIL;
     pre(x, in, fn);
@@ -510,9 +517,12 @@ static void op_plain(Ctx *x, Inst *in, int fn) {
         in->sh.state = ST_IM;
         in->sh.time = in->sh.start;
         break;
-    case F_ExitInitializationMode: in->sh.state = ST_SC; break;
+    /* FMI 2.0 sections 4.2.4 and 3.2.3: stepping, or the first event. */
+    case F_ExitInitializationMode: in->sh.state = in->iface == IF_ME ? ST_EM : ST_SC; break;
     case F_Terminate: in->sh.state = ST_T; break;
     case F_Reset: shadow_fresh(&in->sh, sp); break;
+    case F_EnterEventMode: in->sh.state = ST_EM; break;
+    case F_EnterContinuousTimeMode: in->sh.state = ST_CT; break;
     default: break;
     }
 }
@@ -529,7 +539,10 @@ static void op_get(Ctx *x, Inst *in, int t, int chaos) {
     const char *culprit = NULL;
     /* Reading may load the tables again (after a String parameter changed). */
     int may = in->sh.state != ST_E && strings_dirty(&in->sh);
-    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    /* Model Exchange computes the outputs on demand and refuses non-finite
+     * ones (FMI 2.0 section 3.2.1): a read after wild values may fail. */
+    if (in->iface == IF_ME && in->sh.state != ST_E && in->sh.state != ST_I && block_may_fail(&in->sh)) may = 1;
+    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, fn, ib, sizeof ib);
     else if (l.bad) expect = B_ERR, culprit = may ? NULL : l.culprit;
     else expect = may ? MAY_FAIL : B_OK;
     if (expect == B_ERR && !culprit) expect = B_ERR; /* still must fail */
@@ -632,7 +645,7 @@ static void op_set(Ctx *x, Inst *in, int t, int chaos) {
     }
     unsigned expect;
     const char *culprit = NULL;
-    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, fn, ib, sizeof ib);
     else if (l.bad) expect = B_ERR, culprit = l.culprit;
     else expect = B_OK;
     const fmi2ValueReference *vr = l.null_vr ? NULL : l.vr;
@@ -770,7 +783,7 @@ static void op_get_state(Ctx *x, Inst *in, int chaos) {
     if (!over && !foreign && x->nsaved >= MAXSTATES) return;
     unsigned expect = B_OK;
     const char *culprit = NULL;
-    if (!allowed(in, F_GetFMUstate)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_GetFMUstate)) expect = B_ERR, culprit = illegal(in, F_GetFMUstate, ib, sizeof ib);
     else if (null_ptr) expect = B_ERR, culprit = "argument \"FMUstate\" is NULL";
     else if (foreign) expect = B_ERR, culprit = "foreign pointer";
     pre(x, in, F_GetFMUstate);
@@ -813,7 +826,7 @@ static int serialize_into(Ctx *x, Inst *in, Saved *sv, int chaos, unsigned char 
     int null_size = chaos && rng_chance(r, 0.04);
     unsigned expect = B_OK;
     const char *culprit = NULL;
-    if (!allowed(in, F_SerializedFMUstateSize)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_SerializedFMUstateSize)) expect = B_ERR, culprit = illegal(in, F_SerializedFMUstateSize, ib, sizeof ib);
     else if (kind == 0) expect = B_ERR, culprit = "argument \"FMUstate\" is NULL";
     else if (kind == 1) expect = B_ERR, culprit = "not an FMUstate of this FMU";
     else if (null_size) expect = B_ERR, culprit = "argument \"size\" is NULL";
@@ -826,7 +839,7 @@ static int serialize_into(Ctx *x, Inst *in, Saved *sv, int chaos, unsigned char 
             unsigned char tmp[64];
             pre(x, in, F_SerializeFMUstate);
             s = x->L->SerializeFMUstate(in->c, st, (fmi2Byte *)tmp, sizeof tmp);
-            post(x, in, F_SerializeFMUstate, s, B_ERR, illegal(in, ib, sizeof ib));
+            post(x, in, F_SerializeFMUstate, s, B_ERR, illegal(in, F_SerializeFMUstate, ib, sizeof ib));
         }
         return 0;
     }
@@ -840,7 +853,7 @@ static int serialize_into(Ctx *x, Inst *in, Saved *sv, int chaos, unsigned char 
     unsigned char *buf = malloc(n + 1);
     expect = B_OK;
     culprit = NULL;
-    if (!allowed(in, F_SerializeFMUstate)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_SerializeFMUstate)) expect = B_ERR, culprit = illegal(in, F_SerializeFMUstate, ib, sizeof ib);
     else if (give != n) expect = B_ERR, culprit = "bytes given, the state needs";
     else if (null_buf) expect = B_ERR, culprit = "argument \"serializedState\" is NULL";
     pre(x, in, F_SerializeFMUstate);
@@ -893,7 +906,7 @@ static void op_set_state(Ctx *x, Inst *in, int chaos) {
     const char *culprit = NULL;
     char gb[160];
     int unknown = 0;
-    if (!allowed(in, F_SetFMUstate)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_SetFMUstate)) expect = B_ERR, culprit = illegal(in, F_SetFMUstate, ib, sizeof ib);
     else if (kind == 0) expect = B_ERR, culprit = "argument \"FMUstate\" is NULL";
     else if (kind == 1) expect = B_ERR, culprit = "not an FMUstate of this FMU";
     else if (sv->spi != in->spi) {
@@ -902,7 +915,9 @@ static void op_set_state(Ctx *x, Inst *in, int chaos) {
         culprit = gb;
     } else if (sv->unknown) expect = MAY_FAIL, unknown = 1;
     else if (sv->sh.nonfinite) expect = B_ERR, culprit = "non-finite Real";
-    else if (strings_dirty(&sv->sh) && (sv->sh.state == ST_SC || sv->sh.state == ST_SF || sv->sh.state == ST_T))
+    else if (!state_belongs(sv->sh.state, in->iface)) expect = B_ERR, culprit = "never has";
+    else if (strings_dirty(&sv->sh) && (sv->sh.state == ST_SC || sv->sh.state == ST_SF || sv->sh.state == ST_EM ||
+                                        sv->sh.state == ST_CT || sv->sh.state == ST_T))
         expect = MAY_FAIL;
     pre(x, in, F_SetFMUstate);
     int s = x->L->SetFMUstate(in->c, st);
@@ -939,7 +954,7 @@ static void op_free_state(Ctx *x, Inst *in, int chaos) {
     else if (chaos && u < 0.10) slot = NULL;
     else if (chaos && u < 0.15) slot = x->foreign, expect = B_ERR, culprit = "not an FMUstate of this FMU";
     else if (x->nsaved) sv = &x->saved[rng_below(r, (unsigned)x->nsaved)], slot = sv->s;
-    if (!allowed(in, F_FreeFMUstate)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_FreeFMUstate)) expect = B_ERR, culprit = illegal(in, F_FreeFMUstate, ib, sizeof ib);
     pre(x, in, F_FreeFMUstate);
     int s = x->L->FreeFMUstate(in->c, ptr);
     if (post(x, in, F_FreeFMUstate, s, expect, culprit) != fmi2OK || !sv) return;
@@ -1005,13 +1020,16 @@ static void op_deserialize(Ctx *x, Inst *in, int chaos) {
         break;
     }
     case M_STATE: {
-        uint32_t s = rng_below(r, 5); /* Instantiated .. Terminated */
+        /* Instantiated .. Terminated, EventMode, ContinuousTimeMode (of
+         * either interface: restoring checks the instance's) */
+        static const uint32_t GENUINE[] = {ST_I, ST_IM, ST_SC, ST_SF, ST_T, ST_EM, ST_CT};
+        uint32_t s = GENUINE[rng_below(r, sizeof GENUINE / sizeof GENUINE[0])];
         memcpy(buf + p.off_state, &s, 4);
         sh.state = (int)s;
         break;
     }
     case M_BADSTATE: {
-        uint32_t s = 7 + rng_below(r, 1000);
+        uint32_t s = ST_COUNT + rng_below(r, 1000);
         memcpy(buf + p.off_state, &s, 4);
         des_bad = 1;
         break;
@@ -1043,7 +1061,7 @@ static void op_deserialize(Ctx *x, Inst *in, int chaos) {
     if (!over && x->nsaved >= MAXSTATES) { free(buf); return; }
     unsigned expect = B_OK;
     const char *culprit = NULL;
-    if (!allowed(in, F_DeSerializeFMUstate)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_DeSerializeFMUstate)) expect = B_ERR, culprit = illegal(in, F_DeSerializeFMUstate, ib, sizeof ib);
     else if (m == M_NULL && n > 0) expect = B_ERR, culprit = "argument \"serializedState\" is NULL";
     else if (des_bad) expect = B_ERR, culprit = "FMU state: ";
     else if (unknown) expect = B_OK | B_ERR;
@@ -1105,7 +1123,7 @@ static void op_do_step(Ctx *x, Inst *in, int chaos) {
     unsigned expect;
     const char *culprit = NULL;
     double end = t + h;
-    if (!allowed(in, F_DoStep)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_DoStep)) expect = B_ERR, culprit = illegal(in, F_DoStep, ib, sizeof ib);
     else if (isnan(h) || h <= 0.0 || isinf(h)) expect = B_ERR, culprit = "communicationStepSize";
     else if (!isfinite(t) || fabs(t - sh->time) > TIME_TOLERANCE * fmax(fabs(sh->time), 1.0))
         expect = B_ERR, culprit = "currentCommunicationPoint";
@@ -1141,6 +1159,190 @@ static void op_do_step(Ctx *x, Inst *in, int chaos) {
     }
 }
 
+/* ---- Model Exchange (FMI 2.0 section 3.2) ---- */
+
+#define MAXVEC 64 /* room for the longest state or indicator vector, and wrong lengths beyond it */
+
+/* Outcomes of the calls that evaluate the model: they may fail only where
+ * a step may (block_may_fail), since a legal sequence keeps states and time
+ * where the block's equations hold. */
+static unsigned me_eval_expect(const Inst *in) { return block_may_fail(&in->sh) ? MAY_FAIL : MUST_OK; }
+
+/* A vector length for a call that expects `n`: right, or (chaos) one off,
+ * zero or far off. */
+static size_t gen_length(Ctx *x, int n, int chaos) {
+    Rng *r = &x->rng;
+    double u = chaos ? rng_unit(r) : 1.0;
+    if (u < 0.06) return (size_t)n + 1;
+    if (u < 0.10 && n > 0) return (size_t)n - 1;
+    if (u < 0.13) return 0;
+    if (u < 0.15) return MAXVEC;
+    return (size_t)n;
+}
+
+/* fmi2GetDerivatives, fmi2GetEventIndicators, fmi2GetContinuousStates,
+ * fmi2GetNominalsOfContinuousStates: `out` receives the vector (MAXVEC
+ * room). Returns the status. */
+static int op_get_vector(Ctx *x, Inst *in, int fn, int chaos, fmi2Real *out) {
+    const Spec *sp = spec_of(x, in);
+    char ib[96], lb[96];
+    fmi2GetVectorTYPE f = fn == F_GetDerivatives       ? x->L->GetDerivatives
+                          : fn == F_GetEventIndicators ? x->L->GetEventIndicators
+                          : fn == F_GetContinuousStates ? x->L->GetContinuousStates
+                                                        : x->L->GetNominalsOfContinuousStates;
+    int expected_n = fn == F_GetEventIndicators ? sp->ni : sp->nx;
+    const char *argument = fn == F_GetDerivatives        ? "derivatives"
+                           : fn == F_GetEventIndicators  ? "eventIndicators"
+                           : fn == F_GetContinuousStates ? "x"
+                                                         : "x_nominal";
+    size_t n = gen_length(x, expected_n, chaos);
+    int null_array = chaos && rng_chance(&x->rng, 0.05);
+    unsigned expect;
+    const char *culprit = NULL;
+    /* The runtime's order: state, NULL array (n > 0), length, then the model. */
+    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, fn, ib, sizeof ib);
+    else if (null_array && n > 0) {
+        snprintf(lb, sizeof lb, "argument \"%s\" is NULL", argument);
+        expect = B_ERR, culprit = lb;
+    } else if (n != (size_t)expected_n) {
+        snprintf(lb, sizeof lb, "argument \"%s\" = %zu: this FMU has %d", fn == F_GetEventIndicators ? "ni" : "nx", n,
+                 expected_n);
+        expect = B_ERR, culprit = lb;
+    } else if (fn == F_GetDerivatives || fn == F_GetEventIndicators) {
+        /* They compute (in Error too: the getters of the table stay legal). */
+        expect = in->sh.state == ST_E ? MAY_FAIL : me_eval_expect(in);
+    } else expect = B_OK;
+    for (int i = 0; i < MAXVEC; i++) out[i] = NAN;
+    pre(x, in, fn);
+    int s = post(x, in, fn, f(in->c, null_array ? NULL : out, n), expect, culprit);
+    if (s == fmi2OK && n == (size_t)expected_n) {
+        for (size_t i = 0; i < n; i++)
+            if (!isfinite(out[i]) || (fn == F_GetNominalsOfContinuousStates && out[i] <= 0.0)) {
+                fail(x, "%s returned element %zu = %g (a finite%s number expected)", FN[fn].name, i, out[i],
+                     fn == F_GetNominalsOfContinuousStates ? ", positive" : "");
+                break;
+            }
+    }
+    return s;
+}
+
+/* fmi2SetTime: forward by a small step (legal progress), or anywhere,
+ * NaN and infinities (chaos). */
+static void op_set_time(Ctx *x, Inst *in, int chaos, double h) {
+    Rng *r = &x->rng;
+    char ib[96];
+    double t = in->sh.time + h, u = chaos ? rng_unit(r) : 1.0;
+    int jump = 0;
+    if (u < 0.05) t = NAN;
+    else if (u < 0.08) t = INFINITY;
+    else if (u < 0.10) t = -INFINITY;
+    else if (u < 0.20) t = in->sh.time - h * (1.0 + 10.0 * rng_unit(r)), jump = 1;
+    else if (u < 0.25) t = 1e300 * rng_unit(r), jump = 1;
+    unsigned expect;
+    const char *culprit = NULL;
+    if (!allowed(in, F_SetTime)) expect = B_ERR, culprit = illegal(in, F_SetTime, ib, sizeof ib);
+    else if (!isfinite(t)) expect = B_ERR, culprit = "variable \"time\" set to";
+    else expect = B_OK;
+    pre(x, in, F_SetTime);
+    if (post(x, in, F_SetTime, x->L->SetTime(in->c, t), expect, culprit) == fmi2OK) {
+        in->sh.time = t;
+        if (jump) in->sh.wild = 1; /* time tables and time-dependent inputs far outside their range */
+    }
+}
+
+/* fmi2SetContinuousStates with `x` (nx values), or (chaos) wrong lengths,
+ * a NULL array, NaN / infinite or far-off values. */
+static void op_set_states(Ctx *x, Inst *in, int chaos, fmi2Real *xs) {
+    Rng *r = &x->rng;
+    const Spec *sp = spec_of(x, in);
+    char ib[96], lb[96];
+    size_t n = gen_length(x, sp->nx, chaos);
+    int null_array = chaos && rng_chance(r, 0.05);
+    int nonfinite = 0, wild = 0;
+    for (size_t i = (size_t)sp->nx; i < MAXVEC; i++) xs[i] = 1.0;
+    if (chaos && sp->nx > 0) {
+        double u = rng_unit(r);
+        size_t k = rng_below(r, (unsigned)sp->nx);
+        if (u < 0.08) xs[k] = rng_chance(r, 0.5) ? NAN : rng_chance(r, 0.5) ? INFINITY : -INFINITY, nonfinite = 1;
+        else if (u < 0.20) xs[k] = (rng_chance(r, 0.5) ? 1e300 : -1e12) * rng_unit(r), wild = 1;
+    }
+    unsigned expect;
+    const char *culprit = NULL;
+    if (!allowed(in, F_SetContinuousStates)) expect = B_ERR, culprit = illegal(in, F_SetContinuousStates, ib, sizeof ib);
+    else if (null_array && n > 0) expect = B_ERR, culprit = "argument \"x\" is NULL";
+    else if (n != (size_t)sp->nx) {
+        snprintf(lb, sizeof lb, "argument \"nx\" = %zu: this FMU has %d", n, sp->nx);
+        expect = B_ERR, culprit = lb;
+    } else if (nonfinite) expect = B_ERR, culprit = "only finite values are accepted";
+    else expect = B_OK;
+    pre(x, in, F_SetContinuousStates);
+    int s = x->L->SetContinuousStates(in->c, null_array ? NULL : xs, n);
+    if (post(x, in, F_SetContinuousStates, s, expect, culprit) == fmi2OK && wild) in->sh.wild = 1;
+}
+
+/* fmi2NewDiscreteStates, with a NULL eventInfo now and then. */
+static void op_new_discrete_states(Ctx *x, Inst *in, int chaos) {
+    char ib[96];
+    fmi2EventInfo info;
+    memset(&info, 0xa5, sizeof info);
+    int null_info = chaos && rng_chance(&x->rng, 0.08);
+    unsigned expect;
+    const char *culprit = NULL;
+    if (!allowed(in, F_NewDiscreteStates)) expect = B_ERR, culprit = illegal(in, F_NewDiscreteStates, ib, sizeof ib);
+    else if (null_info) expect = B_ERR, culprit = "argument \"fmi2eventInfo\" is NULL";
+    else expect = me_eval_expect(in);
+    pre(x, in, F_NewDiscreteStates);
+    int s = post(x, in, F_NewDiscreteStates, x->L->NewDiscreteStates(in->c, null_info ? NULL : &info), expect, culprit);
+    if (s != fmi2OK) return;
+    /* One event iteration suffices and the simulation goes on (the runtime
+     * settles discrete states in one pass); a next event lies ahead. */
+    if (info.newDiscreteStatesNeeded != 0 || info.terminateSimulation != 0 ||
+        info.valuesOfContinuousStatesChanged > 1 || info.nextEventTimeDefined > 1 ||
+        (info.nextEventTimeDefined && !(info.nextEventTime > in->sh.time)))
+        fail(x, "fmi2NewDiscreteStates: implausible eventInfo (needed %d, terminate %d, changed %d, next %d at %g, t = %g)",
+             info.newDiscreteStatesNeeded, info.terminateSimulation, info.valuesOfContinuousStatesChanged,
+             info.nextEventTimeDefined, info.nextEventTime, in->sh.time);
+}
+
+/* fmi2CompletedIntegratorStep, with NULL flags now and then. */
+static void op_completed_step(Ctx *x, Inst *in, int chaos) {
+    char ib[96];
+    fmi2Boolean enter = 7, terminate = 7;
+    double u = chaos ? rng_unit(&x->rng) : 1.0;
+    int null_enter = u < 0.05, null_terminate = u >= 0.05 && u < 0.10;
+    unsigned expect;
+    const char *culprit = NULL;
+    if (!allowed(in, F_CompletedIntegratorStep))
+        expect = B_ERR, culprit = illegal(in, F_CompletedIntegratorStep, ib, sizeof ib);
+    else if (null_enter) expect = B_ERR, culprit = "argument \"enterEventMode\" is NULL";
+    else if (null_terminate) expect = B_ERR, culprit = "argument \"terminateSimulation\" is NULL";
+    else expect = me_eval_expect(in);
+    pre(x, in, F_CompletedIntegratorStep);
+    int s = x->L->CompletedIntegratorStep(in->c, rng_chance(&x->rng, 0.5), null_enter ? NULL : &enter,
+                                          null_terminate ? NULL : &terminate);
+    if (post(x, in, F_CompletedIntegratorStep, s, expect, culprit) == fmi2OK &&
+        ((enter != 0 && enter != 1) || terminate != 0))
+        fail(x, "fmi2CompletedIntegratorStep: enterEventMode %d, terminateSimulation %d", enter, terminate);
+}
+
+/* One explicit Euler step of the integrator a Model Exchange master is
+ * (FMI 2.0 section 3.1, the pseudo-code of a simulation): time, states,
+ * derivatives, x += h dx, completed step; at an event: event mode, one
+ * event iteration, back to continuous time. h = maxStep / 2 keeps Euler
+ * inside the stability region RK4 is given by integrator.maxStep. */
+static void me_euler_step(Ctx *x, Inst *in) {
+    const Spec *sp = spec_of(x, in);
+    double h = in->sh.maxstep > 0 ? 0.5 * in->sh.maxstep : 0.1 * (sp->step > 0 ? sp->step : 1e-2);
+    fmi2Real xs[MAXVEC], dx[MAXVEC];
+    if (op_get_vector(x, in, F_GetContinuousStates, 0, xs) != fmi2OK) return;
+    if (op_get_vector(x, in, F_GetDerivatives, 0, dx) != fmi2OK) return;
+    op_set_time(x, in, 0, h);
+    if (in->sh.state != ST_CT) return;
+    for (int i = 0; i < sp->nx; i++) xs[i] += h * dx[i];
+    op_set_states(x, in, 0, xs);
+    if (in->sh.state == ST_CT) op_completed_step(x, in, 0);
+}
+
 /* ---- status queries, unsupported functions, logging ---- */
 
 static void op_status(Ctx *x, Inst *in, int fn, int chaos) {
@@ -1153,7 +1355,7 @@ static void op_status(Ctx *x, Inst *in, int fn, int chaos) {
     const char *culprit = NULL;
     if (fn == F_GetRealStatus && kind == fmi2LastSuccessfulTime) expect = B_OK;
     if (fn == F_GetBooleanStatus && kind == fmi2Terminated) expect = B_OK;
-    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, fn)) expect = B_ERR, culprit = illegal(in, fn, ib, sizeof ib);
     else if (null_val) expect = B_ERR, culprit = "argument \"value\" is NULL";
     fmi2Status sv = -1;
     fmi2Real rv = -1;
@@ -1183,7 +1385,7 @@ static void op_status(Ctx *x, Inst *in, int fn, int chaos) {
 static void op_unsupported(Ctx *x, Inst *in, int fn) {
     char ib[96];
     unsigned expect = B_ERR;
-    const char *culprit = allowed(in, fn) ? "not supported" : illegal(in, ib, sizeof ib);
+    const char *culprit = allowed(in, fn) ? "not supported" : illegal(in, fn, ib, sizeof ib);
     fmi2ValueReference vr[1] = {0};
     fmi2Real dv[1] = {1.0}, out[1];
     fmi2Integer order[1] = {1};
@@ -1215,7 +1417,7 @@ static void op_debug_logging(Ctx *x, Inst *in, int chaos) {
     int unknown = 0;
     unsigned expect;
     const char *culprit = NULL;
-    if (!allowed(in, F_SetDebugLogging)) expect = B_ERR, culprit = illegal(in, ib, sizeof ib);
+    if (!allowed(in, F_SetDebugLogging)) expect = B_ERR, culprit = illegal(in, F_SetDebugLogging, ib, sizeof ib);
     else if (null_array) expect = B_ERR, culprit = "argument \"categories\" is NULL";
     else {
         if (n == 0) filter = on ? L_ALL : 0;
@@ -1255,7 +1457,8 @@ static void op_instantiate(Ctx *x, int chaos) {
     snprintf(in->name, sizeof in->name, "s%llu.i%d", (unsigned long long)x->seq, name_counter++);
     char resbuf[4300];
     const char *name = in->name, *guid = sp->guid, *res = sp->resources;
-    int type = fmi2CoSimulation;
+    /* Either interface of the one binary (FMI 2.0 section 2.1.5, fmuType). */
+    int type = sp->me && x->L->me && rng_chance(r, 0.5) ? fmi2ModelExchange : fmi2CoSimulation;
     const char *culprit = NULL; /* NULL: must succeed */
     if (chaos) {
         double u = rng_unit(r);
@@ -1324,9 +1527,11 @@ static void op_instantiate(Ctx *x, int chaos) {
     }
     if (in->nmsg) fail(x, "fmi2Instantiate logged on success: %s", in->msg[0].text);
     x->st->instances++;
+    if (type == fmi2ModelExchange) x->st->me_instances++;
     in->live = 1;
     in->c = c;
     in->spi = spi;
+    in->iface = type == fmi2ModelExchange ? IF_ME : IF_CS;
     in->filter = in->nolog ? 0 : logging_on ? L_ALL : L_DEFAULT;
     shadow_fresh(&in->sh, sp);
 }
@@ -1345,6 +1550,7 @@ static void op_free(Ctx *x, Inst *in) {
 static void op_null_component(Ctx *x) {
     Rng *r = &x->rng;
     int fn = (int)rng_below(r, F_COUNT);
+    if (FN[fn].interfaces == IF_ME && !x->L->me) fn = F_DoStep; /* a library without them */
     fmi2ValueReference vr[1] = {0};
     fmi2Real rv[1] = {0};
     fmi2Integer iv[1] = {0};
@@ -1374,12 +1580,27 @@ static void op_null_component(Ctx *x) {
     case F_CancelStep: s = x->L->CancelStep(NULL); break;
     case F_GetStatus: s = x->L->GetStatus(NULL, 0, &ss); break;
     case F_GetRealStatus: s = x->L->GetRealStatus(NULL, 2, rv); break;
+    case F_EnterEventMode: s = x->L->EnterEventMode(NULL); break;
+    case F_SetTime: s = x->L->SetTime(NULL, 0.0); break;
+    case F_SetContinuousStates: s = x->L->SetContinuousStates(NULL, rv, 1); break;
+    case F_GetDerivatives: s = x->L->GetDerivatives(NULL, rv, 1); break;
+    case F_GetEventIndicators: s = x->L->GetEventIndicators(NULL, rv, 1); break;
     default: s = x->L->GetBooleanStatus(NULL, 3, iv); break;
     }
     post(x, NULL, fn, s, B_ERR, NULL);
 }
 
 /* ---------------------------------------------------------------- driving */
+
+/* While stepping (either interface): save, serialize, restore or
+ * deserialize an FMU state, or terminate; u in [0, 1) picks which. */
+static void op_states_or_terminate(Ctx *x, Inst *in, double u) {
+    if (u < 0.36) op_get_state(x, in, 0);
+    else if (u < 0.54) op_serialize(x, in, 0);
+    else if (u < 0.72) op_set_state(x, in, 0);
+    else if (u < 0.86) op_deserialize(x, in, 0);
+    else op_plain(x, in, F_Terminate);
+}
 
 /* The call that moves an instance on through its life (so that sequences
  * reach every state), with valid arguments. */
@@ -1402,13 +1623,27 @@ static void op_progress(Ctx *x, Inst *in) {
         if (u < 0.62) op_do_step(x, in, 0);
         else if (u < 0.72) op_set(x, in, 0, 0);
         else if (u < 0.78) op_get(x, in, 0, 0);
-        else if (u < 0.86) op_get_state(x, in, 0);
-        else if (u < 0.90) op_serialize(x, in, 0);
-        else if (u < 0.94) op_set_state(x, in, 0);
-        else if (u < 0.97) op_deserialize(x, in, 0);
-        else op_plain(x, in, F_Terminate);
+        else op_states_or_terminate(x, in, (u - 0.78) / 0.22);
         break;
     case ST_SF: op_plain(x, in, F_Terminate); break;
+    /* Model Exchange: the event iteration, then integration, events now and then. */
+    case ST_EM:
+        if (u < 0.30) op_new_discrete_states(x, in, 0);
+        else if (u < 0.80) op_plain(x, in, F_EnterContinuousTimeMode);
+        else if (u < 0.86) op_set(x, in, 0, 0);
+        else op_states_or_terminate(x, in, (u - 0.86) / 0.14);
+        break;
+    case ST_CT: {
+        fmi2Real v[MAXVEC];
+        if (u < 0.55) me_euler_step(x, in);
+        else if (u < 0.62) op_get_vector(x, in, F_GetEventIndicators, 0, v);
+        else if (u < 0.66) op_get_vector(x, in, F_GetNominalsOfContinuousStates, 0, v);
+        else if (u < 0.72) op_set(x, in, 0, 0);
+        else if (u < 0.76) op_get(x, in, 0, 0);
+        else if (u < 0.82) op_plain(x, in, F_EnterEventMode);
+        else op_states_or_terminate(x, in, (u - 0.82) / 0.18);
+        break;
+    }
     case ST_T:
         if (u < 0.6) op_plain(x, in, F_Reset);
         else if (u < 0.8) op_get(x, in, (int)rng_below(r, 4), 0);
@@ -1426,6 +1661,7 @@ static void op_progress(Ctx *x, Inst *in) {
 static void op_random(Ctx *x, Inst *in) {
     Rng *r = &x->rng;
     int fn = (int)rng_below(r, F_COUNT + 2);
+    if (fn < F_COUNT && FN[fn].interfaces == IF_ME && !x->L->me) fn = F_DoStep; /* a library without them */
     switch (fn) {
     case F_FreeInstance: op_free(x, in); break;
     case F_SetDebugLogging: op_debug_logging(x, in, 1); break;
@@ -1450,6 +1686,24 @@ static void op_random(Ctx *x, Inst *in) {
     case F_GetStatus: case F_GetRealStatus: case F_GetIntegerStatus: case F_GetBooleanStatus: case F_GetStringStatus:
         op_status(x, in, fn, 1);
         break;
+    case F_EnterEventMode: case F_EnterContinuousTimeMode: op_plain(x, in, fn); break;
+    case F_NewDiscreteStates: op_new_discrete_states(x, in, 1); break;
+    case F_CompletedIntegratorStep: op_completed_step(x, in, 1); break;
+    case F_SetTime: op_set_time(x, in, 1, spec_of(x, in)->step); break;
+    case F_SetContinuousStates: {
+        /* near the present states when they can be read, else arbitrary */
+        fmi2Real xs[MAXVEC];
+        for (int i = 0; i < MAXVEC; i++) xs[i] = 1.0;
+        if (allowed(in, F_GetContinuousStates) && in->sh.state != ST_E) op_get_vector(x, in, F_GetContinuousStates, 0, xs);
+        for (int i = 0; i < MAXVEC; i++) if (!isfinite(xs[i])) xs[i] = 1.0;
+        op_set_states(x, in, 1, xs);
+        break;
+    }
+    case F_GetDerivatives: case F_GetEventIndicators: case F_GetContinuousStates: case F_GetNominalsOfContinuousStates: {
+        fmi2Real v[MAXVEC];
+        op_get_vector(x, in, fn, 1, v);
+        break;
+    }
     default: op_do_step(x, in, 1); break; /* steps twice as often as the rest */
     }
 }
@@ -1467,6 +1721,12 @@ static void recover(Ctx *x, Inst *in) {
     post(x, in, F_SetupExperiment, x->L->SetupExperiment(in->c, 0, 0.0, 0.0, 0, 0.0), B_OK, NULL);
     op_plain(x, in, F_EnterInitializationMode);
     op_plain(x, in, F_ExitInitializationMode);
+    if (in->sh.state == ST_EM) {
+        op_new_discrete_states(x, in, 0);
+        if (in->sh.state == ST_EM) op_plain(x, in, F_EnterContinuousTimeMode);
+        if (in->sh.state == ST_CT) me_euler_step(x, in);
+        return;
+    }
     if (in->sh.state != ST_SC) return;
     pre(x, in, F_DoStep);
     if (post(x, in, F_DoStep, x->L->DoStep(in->c, 0.0, sp->step, 1), MUST_OK, NULL) <= fmi2Warning)

@@ -14,6 +14,7 @@ typedef struct {
     uint64_t fatal;                /* fmi2Fatal returned (a panic inside the FMU) */
     uint64_t nonfinite_outputs;    /* steps after which a Real output was NaN or infinite */
     uint64_t instances;            /* instances created */
+    uint64_t me_instances;         /* of them, Model Exchange instances */
     uint64_t expected_errors;      /* fmi2Error where the oracle required it */
     uint64_t status_count[6];
     uint64_t coverage[F_COUNT][ST_COUNT]; /* calls made per (function, state) */

@@ -1,8 +1,8 @@
 /* fmufuzz: drives the exported FMI 2.0 functions of one IMPACT-FMU library
  * (one cdylib, dlopen'ed once) through the blocks described by spec files.
  *
- *   fmufuzz table
- *       prints the state table the fuzzer checks against
+ *   fmufuzz table [--model-exchange]
+ *       prints the state table the fuzzer checks against (Co-Simulation, or Model Exchange)
  *   fmufuzz fuzz [--seed S] [--from N] [--count N] [--seconds T] [--jobs J]
  *                [--hang-seconds H] [--name LIB] [--trace] SPEC...
  *       random call sequences, every status checked (fuzz.c); one JSON
@@ -32,16 +32,19 @@
 
 static void usage(void) {
     fprintf(stderr,
-            "usage: fmufuzz table | fuzz [options] SPEC... | cycles --cycles N SPEC... | threads SPEC... |\n"
+            "usage: fmufuzz table [--model-exchange] | fuzz [options] SPEC... | cycles --cycles N SPEC... | threads SPEC... |\n"
             "       save SPEC BLOB ROWS BEFORE AFTER | load SPEC BLOB ROWS AFTER | step SPEC H SECONDS\n");
     exit(2);
 }
 
-static int print_table(void) {
+/* One interface's part of the table: its functions, each with the states
+ * (of that interface) it is allowed in. */
+static int print_table(unsigned iface) {
     for (int f = 0; f < F_COUNT; f++) {
+        if (!(FN[f].interfaces & iface)) continue;
         printf("%s", FN[f].name);
         for (int s = 0; s < ST_COUNT; s++)
-            if (ALLOWED(f, s)) printf(" %s", STATE_NAME[s]);
+            if (ALLOWED(f, s) && state_belongs(s, iface)) printf(" %s", STATE_NAME[s]);
         printf("\n");
     }
     return 0;
@@ -190,6 +193,7 @@ static int mode_fuzz(int argc, char **argv) {
         sum.fatal += st->fatal;
         sum.nonfinite_outputs += st->nonfinite_outputs;
         sum.instances += st->instances;
+        sum.me_instances += st->me_instances;
         sum.expected_errors += st->expected_errors;
         for (int s = 0; s < 6; s++) sum.status_count[s] += st->status_count[s];
         for (int f = 0; f < F_COUNT; f++)
@@ -210,12 +214,13 @@ static int mode_fuzz(int argc, char **argv) {
             }
         }
     printf("{\"library\": \"%s\", \"fmus\": %d, \"seed\": %llu, \"sequences\": %llu, \"calls\": %llu, "
-           "\"instances\": %llu, \"failures\": %llu, \"crashes\": %d, \"hangs\": %d, \"leaks\": %d, \"fatal\": %llu, "
+           "\"instances\": %llu, \"me_instances\": %llu, \"failures\": %llu, \"crashes\": %d, \"hangs\": %d, \"leaks\": %d, \"fatal\": %llu, "
            "\"expected_errors\": %llu, \"nonfinite_outputs\": %llu, \"status\": {\"OK\": %llu, \"Warning\": %llu, "
            "\"Discard\": %llu, \"Error\": %llu, \"Fatal\": %llu}, \"covered_function_states\": %d, "
            "\"uncovered\": \"%s\", \"seconds\": %.2f, \"first_failure\": \"",
            name ? name : specs[0].id, nspecs, (unsigned long long)seed, (unsigned long long)sum.sequences,
-           (unsigned long long)sum.calls, (unsigned long long)sum.instances, (unsigned long long)sum.failures,
+           (unsigned long long)sum.calls, (unsigned long long)sum.instances, (unsigned long long)sum.me_instances,
+           (unsigned long long)sum.failures,
            crashes, hangs, leaks, (unsigned long long)sum.fatal, (unsigned long long)sum.expected_errors,
            (unsigned long long)sum.nonfinite_outputs, (unsigned long long)sum.status_count[0],
            (unsigned long long)sum.status_count[1], (unsigned long long)sum.status_count[2],
@@ -248,7 +253,7 @@ static int int_option(int argc, char **argv, int *i, const char *name, int *out)
 int main(int argc, char **argv) {
     if (argc < 2) usage();
     const char *mode = argv[1];
-    if (!strcmp(mode, "table")) return print_table();
+    if (!strcmp(mode, "table")) return print_table(argc > 2 && !strcmp(argv[2], "--model-exchange") ? IF_ME : IF_CS);
     if (!strcmp(mode, "fuzz")) return mode_fuzz(argc, argv);
     if (!strcmp(mode, "cycles") || !strcmp(mode, "threads")) {
         int cycles = 100, steps = 100, instances = 64, threads = 8, i = 2;

@@ -97,6 +97,12 @@ def write_spec(fmu: pathlib.Path, out: pathlib.Path) -> tuple[str, str, str, pat
         f"resources {resdir.as_uri()}",
         f"step {step!r}",
         f"stop {stop!r}",
+        # Model Exchange: whether the FMU offers it, the lengths of its state
+        # and event indicator vectors (FMI 2.0 section 3.1: nx is the number
+        # of ModelStructure/Derivatives, ni numberOfEventIndicators).
+        f"me {int(md.modelExchange is not None)}",
+        f"nx {len(md.derivatives)}",
+        f"ni {md.numberOfEventIndicators or 0}",
     ]
     for v in md.modelVariables:
         variability = v.variability or default_variability(v.causality, v.type)
