@@ -115,10 +115,10 @@ fn python_value(start: &Start) -> String {
 /// An fmpy call that simulates the FMU with every parameter and input at
 /// its default, written out so a user sees the names to change, and
 /// records every output.
-pub fn fmpy_example(info: &ModelInfo) -> String {
+pub fn fmpy_example(info: &ModelInfo, fmu_name: &str) -> String {
     let mut py = String::new();
     py.push_str("from fmpy import simulate_fmu\n\n");
-    let _ = writeln!(py, "r = simulate_fmu(\n    {},", python_string(&format!("{}.fmu", info.identifier)));
+    let _ = writeln!(py, "r = simulate_fmu(\n    {},", python_string(&format!("{fmu_name}.fmu")));
     let _ = writeln!(py, "    stop_time={},", python_float(info.default_experiment.stop_time));
     let _ = writeln!(py, "    output_interval={},", python_float(info.default_experiment.step_size));
     let settable: Vec<&VariableInfo> = info
@@ -184,8 +184,16 @@ fn variable_row(info: &ModelInfo, v: &VariableInfo) -> String {
     )
 }
 
-/// `documentation/index.html` for one block of library `library`.
+/// `documentation/index.html` for one block of library `library`: the FMU
+/// is named after its model identifier and has both interfaces.
 pub fn render(info: &ModelInfo, library: &str) -> Result<String, String> {
+    render_as(info, library, info.identifier, "Co-Simulation and Model Exchange")
+}
+
+/// The page of an FMU named `fmu_name` (`<fmu_name>.fmu`) whose model
+/// identifier may differ (a system in fmpy's container), offering
+/// `interfaces`.
+pub fn render_as(info: &ModelInfo, library: &str, fmu_name: &str, interfaces: &str) -> Result<String, String> {
     let mut equations = String::new();
     for e in info.documentation.equations {
         let _ = writeln!(
@@ -215,7 +223,9 @@ pub fn render(info: &ModelInfo, library: &str) -> Result<String, String> {
     };
     let e = &info.default_experiment;
     let values = [
-        ("identifier", escape(info.identifier)),
+        ("identifier", escape(fmu_name)),
+        ("model_identifier", escape(info.identifier)),
+        ("interfaces", escape(interfaces)),
         ("description", escape(&xml::one_line(info.description))),
         ("impact_name", escape(&xml::one_line(info.documentation.impact_name))),
         ("library", escape(library)),
@@ -236,7 +246,7 @@ pub fn render(info: &ModelInfo, library: &str) -> Result<String, String> {
         ("limitations", paragraphs(info.documentation.limitations).trim_end().to_string()),
         ("variables", variables.trim_end().to_string()),
         ("resources", resources.trim_end().to_string()),
-        ("fmpy_example", escape(&fmpy_example(info))),
+        ("fmpy_example", escape(&fmpy_example(info, fmu_name))),
     ];
     fill(TEMPLATE, &values).map_err(|e| format!("{}: {e}", info.identifier))
 }

@@ -691,13 +691,7 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
         identifier: CONTAINER_IDENTIFIER,
         description: leak(&system.description),
         guid,
-        documentation: Documentation {
-            impact_name: "",
-            purpose: "",
-            equations: &[],
-            default_data: "",
-            limitations: "",
-        },
+        documentation: documentation(system),
         default_experiment: system.experiment,
         resources: &[],
         variables,
@@ -705,6 +699,46 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
         limits: Vec::new(),
         event_indicators: 0,
     })
+}
+
+/// How the container couples its components, for its documentation page.
+const EQ_COUPLING: fmu_runtime::Equation = fmu_runtime::Equation {
+    text: "every communication point t_k = t0 + k h: each connection's output read and set on its input, \
+           connection by connection in the description's order; then every component's fmi2DoStep(t_k, h)",
+    source: "fmpy's FMU container (fmpy.container_fmu); the other masters' couplings and their O(h) \
+             differences in tools/systems/README.md",
+};
+
+/// The container's `documentation/index.html` content: what the system is,
+/// what it is made of and how it is coupled. Each block's equations are on
+/// its own page (in its FMU, and in the docs site).
+fn documentation(system: &System) -> Documentation {
+    let components: Vec<String> =
+        system.components.iter().map(|c| format!("{} ({})", c.name, c.info.identifier)).collect();
+    let purpose = format!(
+        "{} The whole system as one FMU: {} components ({}) and {} connections, declared once in \
+         tools/systems/{}.json; its outputs and parameters below are the description's exposed signals, \
+         each a component's variable.",
+        system.description,
+        components.len(),
+        components.join(", "),
+        system.connections.len(),
+        system.name
+    );
+    Documentation {
+        // Not one IMPACT block: the catalogue lists a system apart.
+        impact_name: "",
+        purpose: leak(&purpose),
+        equations: std::slice::from_ref(&EQ_COUPLING),
+        default_data: leak(&format!(
+            "The components' parameters as tools/systems/{}.json sets them (the same start values as the \
+             SSP's parameter bindings); every other value is the block's own default.",
+            system.name
+        )),
+        limitations: "Fixed-step co-simulation at the container's communication step (inputs held over a \
+            step); results differ from other masters' couplings at O(h). The nested FMUs are the blocks' own \
+            FMUs under resources/, run by fmpy's container binary.",
+    }
 }
 
 /// The container's `modelDescription.xml`.
@@ -896,6 +930,7 @@ pub fn container_archive(
     let info = container_info(system)?;
     let model_description = container_model_description(system, &info)?;
     let configuration = container_configuration(system, &info, &runtime.version);
+    let documentation = crate::doc::render_as(&info, "systems", &system.name, "Co-Simulation")?;
     let mut nested = Vec::new();
     for (identifier, bytes) in fmus {
         for (name, data, executable) in unzip(bytes).map_err(|e| format!("{identifier}.fmu: {e}"))? {
@@ -910,6 +945,7 @@ pub fn container_archive(
             executable: true,
         },
         ZipEntry { path: "resources/container.json".into(), bytes: configuration.as_bytes(), executable: false },
+        ZipEntry { path: "documentation/index.html".into(), bytes: documentation.as_bytes(), executable: false },
     ];
     entries.extend(nested.iter().map(|(path, bytes, executable)| ZipEntry {
         path: path.clone(),
