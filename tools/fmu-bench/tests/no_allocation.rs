@@ -82,7 +82,16 @@ fn the_counter_counts() {
 
 /// A folder holding the block's shipped resources, as an unpacked FMU has them.
 fn resources_of(info: &fmu_runtime::ModelInfo) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fmu-bench-noalloc-{}-{}", std::process::id(), info.identifier));
+    // One folder per call: the tests run on parallel threads, and two of
+    // them writing and removing the same block's folder raced (a table read
+    // while the other test was rewriting it).
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!(
+        "fmu-bench-noalloc-{}-{call}-{}",
+        std::process::id(),
+        info.identifier
+    ));
     let resources = dir.join("resources");
     std::fs::create_dir_all(&resources).unwrap();
     for r in info.resources {
@@ -157,7 +166,7 @@ fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block
     // and event detection, on every block, after the initial event.
     use fmu_runtime::component::dispatch;
     use fmu_runtime::state_machine::FmiFunction as F;
-    use fmu_runtime::{FmiError, Interface, NoLog};
+    use fmu_runtime::{FmiError, Interface};
     let mut failures = Vec::new();
     for entry in all_blocks() {
         let info = (entry.describe)().unwrap();
