@@ -7,28 +7,27 @@ with a logger that keeps every message, so tests can check what an FMU said.
 from __future__ import annotations
 
 import ctypes
-import itertools
 import math
 import pathlib
 import shutil
+import sys
 import tempfile
-import weakref
 from dataclasses import dataclass, field
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CoSimulation,
-)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave, fmi2CoSimulation
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DIST = ROOT / "dist"
 SYSTEMS = ROOT / "tools" / "systems"
+DEMO = ROOT / "tools" / "demo"
+
+# The logger callbacks are the demo masters' too: one module, imported by one
+# name, so one dispatcher for the process (tools/demo/fmi_callbacks.py).
+if str(DEMO) not in sys.path:
+    sys.path.insert(0, str(DEMO))
+
+from fmi_callbacks import Log, callbacks_with  # noqa: E402, F401  (the tests import both from here)
 
 
 def fmu_paths() -> list[pathlib.Path]:
@@ -77,56 +76,6 @@ def unpack(path: pathlib.Path) -> Unpacked:
         u.var = {v.name: v for v in md.modelVariables}
         _cache[path] = u
     return _cache[path]
-
-
-class Log:
-    """Collects the FMU's logger messages: (instance, status, category, text)."""
-
-    def __init__(self):
-        self.messages: list[tuple[str, int, str, str]] = []
-
-    def __call__(self, env, instance, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
-        self.messages.append(
-            (instance.decode() if instance else None, status, category.decode() if category else None, text)
-        )
-
-    def text(self) -> str:
-        return "\n".join(m[3] for m in self.messages)
-
-    def clear(self):
-        self.messages.clear()
-
-
-# fmpy's native logger proxy (it formats the variadic message in C) keeps one
-# Python callback for the whole process, the last one registered: so every
-# Slave's callbacks go through one dispatcher, and each message is filed in
-# the Log whose key the instance hands back as its componentEnvironment.
-_logs: "weakref.WeakValueDictionary[int, Log]" = weakref.WeakValueDictionary()
-_log_keys = itertools.count(1)
-
-
-def _dispatch(env, instance, status, category, message):
-    log = _logs.get(env or 0)
-    if log is not None:
-        log(env, instance, status, category, message)
-
-
-_dispatcher = fmi2CallbackLoggerTYPE(_dispatch)
-
-
-def callbacks_with(log: Log) -> fmi2CallbackFunctions:
-    cb = fmi2CallbackFunctions()
-    key = next(_log_keys)
-    _logs[key] = log
-    cb.componentEnvironment = key
-    cb.logger = _dispatcher
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.cdll.LoadLibrary(None).calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.cdll.LoadLibrary(None).free)
-    # fmpy's native proxy formats the variadic message before calling Python.
-    addLoggerProxy(ctypes.byref(cb))
-    cb._log = log  # keep the Python callable alive with the struct
-    return cb
 
 
 class Slave:

@@ -66,7 +66,6 @@ usage: pulsed_power_sequence.py [--out DIR] [--step H]
 
 import argparse
 import csv
-import ctypes
 import json
 import pathlib
 
@@ -75,14 +74,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import (  # noqa: E402
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy.logging import addLoggerProxy  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+
+from fmi_callbacks import Log, callbacks_with  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -108,13 +102,8 @@ class Fmu:
         md = read_model_description(str(path))
         self.var = {v.name: v for v in md.modelVariables}
         self.unzipped = extract(str(path))
-        self.messages = []
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        libc = ctypes.cdll.LoadLibrary(None)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
-        addLoggerProxy(ctypes.byref(self.callbacks))
+        self.log = Log()
+        self.callbacks = callbacks_with(self.log)
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipped, modelIdentifier=identifier,
                                instanceName=instance)
         self.slave.instantiate(callbacks=self.callbacks)
@@ -123,9 +112,6 @@ class Fmu:
         for name, value in start.items():
             self.set(name, value)
         self.slave.exitInitializationMode()
-
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((status, message.decode("utf-8", "replace") if message else ""))
 
     def set(self, name, value):
         v = self.var[name]
@@ -281,7 +267,7 @@ def main():
           f"+ residual {residual:.1f} J ({100 * residual / e['chem']:.3f} %; held currents: {-e['defect']:.1f} J at "
           f"the PFN, {-e['defect_battery']:.1f} J at the battery, leaving {residual + defects:.1e} J)")
 
-    messages = [(b.slave.instanceName, s, m) for b in blocks for s, m in b.messages if s >= 1]
+    messages = [(b.slave.instanceName, s, m) for b in blocks for _, s, _, m in b.log.messages if s >= 1]
     for name, status, text in messages:
         print(f"  {name} (status {status}): {text}")
     assert len(shot_log) == SHOTS, shot_log

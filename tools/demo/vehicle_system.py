@@ -42,14 +42,9 @@ import time as wallclock
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
+
+from fmi_callbacks import Log, callbacks_with
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DIST = ROOT / "dist"
@@ -101,22 +96,6 @@ def start_values(system: dict, overrides: dict) -> dict[str, dict[str, object]]:
     return values
 
 
-# fmpy's native logger proxy (it formats the variadic message) calls one
-# Python function, the last one registered, whichever instance logs: so one
-# function for all, which files each message under the instance's name (a
-# component's name; one system at a time per process has its messages).
-_logs: dict[str, list[tuple[int, str]]] = {}
-_unclaimed: list[tuple[int, str]] = []
-
-
-def _dispatch(env, instance, status, category, message):
-    name = instance.decode("utf-8", "replace") if instance else ""
-    _logs.get(name, _unclaimed).append((status, message.decode("utf-8", "replace") if message else ""))
-
-
-_logger = fmi2CallbackLoggerTYPE(_dispatch)
-
-
 class _Component:
     """One instance: its slave, model description and log."""
 
@@ -125,27 +104,20 @@ class _Component:
         self.name = name
         self.md = md
         self.var = {v.name: v for v in md.modelVariables}
-        self.messages: list[tuple[int, str]] = []
-        _logs[name] = self.messages
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = _logger
-        libc = ctypes.cdll.LoadLibrary(None)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
-        addLoggerProxy(ctypes.byref(callbacks))
-        self.callbacks = callbacks
+        self.log = Log()
+        self.callbacks = callbacks_with(self.log)
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=directory,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.slave.instantiate(callbacks=callbacks)
+        self.slave.instantiate(callbacks=self.callbacks)
         self.raw = self.slave._functions  # the library's ctypes functions, argtypes set by fmpy
         self.c = self.slave.component
 
     def check(self, status: int, function: str, t: float, warnings: list):
         if status >= FMI_DISCARD:
-            text = "; ".join(m for _, m in self.messages[-5:])
-            raise RuntimeError(f"{self.name}: {function} at t = {t:.6g} s returned status {status}: {text}")
+            raise RuntimeError(f"{self.name}: {function} at t = {t:.6g} s returned status {status}: "
+                               f"{self.log.recent()}")
         if status == FMI_WARNING:
-            warnings.append((t, self.name, function, self.messages[-1][1] if self.messages else ""))
+            warnings.append((t, self.name, function, self.log.recent(1)))
 
     def set_start(self, variable: str, value):
         v = self.var[variable]
@@ -156,8 +128,7 @@ class _Component:
         try:
             setter([v.valueReference], [value])
         except Exception as error:
-            text = "; ".join(m for _, m in self.messages[-5:])
-            raise RuntimeError(f"{self.name}: setting {variable} = {value!r} failed: {text}") from error
+            raise RuntimeError(f"{self.name}: setting {variable} = {value!r} failed: {self.log.recent()}") from error
 
 
 class _Port:
@@ -318,7 +289,7 @@ class System:
             try:
                 comp.slave.exitInitializationMode()
             except Exception as error:
-                raise RuntimeError(f"{comp.name}: exitInitializationMode: {comp.messages}") from error
+                raise RuntimeError(f"{comp.name}: exitInitializationMode: {comp.log.text()}") from error
         self._read(self.t0)
         return self
 
@@ -395,7 +366,8 @@ class System:
             result[f"min:{name}"], result[f"max:{name}"] = low[j], high[j]
         result["warnings"] = list(self.warnings)
         # Everything any FMU logged, whatever the status it returned with.
-        result["messages"] = [(c.name, status, text) for c in self.components.values() for status, text in c.messages]
+        result["messages"] = [(c.name, status, text) for c in self.components.values()
+                              for _, status, _, text in c.log.messages]
         result["wall_time_s"] = wall
         result["steps"] = steps_done
         return result
