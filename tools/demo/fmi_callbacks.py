@@ -3,13 +3,16 @@ one Log per instance, each message filed in its own instance's Log.
 
 Why a dispatcher: fmpy's native logger proxy (fmpy.logging.addLoggerProxy;
 it formats the variadic message in C, which ctypes cannot pass to Python)
-keeps ONE Python callback for the whole process, the last one registered. A
-logger of its own per instance would therefore hear every instance's
-messages only in the last one. So every struct made here carries the same
+keeps ONE Python callback for the whole process, the last one registered:
+with a logger per instance, every instance's messages would reach only the
+last instance's logger. So every struct made here carries the same
 dispatcher, and a key of its own as its componentEnvironment, which the FMU
 passes back as the first argument of every logger call (FMI 2.0 standard,
 section 2.1.5, fmi2CallbackFunctions); the dispatcher files the message in
-the Log registered under that key.
+the Log registered under that key. The dispatcher lives as long as the
+module, so the proxy never calls a freed callback. Whoever registers another
+logger with the proxy (fmpy's simulate_fmu, or FMU2Slave.instantiate without
+callbacks) takes every instance's messages until the next callbacks_with.
 
 The registry holds the Logs weakly: a Log kept by nobody but the registry
 goes away with its owner, and a late message for it is dropped rather than
