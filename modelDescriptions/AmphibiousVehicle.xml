@@ -269,12 +269,12 @@
       <Unknown index="30" dependencies="30"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="32"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="37"/>
-      <Unknown index="38"/>
+      <Unknown index="32" dependencies="1 2 3 4 5 6 7 31"/>
+      <Unknown index="34" dependencies="31"/>
+      <Unknown index="35" dependencies="3 5 31"/>
+      <Unknown index="36" dependencies="3 31"/>
+      <Unknown index="37" dependencies="3 5 6 7 31"/>
+      <Unknown index="38" dependencies="3 4 31"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="21"/>

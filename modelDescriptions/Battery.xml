@@ -160,7 +160,7 @@
       <Unknown index="14" dependencies="9"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="15"/>
+      <Unknown index="15" dependencies="1"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="8"/>

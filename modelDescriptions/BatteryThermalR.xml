@@ -168,7 +168,7 @@
       <Unknown index="15" dependencies="10"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="16"/>
+      <Unknown index="16" dependencies="1"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="9"/>

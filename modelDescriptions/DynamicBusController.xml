@@ -139,7 +139,7 @@
       <Unknown index="12" dependencies="1 2"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="13"/>
+      <Unknown index="13" dependencies="9"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="9"/>

@@ -169,9 +169,9 @@
       <Unknown index="13" dependencies="3 14"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="15"/>
-      <Unknown index="17"/>
-      <Unknown index="20"/>
+      <Unknown index="15" dependencies="1 3 14"/>
+      <Unknown index="17" dependencies="1 14"/>
+      <Unknown index="20" dependencies="3 14"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="10"/>

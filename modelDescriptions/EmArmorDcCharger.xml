@@ -182,9 +182,9 @@
       <Unknown index="17" dependencies="4 14"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="18"/>
-      <Unknown index="21"/>
-      <Unknown index="24"/>
+      <Unknown index="18" dependencies="4 14"/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="24" dependencies="4 14"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="13"/>

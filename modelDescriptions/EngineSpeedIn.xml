@@ -178,8 +178,8 @@
       <Unknown index="19" dependencies="2 16"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
+      <Unknown index="20" dependencies="2 3 18"/>
+      <Unknown index="21" dependencies="1 2 18"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="13"/>

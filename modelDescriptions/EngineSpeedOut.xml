@@ -200,9 +200,9 @@
       <Unknown index="21" dependencies="2 18"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
+      <Unknown index="22" dependencies="2 3 15 20"/>
+      <Unknown index="23" dependencies="2 15 20"/>
+      <Unknown index="24" dependencies="1 2 20"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="15"/>

@@ -119,7 +119,7 @@
       <Unknown index="8" dependencies="6"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="9"/>
+      <Unknown index="9" dependencies="1 6"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="6"/>

@@ -158,7 +158,7 @@
       <Unknown index="15" dependencies="2"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="16"/>
+      <Unknown index="16" dependencies="1 2 10"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="10"/>

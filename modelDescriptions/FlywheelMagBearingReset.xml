@@ -170,7 +170,7 @@
       <Unknown index="17" dependencies="2"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="18"/>
+      <Unknown index="18" dependencies="1 2 12"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="12"/>

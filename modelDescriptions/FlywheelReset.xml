@@ -131,7 +131,7 @@
       <Unknown index="10" dependencies="8"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="11"/>
+      <Unknown index="11" dependencies="1 8"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="8"/>

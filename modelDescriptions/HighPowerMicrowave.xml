@@ -133,7 +133,7 @@
       <Unknown index="10" dependencies="1 2"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="16"/>
+      <Unknown index="16" dependencies=""/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="8"/>

@@ -312,16 +312,16 @@
       <Unknown index="32" dependencies="33 34 35 36 37"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="39"/>
-      <Unknown index="40"/>
-      <Unknown index="41"/>
-      <Unknown index="42"/>
-      <Unknown index="43"/>
-      <Unknown index="44"/>
-      <Unknown index="45"/>
-      <Unknown index="46"/>
-      <Unknown index="47"/>
-      <Unknown index="48"/>
+      <Unknown index="39" dependencies="1 2 3 19 33 34 36 38"/>
+      <Unknown index="40" dependencies="1 2 3 19 33 34 37 38"/>
+      <Unknown index="41" dependencies="1 2 3 35"/>
+      <Unknown index="42" dependencies="33 36"/>
+      <Unknown index="43" dependencies="34 37"/>
+      <Unknown index="44" dependencies="4 33 34 36 37"/>
+      <Unknown index="45" dependencies="19"/>
+      <Unknown index="46" dependencies="1 2 3 33 34 35 36 37 38"/>
+      <Unknown index="47" dependencies="33 34 35 36 37"/>
+      <Unknown index="48" dependencies="4 19"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="15"/>

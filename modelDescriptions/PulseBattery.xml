@@ -196,8 +196,8 @@
       <Unknown index="17" dependencies="11"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
+      <Unknown index="19" dependencies="1"/>
+      <Unknown index="20" dependencies="1 2 11 18"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="10"/>

@@ -200,8 +200,8 @@
       <Unknown index="18" dependencies="12"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
+      <Unknown index="20" dependencies="1"/>
+      <Unknown index="21" dependencies="1 2 12 19"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="11"/>

@@ -230,8 +230,8 @@
       <Unknown index="25" dependencies="17"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
+      <Unknown index="27" dependencies="1"/>
+      <Unknown index="28" dependencies="1 2 17 26"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="16"/>

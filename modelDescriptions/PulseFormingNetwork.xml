@@ -158,8 +158,8 @@
       <Unknown index="14" dependencies="15"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="16"/>
-      <Unknown index="19"/>
+      <Unknown index="16" dependencies="1"/>
+      <Unknown index="19" dependencies="1 15"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="9"/>

@@ -176,9 +176,9 @@
       <Unknown index="15" dependencies="1 2 3 13"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="16"/>
-      <Unknown index="20"/>
-      <Unknown index="22"/>
+      <Unknown index="16" dependencies="13"/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="22" dependencies="13"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="12"/>

@@ -171,7 +171,7 @@
       <Unknown index="18" dependencies="2 3 19"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="20"/>
+      <Unknown index="20" dependencies="1 2 3 19"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="13"/>

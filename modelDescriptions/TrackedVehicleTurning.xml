@@ -324,15 +324,15 @@
       <Unknown index="34" dependencies="34"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="36"/>
-      <Unknown index="38"/>
-      <Unknown index="39"/>
-      <Unknown index="40"/>
-      <Unknown index="41"/>
-      <Unknown index="42"/>
-      <Unknown index="43"/>
-      <Unknown index="45"/>
-      <Unknown index="47"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 35"/>
+      <Unknown index="38" dependencies="35"/>
+      <Unknown index="39" dependencies="4 27 35"/>
+      <Unknown index="40" dependencies="35"/>
+      <Unknown index="41" dependencies="4 5 6 35"/>
+      <Unknown index="42" dependencies="3 35"/>
+      <Unknown index="43" dependencies="4 27 35"/>
+      <Unknown index="45" dependencies="1 2 4 6"/>
+      <Unknown index="47" dependencies="44"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="20"/>

@@ -241,13 +241,13 @@
       <Unknown index="24" dependencies="24"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="26"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
-      <Unknown index="32"/>
-      <Unknown index="33"/>
+      <Unknown index="26" dependencies="1 2 3 4 5 25"/>
+      <Unknown index="28" dependencies="25"/>
+      <Unknown index="29" dependencies="3 25"/>
+      <Unknown index="30" dependencies="25"/>
+      <Unknown index="31" dependencies="3 4 5 25"/>
+      <Unknown index="32" dependencies="2 25"/>
+      <Unknown index="33" dependencies="3 25"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="15"/>

@@ -99,7 +99,7 @@
       <Unknown index="7" dependencies="8"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="9"/>
+      <Unknown index="9" dependencies="2"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="4"/>

@@ -82,6 +82,17 @@ def test_both_interfaces_name_the_same_binary(unpacked):
     assert md.numberOfEventIndicators >= finite_bounds(md)
 
 
+def test_each_derivative_lists_the_inputs_and_states_it_reads(unpacked):
+    """<Derivatives> carries exact dependencies (fmu-pack's structure.rs
+    measures them): indices of inputs and states only."""
+    md = unpacked.md
+    states = states_of(md)
+    for d in md.derivatives:
+        assert d.dependencies is not None, f"{d.variable.name} has no dependencies attribute"
+        for known in d.dependencies:
+            assert known.causality == "input" or known in states, f"{d.variable.name} depends on {known.name}"
+
+
 # ------------------------------------------------------------- the instance
 
 
@@ -228,6 +239,36 @@ def test_vectors_of_the_wrong_length_and_bad_states_are_refused(unpacked):
             m.set_states(x)
         name = states_of(unpacked.md)[-1].name
         assert f'fmi2SetContinuousStates: variable "{name}" set to NaN' in m.log.text()
+    m.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("path", with_states(), ids=lambda p: p.stem)
+def test_no_derivative_moves_with_a_known_its_dependencies_leave_out(path):
+    """Through the shipped binary, at the initialized defaults: move each
+    state and each Real input a little; a derivative whose dependencies do
+    not list that known stays the same to the bit."""
+    u = unpack(path)
+    states = states_of(u.md)
+    listed = [{k.name for k in d.dependencies} for d in u.md.derivatives]
+    m = Model(u).initialize()
+    saved = m.fmu.getFMUstate()
+    reference = m.derivatives()
+    inputs = [v for v in u.md.modelVariables if v.causality == "input" and v.type == "Real"]
+    for known in states + inputs:
+        m.fmu.setFMUstate(saved)
+        if known in states:
+            x = m.states()
+            i = states.index(known)
+            x[i] += 1e-4 * max(abs(x[i]), 1.0) * (-1.0 if known.max is not None and x[i] >= float(known.max) else 1.0)
+            m.set_states(x)
+        else:
+            value = m.get(known.name)
+            m.fmu.setReal([known.valueReference], [value + 1e-4 * max(abs(value), 1.0)])
+        moved = m.derivatives()
+        for i, d in enumerate(u.md.derivatives):
+            if known.name not in listed[i]:
+                assert moved[i] == reference[i], f"der of {states[i].name} moved with {known.name}, which it does not list"
+    m.fmu.freeFMUstate(saved)
     m.fmu.freeInstance()
 
 

@@ -50,6 +50,12 @@ pub struct ModelInfo {
     pub limits: Vec<Limit>,
     /// `numberOfEventIndicators`: one per limit, then the block's own.
     pub event_indicators: usize,
+    /// For each state, in state order, the value references of the inputs
+    /// and states its derivative depends on. A declaration does not say
+    /// this (`None` here): the packaging tool measures it from the
+    /// equations (`fmu-pack`'s `structure` module). Like the equations
+    /// themselves, it is not part of the GUID.
+    pub derivative_dependencies: Option<Vec<Vec<u32>>>,
 }
 
 impl ModelInfo {
@@ -174,6 +180,7 @@ pub fn describe<B: Block>() -> Result<ModelInfo, String> {
         states,
         limits,
         event_indicators,
+        derivative_dependencies: None,
     })
 }
 

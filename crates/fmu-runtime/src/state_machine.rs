@@ -221,6 +221,12 @@ impl FmiFunction {
             Terminate => SC | SF | EM | CT,
             Reset => I | IM | SC | SF | EM | CT | T | E,
             GetReal | GetInteger | GetBoolean | GetString => IM | SC | SF | EM | CT | T | E,
+            // Section 3.2.3 lets only continuous-time Real inputs change in
+            // Continuous-Time Mode; the discrete setters are accepted there
+            // too, because fmpy's CVode root function sets every input,
+            // discrete ones included, at each evaluation, and past an input
+            // event before it enters Event Mode: refusing them would make
+            // fmpy's Model Exchange runs with Boolean inputs fail.
             SetReal | SetInteger | SetBoolean | SetString => I | IM | SC | EM | CT,
             GetFMUstate | SerializedFMUstateSize | SerializeFMUstate => I | IM | SC | SF | EM | CT | T,
             SetFMUstate | DeSerializeFMUstate => I | IM | SC | SF | EM | CT | T,

@@ -1,4 +1,5 @@
-//! fmu-pack: packages every IMPACT block as an FMI 2.0 Co-Simulation FMU.
+//! fmu-pack: packages every IMPACT block as an FMI 2.0 FMU for
+//! Co-Simulation and Model Exchange.
 //!
 //! The tool links each library's rlib and reads every block's declaration
 //! through `BlockEntry::describe` — the same function `fmi2Instantiate`
@@ -12,6 +13,7 @@
 //! - [`fmu`] — the zip archive;
 //! - [`cargo_build`] — building the cdylibs;
 //! - [`show`] — reading an FMU's interface back;
+//! - [`structure`] — the state derivatives' dependencies, measured;
 //! - [`system`] — a system description as an SSP archive and as one FMU.
 
 #![forbid(unsafe_code)]
@@ -21,6 +23,7 @@ pub mod doc;
 pub mod fmu;
 pub mod libraries;
 pub mod show;
+pub mod structure;
 pub mod system;
 pub mod xml;
 
@@ -43,9 +46,12 @@ pub fn workspace_root() -> PathBuf {
     root.canonicalize().unwrap_or(root)
 }
 
-/// A block's resolved declaration, with the block named in any error.
+/// A block's resolved declaration, with the block named in any error, and
+/// its derivatives' dependencies measured ([`structure`]). An output that
+/// the measurement finds depending on a known its `#[depends]` leaves out
+/// is an error: a master would order its evaluations wrongly.
 pub fn describe(block: &PackagedBlock) -> Result<ModelInfo, String> {
-    let info = (block.entry.describe)()?;
+    let mut info = (block.entry.describe)()?;
     if info.identifier != block.identifier() {
         return Err(format!(
             "library {}: BLOCKS entry \"{}\" describes itself as \"{}\"",
@@ -53,6 +59,20 @@ pub fn describe(block: &PackagedBlock) -> Result<ModelInfo, String> {
             block.identifier(),
             info.identifier
         ));
+    }
+    let measured = structure::measure(&block.entry, &info)?;
+    let undeclared = measured.undeclared_output_dependencies(&info);
+    if !undeclared.is_empty() {
+        let listed: Vec<String> =
+            undeclared.iter().map(|(output, knowns)| format!("\"{output}\" on {}", knowns.join(", "))).collect();
+        return Err(format!(
+            "{}: outputs depend on knowns their #[depends] does not name: {}",
+            info.identifier,
+            listed.join("; ")
+        ));
+    }
+    if !info.states.is_empty() {
+        info.derivative_dependencies = Some(measured.derivatives);
     }
     Ok(info)
 }

@@ -11,7 +11,7 @@ use fmu_pack::{MODEL_DESCRIPTIONS_DIR, doc, fmu, show, xml};
 use fmu_runtime::variables::Causality;
 
 const USAGE: &str = "\
-fmu-pack: packages the IMPACT blocks as FMI 2.0 Co-Simulation FMUs
+fmu-pack: packages the IMPACT blocks as FMI 2.0 FMUs (Co-Simulation and Model Exchange)
 
 usage:
   fmu-pack build [--release|--debug] [--out DIR] [NAMES...]

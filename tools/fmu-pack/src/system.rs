@@ -698,6 +698,7 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
         states: Vec::new(),
         limits: Vec::new(),
         event_indicators: 0,
+        derivative_dependencies: None,
     })
 }
 

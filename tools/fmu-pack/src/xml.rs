@@ -349,6 +349,14 @@ pub fn write_scalar_variable(x: &mut String, v: &VariableInfo) -> Result<(), Str
     Ok(())
 }
 
+/// A `dependencies` attribute: the variables' indices, ascending, once each.
+fn index_list(value_references: &[u32]) -> String {
+    let mut indices: Vec<u32> = value_references.iter().map(|&vr| index_of(vr)).collect();
+    indices.sort_unstable();
+    indices.dedup();
+    indices.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")
+}
+
 /// `ModelStructure` (section 2.2.8). Empty lists are left out: the schema
 /// requires at least one `Unknown` in each list that is present.
 pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), String> {
@@ -360,24 +368,26 @@ pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), Str
             // The knowns an output depends on: inputs and continuous states,
             // as indices; "" when it depends on none. dependenciesKind is
             // left out, which means "dependent" (no particular structure).
-            let mut dependencies: Vec<u32> = v.depends_on.iter().map(|&vr| index_of(vr)).collect();
-            dependencies.sort_unstable();
-            dependencies.dedup();
-            let list: Vec<String> = dependencies.iter().map(u32::to_string).collect();
             let _ = writeln!(
                 x,
                 "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
                 index_of(v.value_reference),
-                list.join(" ")
+                index_list(&v.depends_on)
             );
         }
         x.push_str("    </Outputs>\n");
     }
     if !info.states.is_empty() {
-        // In state order; no dependencies attribute means "depends on all knowns".
+        // In state order. Without measured dependencies the attribute is
+        // left out, which means "depends on all knowns".
         x.push_str("    <Derivatives>\n");
-        for &(_, derivative) in &info.states {
-            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", index_of(derivative));
+        for (i, &(_, derivative)) in info.states.iter().enumerate() {
+            let _ = write!(x, "      <Unknown index=\"{}\"", index_of(derivative));
+            if let Some(dependencies) = &info.derivative_dependencies {
+                let list = dependencies.get(i).ok_or("a state has no measured dependencies")?;
+                let _ = write!(x, " dependencies=\"{}\"", index_list(list));
+            }
+            x.push_str("/>\n");
         }
         x.push_str("    </Derivatives>\n");
     }
@@ -479,6 +489,13 @@ mod tests {
         assert!(xml.contains("<Unknown index=\"11\" dependencies=\"\"/>"));
         assert!(xml.contains(
             "<Derivatives>\n      <Unknown index=\"8\"/>\n      <Unknown index=\"10\"/>\n    </Derivatives>"
+        ));
+        // Measured dependencies (crate::structure): der(y1) reads u and y1, der(y2) y1 and y2.
+        let mut measured = test_block::info();
+        measured.derivative_dependencies = Some(vec![vec![0, 6], vec![6, 8]]);
+        assert!(model_description(&measured).unwrap().contains(
+            "<Derivatives>\n      <Unknown index=\"8\" dependencies=\"1 7\"/>\n      \
+             <Unknown index=\"10\" dependencies=\"7 9\"/>\n    </Derivatives>"
         ));
         // Units used, first-use order, nothing else.
         let units: Vec<&str> = xml
