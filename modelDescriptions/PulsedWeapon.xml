@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="PulsedWeapon"
-  guid="{24f5f5b8-e92e-7f49-6ca3-ab8b9ab6abba}"
+  guid="{f851759c-9f96-2cdc-2886-b948df5fcba7}"
   description="Pulsed weapon: on a trigger, a time-based shot sequence, each shot&apos;s energy for exactly one communication step"
   version="0.1.0"
   generationTool="IMPACT-FMU fmu-pack 0.1.0"
@@ -109,6 +109,10 @@
     <!-- index 14 -->
     <ScalarVariable name="mergeWarned" valueReference="13" description="True once the warning about shots closer than a step has been sent" causality="local" variability="discrete" initial="calculated">
       <Boolean/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="lastUpdate" valueReference="14" description="Time of the latest communication point or event: a shot due exactly then is asked for from then on" causality="local" variability="discrete" initial="calculated">
+      <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

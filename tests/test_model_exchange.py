@@ -488,3 +488,36 @@ def test_mission_legs_end_at_their_time_and_distance():
         assert abs(t - expected) <= 1e-6, (leg, t, expected)
         row = np.flatnonzero(result["leg"] >= leg)[0]
         assert result["leg.time"][row] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_weapon_s_shots_are_asked_for_at_their_due_times():
+    """PulsedWeapon's notional burst (resources/: five 2 MJ shots at 0, 8,
+    16, 24 and 32 s after the trigger), triggered at 1.3 s, none of the due
+    times on an output point: each shot is a time event and shot.fire rises
+    right at it, for one step, with its energy."""
+    path = DIST / "PulsedWeapon.fmu"
+    inputs = signals([0.0, 1.3, 1.3, 50.0], trigger=[False, False, True, True])
+    result = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=40.0, output_interval=0.7,
+                          input=inputs, record_events=True, output=["shot.fire", "shot.energy", "shotsFired"])
+    fire = result["shot.fire"]
+    rises = result["time"][1:][fire[1:] & ~fire[:-1]]
+    assert list(rises) == pytest.approx([1.3, 9.3, 17.3, 25.3, 33.3], abs=1e-9)
+    assert set(result["shot.energy"][fire]) == {2.0e6}
+    assert result["shotsFired"][-1] == 5
+
+
+def test_a_microwave_s_duty_cycle_switches_at_its_instants():
+    """HighPowerMicrowave on its seed duty cycle (0.5 s on, 1 s off),
+    triggered at 0.2 s inside the voltage band: the draw switches on at
+    0.2 + 1.5 k s and off 0.5 s later, each a time event, off the output
+    grid; the energy drawn over 6 s is four pulses of peakPower x onTime."""
+    path = DIST / "HighPowerMicrowave.fmu"
+    inputs = signals([0.0, 0.2, 0.2, 10.0], trigger=[False, False, True, True])
+    result = simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
+                          stop_time=6.1, output_interval=0.35, input=inputs, record_events=True,
+                          start_values={"bus.voltage": 100.0e3}, output=["radiating", "energy.fromBus"])
+    on = result["radiating"]
+    t = result["time"][1:]
+    assert list(t[on[1:] & ~on[:-1]]) == pytest.approx([0.2, 1.7, 3.2, 4.7], abs=1e-9)
+    assert list(t[~on[1:] & on[:-1]]) == pytest.approx([0.7, 2.2, 3.7, 5.2], abs=1e-9)
+    assert result["energy.fromBus"][-1] == pytest.approx(4 * 1.0e6 * 0.5, rel=1e-9)

@@ -158,6 +158,9 @@ block_variables! {
         #[local(name = "mergeWarned")]
         /// True once the warning about shots closer than a step has been sent
         merge_warned: bool = false,
+        #[local(name = "lastUpdate", unit = "s", variability = Some(Variability::Discrete))]
+        /// Time of the latest communication point or event: a shot due exactly then is asked for from then on
+        last_update_s: f64 = 0.0,
     }
 }
 
@@ -180,7 +183,8 @@ impl Block for PulsedWeapon {
             flywheel alternator or a 300 kW charger can resupply). File format: {\"offset\": [s, strictly \
             increasing from >= 0], \"energy\": [J, > 0]}.",
         limitations: "A shot fires in the step that holds its due time, reported at that step's end: with a \
-            communication step h, a shot is at most h late. Shots closer together than a step fire in the same \
+            communication step h, a shot is at most h late (in Model Exchange each due time is a time event, and the shot \
+            is asked for from exactly then until the next event). Shots closer together than a step fire in the same \
             step, their energies summed into one shot.energy (and counted each in shotsFired), with one warning. \
             The trigger is edge-triggered: a trigger held true starts one sequence, not one per step. No weapon \
             readiness (a PFN not yet charged still gets its fire command).",
@@ -202,6 +206,7 @@ impl Block for PulsedWeapon {
         self.shots_fired_before = 0;
         self.sequence_start_s = 0.0;
         self.merge_warned = false;
+        self.last_update_s = 0.0;
     }
 
     fn discrete_update(&mut self, time: f64, shots: &ShotSequence, log: &mut dyn Log) -> Result<(), BlockError> {
@@ -246,7 +251,20 @@ impl Block for PulsedWeapon {
             self.next_shot = 0;
             self.shots_due = 0;
         }
+        self.last_update_s = time;
         Ok(())
+    }
+
+    /// Model Exchange: the next shot's due time is a time event, so that the
+    /// shot is asked for from that instant on, not from whichever
+    /// integrator step first passes it.
+    fn next_event_time(&self, time: f64, shots: &ShotSequence) -> Option<f64> {
+        if !self.running {
+            return None;
+        }
+        (self.next_shot.max(0) as usize..shots.len())
+            .map(|k| self.sequence_start_s + shots.offset_s[k])
+            .find(|&due_s| due_s > time)
     }
 
     fn outputs(&mut self, time: f64, shots: &ShotSequence) {
@@ -262,7 +280,12 @@ impl Block for PulsedWeapon {
         let first = self.next_shot as usize;
         let mut due = first;
         let mut energy_j = 0.0;
-        while due < shots.len() && due_before(self.sequence_start_s + shots.offset_s[due], time) {
+        // A shot due at the latest update is due from that instant on: in Model
+        // Exchange its time event (`next_event_time`) is that update, so the
+        // shot shows at its due time. In Co-Simulation the outputs are those
+        // at the end of a step, never at its start, so this changes nothing there.
+        let due_now = |due_s: f64| due_before(due_s, time) || (time == self.last_update_s && !due_before(time, due_s));
+        while due < shots.len() && due_now(self.sequence_start_s + shots.offset_s[due]) {
             energy_j += shots.energy_j[due];
             due += 1;
         }
@@ -295,6 +318,19 @@ mod tests {
                 (w.get("shot.energy"), w.get_bool("shot.fire"))
             })
             .collect()
+    }
+
+    #[test]
+    fn the_next_shot_s_due_time_is_the_next_time_event() {
+        let mut w = with_shots("w_events.json", r#"{"offset": [0, 0.3, 0.75], "energy": [1, 2, 3]}"#);
+        let next = |w: &W, t: f64| w.instance.block.next_event_time(t, w.tables());
+        assert_eq!(next(&w, 0.0), None, "no sequence runs before a trigger");
+        w.run(0.5, 0.1);
+        run(&mut w, 0.1, 1, true); // triggered at 0.5: shots due at 0.5, 0.8, 1.25
+        assert!((next(&w, 0.6).unwrap() - 0.8).abs() < 1e-12);
+        assert!((next(&w, 0.8).unwrap() - 1.25).abs() < 1e-12, "strictly after the time asked");
+        run(&mut w, 0.1, 10, false);
+        assert_eq!(next(&w, 1.6), None, "the sequence is over");
     }
 
     #[test]

@@ -171,7 +171,7 @@ impl Block for HighPowerMicrowave {
         limitations: "The supply draw only: no microwave output, no pulse shape within the on time (the peak power \
             is drawn as a constant), no losses of its own. The switching follows communication points: when a \
             step does not divide onTime and offTime, the draw switches at the first communication point at or \
-            after each switching instant. A trigger that falls stops the draw at once; a new rise starts a new \
+            after each switching instant (in Model Exchange each switching instant is a time event, exact). A trigger that falls stops the draw at once; a new rise starts a new \
             cycle.",
     };
     const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 5.0, step_size: 0.01 };
@@ -220,6 +220,19 @@ impl Block for HighPowerMicrowave {
         self.der_energy_from_bus_w = self.power_held_w;
     }
 
+    /// Model Exchange: the duty cycle's next switching instant (the end of
+    /// the on time, or the next period's start) is a time event, so that
+    /// the draw switches exactly there and not at the integrator's next step.
+    fn next_event_time(&self, time: f64, _: &()) -> Option<f64> {
+        if !self.trigger || !self.trigger_previous {
+            return None;
+        }
+        let period_s = self.on_time_s + self.off_time_s;
+        let (phase_s, on) = self.cycle_at(time);
+        let period_start_s = time - phase_s;
+        Some(if on { period_start_s + self.on_time_s } else { period_start_s + period_s })
+    }
+
     fn outputs(&mut self, time: f64, _: &()) {
         self.evaluate(time);
     }
@@ -231,6 +244,22 @@ mod tests {
     use crate::testing::{Harness, assert_close};
 
     type H = Harness<HighPowerMicrowave>;
+
+    #[test]
+    fn the_next_switching_instant_is_the_next_time_event() {
+        let mut m = H::init(&[]);
+        let next = |m: &H, t: f64| m.instance.block.next_event_time(t, m.tables());
+        assert_eq!(next(&m, 0.0), None, "no cycle runs before a trigger");
+        m.step(0.2);
+        m.set_bool("trigger", true);
+        m.step(0.1); // the cycle started at 0.2: on until 0.7, off until 1.7
+        assert!((next(&m, 0.3).unwrap() - 0.7).abs() < 1e-12);
+        assert!((next(&m, 0.7).unwrap() - 1.7).abs() < 1e-12, "at the switch off, the next period's start");
+        assert!((next(&m, 1.7).unwrap() - 2.2).abs() < 1e-12);
+        m.set_bool("trigger", false);
+        m.step(0.1);
+        assert_eq!(next(&m, 0.4), None, "a fallen trigger stops the cycle");
+    }
 
     #[test]
     fn the_duty_cycle_is_exact_over_many_periods() {
