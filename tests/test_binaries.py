@@ -15,8 +15,8 @@ import subprocess
 from fmi_harness import ROOT, unpack
 
 # The FMI 2.0 functions (the standard's fmi2Functions.h): the common ones
-# (section 2.1) and Co-Simulation's (section 4.2), which every one of our
-# FMUs exports, and Model Exchange's (section 3.2), which one may also export.
+# (section 2.1), Co-Simulation's (section 4.2) and Model Exchange's (section
+# 3.2); every one of our FMUs offers both interfaces, so it exports them all.
 COMMON_AND_CO_SIMULATION = {
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
     "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
@@ -56,6 +56,7 @@ def test_only_the_fmi_functions_are_exported(fmu):
     exported = {line.split()[-1] for line in lines if line.strip()}
     assert exported - COMMON_AND_CO_SIMULATION - MODEL_EXCHANGE == set()
     assert COMMON_AND_CO_SIMULATION - exported == set()
+    assert MODEL_EXCHANGE - exported == set()
 
 
 def test_the_fmu_is_small(fmu):

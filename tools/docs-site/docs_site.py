@@ -152,7 +152,8 @@ def index_page(entries: list[dict], version: str) -> str:
         "</head>",
         "<body>",
         "<h1>IMPACT-FMU catalogue</h1>",
-        f'<p class="subtitle">Version {html.escape(version)}: {len(entries)} FMI 2.0 Co-Simulation FMUs '
+        f'<p class="subtitle">Version {html.escape(version)}: {len(entries)} FMI 2.0 FMUs '
+        "for Co-Simulation and Model Exchange "
         "of the IMPACT Toolbox blocks, grouped by library. Each block's page is the documentation inside its FMU.</p>",
         '<label for="search">Search blocks</label> '
         '<input id="search" type="search" placeholder="name, IMPACT name, port..." autocomplete="off">',

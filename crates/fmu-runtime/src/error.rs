@@ -69,6 +69,8 @@ pub enum ErrorKind {
     /// An array argument of the wrong length (Model Exchange's state and indicator vectors).
     WrongLength { argument: &'static str, given: usize, expected: usize },
     BadStep { reason: String },
+    /// A Model Exchange evaluation (derivatives, outputs, indicators) gave a non-finite value.
+    BadEvaluation { reason: String },
     Unsupported { why: &'static str },
     BadState { reason: String },
     Block(BlockError),
@@ -117,7 +119,7 @@ impl fmt::Display for ErrorKind {
             ErrorKind::WrongLength { argument, given, expected } => {
                 write!(f, "argument \"{argument}\" = {given}: this FMU has {expected}")
             }
-            ErrorKind::BadStep { reason } => f.write_str(reason),
+            ErrorKind::BadStep { reason } | ErrorKind::BadEvaluation { reason } => f.write_str(reason),
             ErrorKind::Unsupported { why } => write!(f, "not supported: {why}"),
             ErrorKind::BadState { reason } => write!(f, "FMU state: {reason}"),
             ErrorKind::Block(e) => e.fmt(f),

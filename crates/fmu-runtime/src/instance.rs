@@ -265,22 +265,26 @@ impl<B: Block> Instance<B> {
     }
 
     /// The first computed Real that is not finite, for the message of a
-    /// refused step.
+    /// refused step (Co-Simulation) or evaluation (Model Exchange, which
+    /// has no step: the value is that at the instance's time).
     #[cold]
     #[inline(never)]
-    fn not_finite_after_step(&self) -> FmiError {
+    fn not_finite_computed(&self) -> FmiError {
         let bad = B::VARIABLES.iter().zip(self.reals.iter()).find(|(var, x)| {
             var.field.var_type() == VarType::Real
                 && !matches!(var.spec.causality, Causality::Input | Causality::Parameter)
                 && !x.is_finite()
         });
         let (name, value) = bad.map_or(("?", f64::NAN), |(var, &x)| (var.spec.name, x));
-        ErrorKind::BadStep {
-            reason: format!(
-                "\"{name}\" became {value} over the step to t = {}: an input or parameter is far \
-                 outside the range the physics holds for",
-                self.time
-            ),
+        const WHY: &str = "an input, state or parameter is far outside the range the physics holds for";
+        let t = self.time;
+        match self.interface {
+            Interface::CoSimulation => {
+                ErrorKind::BadStep { reason: format!("\"{name}\" became {value} over the step to t = {t}: {WHY}") }
+            }
+            Interface::ModelExchange => {
+                ErrorKind::BadEvaluation { reason: format!("\"{name}\" is {value} at t = {t}: {WHY}") }
+            }
         }
         .into()
     }
@@ -339,7 +343,7 @@ impl<B: Block> Instance<B> {
         let finite = self.store_computed();
         self.outputs_stale = false;
         if model_exchange && !finite {
-            return Err(self.not_finite_after_step());
+            return Err(self.not_finite_computed());
         }
         Ok(())
     }
@@ -753,7 +757,7 @@ impl<B: Block> Model for Instance<B> {
         // A computed value that overflowed (an input far outside its
         // physical range) is reported, not handed on as if it were a result.
         if !self.store_computed() {
-            return Err(self.not_finite_after_step());
+            return Err(self.not_finite_computed());
         }
         Ok(())
     }

@@ -317,3 +317,20 @@ fn an_overflow_over_the_step_is_reported_naming_the_variable() {
     let e = i.do_step(0.0, 0.1, &mut NoLog).unwrap_err().to_string();
     assert!(e.starts_with("\"y\" became"), "{e}");
 }
+
+#[test]
+fn an_overflow_in_model_exchange_is_reported_at_the_instant_naming_the_variable() {
+    use fmu_runtime::Interface;
+    let mut i = Instance::<Lag>::with_interface(std::env::temp_dir(), Interface::ModelExchange).unwrap();
+    i.setup_experiment(0.0, None).unwrap();
+    i.enter_initialization_mode().unwrap();
+    i.exit_initialization_mode().unwrap();
+    i.new_discrete_states(&mut NoLog).unwrap();
+    i.enter_continuous_time_mode().unwrap();
+    i.set_time(0.25).unwrap();
+    // der(y) = (gain * u - y) / T with gain * u = 2 * 1e308: no step is involved, only the instant.
+    i.set_real(&[0], &[1e308]).unwrap();
+    let mut dx = [0.0];
+    let e = i.get_derivatives(&mut dx).unwrap_err().to_string();
+    assert!(e.starts_with("\"der(y)\" is inf at t = 0.25: "), "{e}");
+}

@@ -46,12 +46,10 @@ pub fn workspace_root() -> PathBuf {
     root.canonicalize().unwrap_or(root)
 }
 
-/// A block's resolved declaration, with the block named in any error, and
-/// its derivatives' dependencies measured ([`structure`]). An output that
-/// the measurement finds depending on a known its `#[depends]` leaves out
-/// is an error: a master would order its evaluations wrongly.
+/// A block's resolved declaration, with the block named in any error
+/// (what `list` and a system description read).
 pub fn describe(block: &PackagedBlock) -> Result<ModelInfo, String> {
-    let mut info = (block.entry.describe)()?;
+    let info = (block.entry.describe)()?;
     if info.identifier != block.identifier() {
         return Err(format!(
             "library {}: BLOCKS entry \"{}\" describes itself as \"{}\"",
@@ -60,6 +58,15 @@ pub fn describe(block: &PackagedBlock) -> Result<ModelInfo, String> {
             info.identifier
         ));
     }
+    Ok(info)
+}
+
+/// [`describe`], and the derivatives' dependencies measured ([`structure`]):
+/// what the model description is written from. An output that the
+/// measurement finds depending on a known its `#[depends]` leaves out is an
+/// error: a master would order its evaluations wrongly.
+pub fn describe_for_xml(block: &PackagedBlock) -> Result<ModelInfo, String> {
+    let mut info = describe(block)?;
     let measured = structure::measure(&block.entry, &info)?;
     let undeclared = measured.undeclared_output_dependencies(&info);
     if !undeclared.is_empty() {
@@ -90,7 +97,7 @@ pub fn generate_model_descriptions(blocks: &[PackagedBlock]) -> Result<Vec<(Stri
         if out.iter().any(|(f, _)| *f == file) {
             return Err(format!("two blocks have the identifier \"{}\"", block.identifier()));
         }
-        out.push((file, xml::model_description(&describe(block)?)?));
+        out.push((file, xml::model_description(&describe_for_xml(block)?)?));
     }
     Ok(out)
 }

@@ -121,7 +121,7 @@ fn build(args: &[String]) -> Result<(), Failure> {
     }
     let mut prepared = Vec::with_capacity(blocks.len());
     for block in &blocks {
-        let info = fmu_pack::describe(block)?;
+        let info = fmu_pack::describe_for_xml(block)?;
         let model_description = xml::model_description(&info)?;
         let documentation = doc::render(&info, block.library.name)?;
         prepared.push(Prepared { block: *block, info, model_description, documentation });

@@ -11,7 +11,7 @@ fn block(identifier: &str) -> PackagedBlock {
 
 /// The names of the knowns each named state's derivative depends on, as written into the XML.
 fn derivative_dependencies(identifier: &str, state: &str) -> Vec<&'static str> {
-    let info = fmu_pack::describe(&block(identifier)).unwrap();
+    let info = fmu_pack::describe_for_xml(&block(identifier)).unwrap();
     let i = info.states.iter().position(|&(s, _)| info.variables[s as usize].spec.name == state).expect("a state");
     let dependencies = info.derivative_dependencies.as_ref().expect("measured");
     dependencies[i].iter().map(|&vr| info.variables[vr as usize].spec.name).collect()

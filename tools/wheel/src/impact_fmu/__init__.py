@@ -1,4 +1,4 @@
-"""The IMPACT Toolbox blocks as FMI 2.0 Co-Simulation FMUs, installed.
+"""The IMPACT Toolbox blocks as FMI 2.0 FMUs (Co-Simulation and Model Exchange), installed.
 
     >>> import impact_fmu
     >>> impact_fmu.path("Battery")          # the installed Battery.fmu
