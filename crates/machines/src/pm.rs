@@ -129,6 +129,13 @@ pub struct FluxWeakeningPoint {
 /// Relative margin below vLimit of a flux-weakened point (see [`PmMachine::flux_weakening`]).
 pub const VOLTAGE_MARGIN: f64 = 1e-12;
 
+/// The voltage limit a flux-weakening point is put at: `v_limit` less the
+/// [`VOLTAGE_MARGIN`].
+#[inline]
+fn inner_voltage_limit(v_limit: f64) -> f64 {
+    v_limit * (1.0 - VOLTAGE_MARGIN)
+}
+
 /// Iterations of the golden-section searches: each shrinks the interval by
 /// 0.618, 64 of them to 4e-14 of its length.
 const GOLDEN_ITERATIONS: usize = 64;
@@ -290,7 +297,7 @@ impl PmMachine {
         // The point is put a relative 1e-12 inside the limit, so that the
         // converter, which compares |vs| with the same limit, never sees it
         // beyond by a rounding error.
-        let v_limit = v_limit * (1.0 - VOLTAGE_MARGIN);
+        let v_limit = inner_voltage_limit(v_limit);
         let excess = |id: f64| self.voltage_excess(torque_n_m, id, omega_e, v_limit);
         let floor = self.id_floor().min(id_command);
         // The ids of least |vs| for this torque. Non-salient (Ld = Lq = L):
@@ -331,14 +338,18 @@ impl PmMachine {
         // (under the margin flux_weakening applies) rather than again at
         // every evaluation of the searches that lands beyond it.
         // Each is found when first needed (a point inside the limit needs neither).
-        let inner_limit = v_limit * (1.0 - VOLTAGE_MARGIN);
+        let inner_limit = inner_voltage_limit(v_limit);
         let (positive, negative) = (OnceCell::new(), OnceCell::new());
         let limit = |sign: f64| {
             let cell = if sign > 0.0 { &positive } else { &negative };
             *cell.get_or_init(|| self.torque_limit(id_command, omega_e, inner_limit, sign))
         };
         let residual = |t: f64| {
-            let f = self.flux_weakening_within(t, id_command, omega_e, v_limit, |sign, _| limit(sign));
+            let f = self.flux_weakening_within(t, id_command, omega_e, v_limit, |sign, v| {
+                // The cached limits are at the same inner limit.
+                debug_assert_eq!(v.to_bits(), inner_limit.to_bits());
+                limit(sign)
+            });
             f.torque_n_m * w + self.copper_loss(f.point.iq_a, f.point.id_a) - power_w
         };
         // The motoring side is the torque of the speed's sign.

@@ -68,6 +68,26 @@ pub enum LegEnd {
     Distance(f64),
 }
 
+/// Where a leg ends, for a leg that started at a given time and distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlannedEnd {
+    /// At this time (s).
+    Time(f64),
+    /// At this distance driven since the mission's start (m).
+    Distance(f64),
+}
+
+impl LegEnd {
+    /// The planned end of a leg that started at `start_time_s` and `start_distance_m`.
+    #[inline]
+    pub fn planned(self, start_time_s: f64, start_distance_m: f64) -> PlannedEnd {
+        match self {
+            LegEnd::Duration(d) => PlannedEnd::Time(start_time_s + d),
+            LegEnd::Distance(x) => PlannedEnd::Distance(start_distance_m + x),
+        }
+    }
+}
+
 /// The reference speed over a leg.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LegSpeed {
@@ -246,17 +266,15 @@ impl Mission {
     pub fn advance(&self, from: MissionPoint, time_s: f64, distance_m: f64) -> MissionPoint {
         let mut p = from;
         while p.leg < self.legs.len() {
-            match self.legs[p.leg].end {
-                LegEnd::Duration(d) => {
-                    let end_s = p.leg_start_time_s + d;
+            match self.legs[p.leg].end.planned(p.leg_start_time_s, p.leg_start_distance_m) {
+                PlannedEnd::Time(end_s) => {
                     if time_s < end_s - tolerance(end_s) {
                         break;
                     }
                     p.leg_start_time_s = end_s;
                     p.leg_start_distance_m = distance_m;
                 }
-                LegEnd::Distance(x) => {
-                    let end_m = p.leg_start_distance_m + x;
+                PlannedEnd::Distance(end_m) => {
                     if distance_m < end_m - tolerance(end_m) {
                         break;
                     }
@@ -353,6 +371,13 @@ impl MissionMobility {
             leg_start_distance_m: self.leg_start_distance_m,
         }
     }
+
+    /// Where the present leg ends (`None` after the last leg).
+    #[inline]
+    fn planned_end(&self, mission: &Mission) -> Option<PlannedEnd> {
+        let leg = mission.legs.get(self.leg_index as usize)?;
+        Some(leg.end.planned(self.leg_start_time_s, self.leg_start_distance_m))
+    }
 }
 
 impl Block for MissionMobility {
@@ -413,17 +438,17 @@ impl Block for MissionMobility {
     /// Positive until the present distance leg's end distance is reached
     /// (1 on a time leg and after the last leg).
     fn event_indicators(&self, _time: f64, mission: &Mission, z: &mut [f64]) {
-        z[0] = match mission.legs.get(self.leg_index as usize).map(|leg| leg.end) {
-            Some(LegEnd::Distance(x)) => self.leg_start_distance_m + x - self.distance_m,
+        z[0] = match self.planned_end(mission) {
+            Some(PlannedEnd::Distance(end_m)) => end_m - self.distance_m,
             _ => 1.0,
         };
     }
 
     /// The present time leg's planned end.
     fn next_event_time(&self, _time: f64, mission: &Mission) -> Option<f64> {
-        match mission.legs.get(self.leg_index as usize)?.end {
-            LegEnd::Duration(d) => Some(self.leg_start_time_s + d),
-            LegEnd::Distance(_) => None,
+        match self.planned_end(mission)? {
+            PlannedEnd::Time(end_s) => Some(end_s),
+            PlannedEnd::Distance(_) => None,
         }
     }
 

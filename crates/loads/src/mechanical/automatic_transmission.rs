@@ -149,20 +149,26 @@ fn union(a: &[f64], b: &[f64]) -> Vec<f64> {
     u
 }
 
+/// The engine speeds at which `gear` shifts up and down at `throttle`
+/// (clamped to 0..1); `None` where the gear has no neighbour that way.
+#[inline]
+pub fn shift_speeds(schedule: &Schedule, gear: i32, throttle: f64) -> (Option<f64>, Option<f64>) {
+    let theta = throttle.clamp(0.0, 1.0);
+    let up = (gear < schedule.gears() as i32).then(|| schedule.upshift[(gear - 1) as usize].eval(theta));
+    let down = (gear > 1).then(|| schedule.downshift[(gear - 2) as usize].eval(theta));
+    (up, down)
+}
+
 /// The shift decision at a communication point: +1, -1 or 0.
 #[inline]
 pub fn shift(schedule: &Schedule, gear: i32, throttle: f64, engine_speed_rad_s: f64) -> i32 {
-    let n = schedule.gears() as i32;
-    let theta = throttle.clamp(0.0, 1.0);
     // Seed section 7: shifting on engine speed and throttle. On the shift
     // speed itself the shift is due: a Model Exchange event locator stops
     // exactly there, where the indicator crosses zero.
-    if gear < n && engine_speed_rad_s >= schedule.upshift[(gear - 1) as usize].eval(theta) {
-        1
-    } else if gear > 1 && engine_speed_rad_s <= schedule.downshift[(gear - 2) as usize].eval(theta) {
-        -1
-    } else {
-        0
+    match shift_speeds(schedule, gear, throttle) {
+        (Some(up), _) if engine_speed_rad_s >= up => 1,
+        (_, Some(down)) if engine_speed_rad_s <= down => -1,
+        _ => 0,
     }
 }
 
@@ -319,10 +325,9 @@ impl Block for AutomaticTransmission {
     /// engineSpeed, z1 = engineSpeed - downshift[gear - 1](throttle) (the
     /// conditions of [`shift`]); 1 where the gear has no neighbour.
     fn event_indicators(&self, _time: f64, s: &Schedule, z: &mut [f64]) {
-        let theta = self.throttle.clamp(0.0, 1.0);
-        let n = s.gears() as i32;
-        z[0] = if self.gear < n { s.upshift[(self.gear - 1) as usize].eval(theta) - self.engine_speed_rad_s } else { 1.0 };
-        z[1] = if self.gear > 1 { self.engine_speed_rad_s - s.downshift[(self.gear - 2) as usize].eval(theta) } else { 1.0 };
+        let (up, down) = shift_speeds(s, self.gear, self.throttle);
+        z[0] = up.map_or(1.0, |up| up - self.engine_speed_rad_s);
+        z[1] = down.map_or(1.0, |down| self.engine_speed_rad_s - down);
     }
 
     /// The end of the dwell after a shift: a shift that fell due within it
