@@ -9,10 +9,11 @@
 
 use std::collections::HashSet;
 use std::fmt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::block::{Block, Log, NoLog};
+use crate::block::{Block, Log, NoLog, Resource};
 use crate::instance::{Instance, Model};
 
 /// A start value for [`Harness::init_with`], by FMI type.
@@ -199,12 +200,51 @@ pub fn resources_dir<B: Block>() -> PathBuf {
     let dir = scratch_dir().join(B::IDENTIFIER).join("resources");
     let mut written = WRITTEN.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     if written.get_or_insert_with(HashSet::new).insert(B::IDENTIFIER) {
-        std::fs::create_dir_all(&dir).unwrap();
-        for resource in B::RESOURCES {
-            std::fs::write(dir.join(resource.file_name), resource.contents).unwrap();
-        }
+        write_resources(&dir, B::RESOURCES).unwrap();
     }
     dir
+}
+
+/// Writes `resources` into the folder `dir`, made if missing.
+pub fn write_resources(dir: &Path, resources: &[Resource]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for resource in resources {
+        std::fs::write(dir.join(resource.file_name), resource.contents)?;
+    }
+    Ok(())
+}
+
+/// A scratch folder laid out as an unpacked FMU's, with a block's declared
+/// resources in its `resources/`, removed when dropped. Each one is a folder
+/// of its own, so callers on parallel threads never share (or remove) one.
+pub struct ScratchFmu {
+    root: PathBuf,
+}
+
+impl ScratchFmu {
+    pub fn new(identifier: &str, resources: &[Resource]) -> std::io::Result<Self> {
+        static NEXT: AtomicUsize = AtomicUsize::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let root = std::env::temp_dir().join(format!("impact-fmu-{}-{n}-{identifier}", std::process::id()));
+        write_resources(&root.join("resources"), resources)?;
+        Ok(ScratchFmu { root })
+    }
+
+    /// The unpacked FMU's folder.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Its `resources/` folder.
+    pub fn resources(&self) -> PathBuf {
+        self.root.join("resources")
+    }
+}
+
+impl Drop for ScratchFmu {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.root);
+    }
 }
 
 /// Writes `contents` to a file named `name` in this process's scratch

@@ -16,9 +16,9 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::path::PathBuf;
 
 use fmu_bench::{Plan, all_blocks, initialized, model_step};
+use fmu_runtime::testing::ScratchFmu;
 
 struct Counting;
 
@@ -80,24 +80,10 @@ fn the_counter_counts() {
     assert!(n >= 1);
 }
 
-/// A folder holding the block's shipped resources, as an unpacked FMU has them.
-fn resources_of(info: &fmu_runtime::ModelInfo) -> PathBuf {
-    // One folder per call: the tests run on parallel threads, and two of
-    // them writing and removing the same block's folder raced (a table read
-    // while the other test was rewriting it).
-    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!(
-        "fmu-bench-noalloc-{}-{call}-{}",
-        std::process::id(),
-        info.identifier
-    ));
-    let resources = dir.join("resources");
-    std::fs::create_dir_all(&resources).unwrap();
-    for r in info.resources {
-        std::fs::write(resources.join(r.file_name), r.contents).unwrap();
-    }
-    dir
+/// A scratch folder laid out as an unpacked FMU's, with the block's shipped
+/// resources: one per call, since the tests run on parallel threads.
+fn scratch_of(info: &fmu_runtime::ModelInfo) -> ScratchFmu {
+    ScratchFmu::new(info.identifier, info.resources).unwrap()
 }
 
 /// Steps `steps` times with communication step `h` and returns the
@@ -128,8 +114,9 @@ fn set_real_do_step_get_real_never_allocate_for_any_block() {
     let mut failures = Vec::new();
     for entry in blocks {
         let info = (entry.describe)().unwrap();
-        let dir = resources_of(&info);
-        let plan = Plan::from_info(&info, &dir.join("none.so"), &dir);
+        let scratch = scratch_of(&info);
+        let dir = scratch.root();
+        let plan = Plan::from_info(&info, &dir.join("none.so"), dir);
         let h = plan.step;
         // The DefaultExperiment's step, a step that is not a whole number of
         // internal sub-steps, and a shorter one.
@@ -139,7 +126,6 @@ fn set_real_do_step_get_real_never_allocate_for_any_block() {
                 failures.push(format!("{}: {n} allocations in 200 steps of {step} s", info.identifier));
             }
         }
-        std::fs::remove_dir_all(&dir).ok();
     }
     assert!(failures.is_empty(), "allocations on the step path:\n{}", failures.join("\n"));
 }
@@ -150,14 +136,14 @@ fn an_allocation_inside_the_runtime_is_seen() {
     // the counter must see that allocation made deep in fmu-runtime.
     let entry = fmu_bench::find_block("BenchPassThrough").unwrap();
     let info = (entry.describe)().unwrap();
-    let dir = resources_of(&info);
-    let plan = Plan::from_info(&info, &dir.join("none.so"), &dir);
+    let scratch = scratch_of(&info);
+    let dir = scratch.root();
+    let plan = Plan::from_info(&info, &dir.join("none.so"), dir);
     let mut model = initialized(&entry, &plan).unwrap();
     let mut out = [0.0; 2];
     let (n, result) = allocations_in(|| model_step(model.as_mut(), &plan, 5.0, &mut out));
     assert!(result.unwrap_err().contains("is not the end of the previous step"));
     assert!(n >= 1, "{n}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -170,8 +156,9 @@ fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block
     let mut failures = Vec::new();
     for entry in all_blocks() {
         let info = (entry.describe)().unwrap();
-        let dir = resources_of(&info);
-        let plan = Plan::from_info(&info, &dir.join("none.so"), &dir);
+        let scratch = scratch_of(&info);
+        let dir = scratch.root();
+        let plan = Plan::from_info(&info, &dir.join("none.so"), dir);
         let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::ModelExchange).unwrap();
         let m = model.as_mut();
         fmu_bench::initialize_model_exchange(m, &plan).unwrap_or_else(|e| panic!("{}: {e}", info.identifier));
@@ -197,7 +184,6 @@ fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block
         if n != 0 {
             failures.push(format!("{}: {n} allocations in 200 Model Exchange steps", info.identifier));
         }
-        std::fs::remove_dir_all(&dir).ok();
     }
     assert!(failures.is_empty(), "allocations on the Model Exchange path:\n{}", failures.join("\n"));
 }

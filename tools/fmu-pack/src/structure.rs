@@ -28,9 +28,8 @@
 //! scratch copy of the block's resources.
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
+use fmu_runtime::testing::ScratchFmu;
 use fmu_runtime::variables::{Causality, VarType};
 use fmu_runtime::{BlockEntry, FmiError, Interface, Model, ModelInfo, NoLog};
 
@@ -81,8 +80,9 @@ enum Known {
 /// Measures the dependencies of block `entry`, whose declaration is `info`.
 pub fn measure(entry: &BlockEntry, info: &ModelInfo) -> Result<Measured, String> {
     let id = info.identifier;
-    let scratch = ScratchResources::new(info)?;
-    let mut model = (entry.instantiate_for)(scratch.dir.clone(), Interface::ModelExchange)?;
+    let scratch = ScratchFmu::new(id, info.resources)
+        .map_err(|e| format!("{id}: writing its resources to a scratch folder: {e}"))?;
+    let mut model = (entry.instantiate_for)(scratch.resources(), Interface::ModelExchange)?;
     let fail = |what: &str, e: FmiError| format!("{id}: measuring its structure, {what} failed: {e}");
     model.setup_experiment(info.default_experiment.start_time, None).map_err(|e| fail("fmi2SetupExperiment", e))?;
     model.enter_initialization_mode().map_err(|e| fail("fmi2EnterInitializationMode", e))?;
@@ -301,37 +301,6 @@ impl SplitMix64 {
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         z ^= z >> 31;
         (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-/// A folder holding the block's declared resources, as its FMU's
-/// `resources/` would, removed when dropped.
-struct ScratchResources {
-    root: PathBuf,
-    dir: PathBuf,
-}
-
-impl ScratchResources {
-    fn new(info: &ModelInfo) -> Result<Self, String> {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let root = std::env::temp_dir().join(format!(
-            "fmu-pack-structure-{}-{}",
-            std::process::id(),
-            NEXT.fetch_add(1, Ordering::Relaxed)
-        ));
-        let dir = root.join(info.identifier).join("resources");
-        let io = |e: std::io::Error| format!("{}: writing resources to {}: {e}", info.identifier, dir.display());
-        std::fs::create_dir_all(&dir).map_err(io)?;
-        for resource in info.resources {
-            std::fs::write(dir.join(resource.file_name), resource.contents).map_err(io)?;
-        }
-        Ok(ScratchResources { root, dir })
-    }
-}
-
-impl Drop for ScratchResources {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.root);
     }
 }
 
