@@ -15,16 +15,10 @@ use crate::state_machine::{self, FmiFunction, Interface, ModelState};
 pub struct BlockEntry {
     pub identifier: &'static str,
     pub describe: fn() -> Result<ModelInfo, String>,
-    /// A fresh Co-Simulation instance, for Rust callers (tests, benchmarks).
-    pub instantiate: fn(PathBuf) -> Result<Box<dyn Model>, String>,
-    /// A fresh instance for either interface, for Rust callers.
+    /// A fresh instance for either interface, for Rust callers (tests, benchmarks, the packaging tool).
     pub instantiate_for: fn(PathBuf, Interface) -> Result<Box<dyn Model>, String>,
     /// A fresh instance behind the C boundary (`fmi2Instantiate`).
-    pub(crate) bind: fn(PathBuf, crate::state_machine::Interface) -> Result<crate::fmi2::fmi2Component, String>,
-}
-
-fn instantiate<B: Block>(resources: PathBuf) -> Result<Box<dyn Model>, String> {
-    instantiate_for::<B>(resources, Interface::CoSimulation)
+    pub(crate) bind: fn(PathBuf, Interface) -> Result<crate::fmi2::fmi2Component, String>,
 }
 
 fn instantiate_for<B: Block>(resources: PathBuf, interface: Interface) -> Result<Box<dyn Model>, String> {
@@ -36,7 +30,6 @@ pub const fn entry<B: Block>() -> BlockEntry {
     BlockEntry {
         identifier: B::IDENTIFIER,
         describe: describe::<B>,
-        instantiate: instantiate::<B>,
         instantiate_for: instantiate_for::<B>,
         bind: bind::<B>,
     }

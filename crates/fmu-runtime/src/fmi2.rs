@@ -159,8 +159,11 @@ mod tests {
     //! Each type above against `fmi-sys`'s bindgen output of the standard's
     //! headers: an identity function from ours to theirs compiles only if
     //! the two are the same type. The two structs are nominal types in
-    //! either crate, so they (and the two function types that take them)
-    //! are compared by layout instead.
+    //! either crate, so they are compared by layout instead. The two
+    //! function types that take them (fmi2InstantiateTYPE and
+    //! fmi2NewDiscreteStatesTYPE) cannot be compared as types; their other
+    //! parameters are aliases checked here, and fmpy, libcosim and ecos call
+    //! both in every test run.
 
     use std::mem::{align_of, offset_of, size_of};
 

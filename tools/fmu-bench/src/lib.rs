@@ -221,7 +221,7 @@ pub fn initialize<M: Model + ?Sized>(m: &mut M, plan: &Plan) -> Result<(), Strin
 
 /// An instance of `entry`, initialized with the plan's inputs, in StepComplete.
 pub fn initialized(entry: &BlockEntry, plan: &Plan) -> Result<Box<dyn Model>, String> {
-    let mut model = (entry.instantiate)(plan.resources_dir())?;
+    let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::CoSimulation)?;
     initialize(model.as_mut(), plan)?;
     Ok(model)
 }
@@ -291,7 +291,7 @@ pub fn derivatives_run(entry: &BlockEntry, plan: &Plan, states: usize, evaluatio
 
 /// [`model_run_on`] for a block known only by its registry entry.
 pub fn model_run(entry: &BlockEntry, plan: &Plan, steps: u64) -> Result<f64, String> {
-    let mut model = (entry.instantiate)(plan.resources_dir())?;
+    let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::CoSimulation)?;
     model_run_on(model.as_mut(), plan, steps)
 }
 
