@@ -1290,6 +1290,10 @@ static void op_new_discrete_states(Ctx *x, Inst *in, int chaos) {
     const char *culprit = NULL;
     if (!allowed(in, F_NewDiscreteStates)) expect = B_ERR, culprit = illegal(in, F_NewDiscreteStates, ib, sizeof ib);
     else if (null_info) expect = B_ERR, culprit = "argument \"fmi2eventInfo\" is NULL";
+    /* The event runs the block's discrete update, which checks the inputs'
+     * physics as a step does (a negative frequency is refused), so inputs
+     * that differ from their starts may fail it, as they may fail fmi2DoStep. */
+    else if (in->sh.inputs_dirty) expect = MAY_FAIL;
     else expect = me_eval_expect(in);
     pre(x, in, F_NewDiscreteStates);
     int s = post(x, in, F_NewDiscreteStates, x->L->NewDiscreteStates(in->c, null_info ? NULL : &info), expect, culprit);
