@@ -341,10 +341,13 @@ impl<B: Block> Instance<B> {
             hold_at_limits(&mut self.block, &self.states, &self.limits, &mut self.raw_derivatives);
         }
         let finite = self.store_computed();
-        self.outputs_stale = false;
         if model_exchange && !finite {
+            // Left stale, so that every later call that reads these values
+            // (a getter in Error state, say) computes them again and is
+            // refused the same way, rather than handing them out.
             return Err(self.not_finite_computed());
         }
+        self.outputs_stale = false;
         Ok(())
     }
 

@@ -333,4 +333,8 @@ fn an_overflow_in_model_exchange_is_reported_at_the_instant_naming_the_variable(
     let mut dx = [0.0];
     let e = i.get_derivatives(&mut dx).unwrap_err().to_string();
     assert!(e.starts_with("\"der(y)\" is inf at t = 0.25: "), "{e}");
+    // Asked again (a master reading values after the error), it is refused
+    // again rather than handing out the infinite derivative.
+    let again = i.get_derivatives(&mut dx).unwrap_err().to_string();
+    assert_eq!(again, e);
 }
