@@ -72,9 +72,8 @@ impl Measured {
 enum Known {
     /// A continuous state: its position in the state vector.
     State(usize),
-    RealInput(u32),
-    IntegerInput(u32),
-    BooleanInput(u32),
+    /// An input (Real, Integer or Boolean): its value reference and type.
+    Input(u32, VarType),
 }
 
 /// Measures the dependencies of block `entry`, whose declaration is `info`.
@@ -94,18 +93,12 @@ pub fn measure(entry: &BlockEntry, info: &ModelInfo) -> Result<Measured, String>
     let knowns: Vec<Known> = (0..info.states.len())
         .map(Known::State)
         .chain(info.variables.iter().filter(|v| v.spec.causality == Causality::Input).filter_map(|v| {
-            let vr = v.value_reference;
-            match v.var_type {
-                VarType::Real => Some(Known::RealInput(vr)),
-                VarType::Integer => Some(Known::IntegerInput(vr)),
-                VarType::Boolean => Some(Known::BooleanInput(vr)),
-                VarType::String => None,
-            }
+            (v.var_type != VarType::String).then_some(Known::Input(v.value_reference, v.var_type))
         }))
         .collect();
     let known_vr = |k: Known| match k {
         Known::State(i) => info.states[i].0,
-        Known::RealInput(vr) | Known::IntegerInput(vr) | Known::BooleanInput(vr) => vr,
+        Known::Input(vr, _) => vr,
     };
     let outputs: Vec<(u32, VarType)> = info
         .variables
@@ -172,26 +165,31 @@ impl Evaluation {
         model.get_derivatives(&mut derivatives)?;
         let mut values = Vec::with_capacity(outputs.len());
         for &(vr, ty) in outputs {
-            let value = match ty {
-                VarType::Real => {
-                    let mut x = [0.0];
-                    model.get_real(&[vr], &mut x)?;
-                    x[0]
-                }
-                VarType::Integer => {
-                    let mut x = [0];
-                    model.get_integer(&[vr], &mut x)?;
-                    x[0] as f64
-                }
-                _ => {
-                    let mut x = [0];
-                    model.get_boolean(&[vr], &mut x)?;
-                    x[0] as f64
-                }
-            };
-            values.push(value);
+            values.push(read(model, vr, ty)?);
         }
         Ok(Evaluation { derivatives, outputs: values })
+    }
+}
+
+/// Variable `vr` of type `ty` (Real, Integer or Boolean) as an f64.
+fn read(model: &mut dyn Model, vr: u32, ty: VarType) -> Result<f64, FmiError> {
+    if ty == VarType::Real {
+        let mut x = [0.0];
+        model.get_real(&[vr], &mut x)?;
+        return Ok(x[0]);
+    }
+    let mut x = [0];
+    if ty == VarType::Integer { model.get_integer(&[vr], &mut x)? } else { model.get_boolean(&[vr], &mut x)? }
+    Ok(x[0] as f64)
+}
+
+/// Sets input `vr` of type `ty` to `value` (a whole number for an
+/// Integer, 0 or 1 for a Boolean).
+fn write(model: &mut dyn Model, vr: u32, ty: VarType, value: f64) -> Result<(), FmiError> {
+    match ty {
+        VarType::Real => model.set_real(&[vr], &[value]),
+        VarType::Integer => model.set_integer(&[vr], &[value as i32]),
+        _ => model.set_boolean(&[vr], &[(value != 0.0) as i32]),
     }
 }
 
@@ -211,23 +209,18 @@ fn go_to_point(model: &mut dyn Model, info: &ModelInfo, knowns: &[Known], draws:
     model.set_continuous_states(&x)?;
     model.enter_event_mode()?;
     for (&known, &u) in knowns.iter().zip(draws) {
-        match known {
-            Known::State(_) => {}
-            Known::RealInput(vr) => {
-                let spec = &info.variables[vr as usize].spec;
-                let mut now = [0.0];
-                model.get_real(&[vr], &mut now)?;
-                model.set_real(&[vr], &[drawn(now[0], spec.min, spec.max, u)])?;
+        let Known::Input(vr, ty) = known else { continue };
+        let spec = &info.variables[vr as usize].spec;
+        let now = read(model, vr, ty)?;
+        let value = match ty {
+            VarType::Real => drawn(now, spec.min, spec.max, u),
+            VarType::Integer => {
+                let (lo, hi) = (spec.min.max(now - 2.0), spec.max.min(now + 2.0));
+                (lo + (u * (hi - lo + 1.0)).floor()).min(hi)
             }
-            Known::IntegerInput(vr) => {
-                let spec = &info.variables[vr as usize].spec;
-                let mut now = [0];
-                model.get_integer(&[vr], &mut now)?;
-                let (lo, hi) = (spec.min.max(now[0] as f64 - 2.0), spec.max.min(now[0] as f64 + 2.0));
-                model.set_integer(&[vr], &[(lo + (u * (hi - lo + 1.0)).floor()).min(hi) as i32])?;
-            }
-            Known::BooleanInput(vr) => model.set_boolean(&[vr], &[(u < 0.5) as i32])?,
-        }
+            _ => (u < 0.5) as i32 as f64,
+        };
+        write(model, vr, ty, value)?;
     }
     model.new_discrete_states(&mut NoLog)?;
     model.enter_continuous_time_mode()
@@ -266,25 +259,19 @@ fn move_known(model: &mut dyn Model, info: &ModelInfo, known: Known) -> Result<(
             x[i] = moved(x[i], spec.min, spec.max);
             model.set_continuous_states(&x)
         }
-        Known::RealInput(vr) => {
+        Known::Input(vr, ty) => {
             let spec = &info.variables[vr as usize].spec;
-            let mut now = [0.0];
-            model.get_real(&[vr], &mut now)?;
-            model.set_real(&[vr], &[moved(now[0], spec.min, spec.max)])
-        }
-        Known::IntegerInput(vr) => {
-            let spec = &info.variables[vr as usize].spec;
-            let mut now = [0];
-            model.get_integer(&[vr], &mut now)?;
-            let up = now[0] as f64 + 1.0 <= spec.max;
-            model.enter_event_mode()?;
-            model.set_integer(&[vr], &[if up { now[0] + 1 } else { now[0] - 1 }])
-        }
-        Known::BooleanInput(vr) => {
-            let mut now = [0];
-            model.get_boolean(&[vr], &mut now)?;
-            model.enter_event_mode()?;
-            model.set_boolean(&[vr], &[(now[0] == 0) as i32])
+            let now = read(model, vr, ty)?;
+            let value = match ty {
+                VarType::Real => moved(now, spec.min, spec.max),
+                VarType::Integer if now + 1.0 <= spec.max => now + 1.0,
+                VarType::Integer => now - 1.0,
+                _ => (now == 0.0) as i32 as f64,
+            };
+            if ty != VarType::Real {
+                model.enter_event_mode()?;
+            }
+            write(model, vr, ty, value)
         }
     }
 }
