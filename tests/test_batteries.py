@@ -1,7 +1,7 @@
-"""Battery physics through fmpy, against closed forms of the seed's circuits
+"""Battery physics through fmpy, against closed forms of the IMPACT summary's circuits
 (figures 10 to 12) and an independent reading of the shipped cell data.
 
-Sources: the seed, section 4 (string scaled from unit data, V0(SOC) behind
+Sources: the IMPACT summary, section 4 (string scaled from unit data, V0(SOC) behind
 R(SOC); pulse circuits); Plett, "Battery Management Systems, Vol. I" (2015),
 ch. 2 (coulomb counting, OCV over SOC, one RC pair); Kirchhoff's laws and
 Joule's law for the circuit algebra; E = integral of V0 dQ and C v^2 / 2 for

@@ -1,10 +1,10 @@
-"""Electrical couplings and loads (seed section 7, issue 13) through fmpy:
+"""Electrical couplings and loads (IMPACT summary section 7, issue 13) through fmpy:
 DcDcConverter, AcAcConverter, DcDumpResistor, AcDumpResistor,
 FilterCapacitor, against balances and closed forms written here
 independently of the Rust code.
 
 Sources of the expected values: conservation of energy across a lossy
-two-port with the efficiency applied in the direction of flow (seed
+two-port with the efficiency applied in the direction of flow (IMPACT summary
 section 7); P = V I on a DC bus and P = sqrt(3) V_LL I_L at unity power
 factor (Grainger and Stevenson, "Power System Analysis", 1994, section
 2.9); the averaged chopper I = D V / R; Joule's law P = 3 I^2 R in a wye

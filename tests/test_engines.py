@@ -1,5 +1,5 @@
 """Engine physics through fmpy, against closed forms and an independent
-reading of the shipped map (seed section 2; Heywood, "Internal Combustion
+reading of the shipped map (IMPACT summary section 2; Heywood, "Internal Combustion
 Engine Fundamentals", 1988, ch. 2 for P = T w and bsfc = m_dot / P)."""
 
 import json

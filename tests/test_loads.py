@@ -1,4 +1,4 @@
-"""Mechanical loads and couplings (seed section 7) through fmpy, against
+"""Mechanical loads and couplings (IMPACT summary section 7) through fmpy, against
 closed forms, conservation of energy and an independent reading of the
 shipped data files.
 
@@ -7,7 +7,7 @@ E = J w^2 / 2 (flywheels); Gillespie, "Fundamentals of Vehicle Dynamics"
 (1992), ch. 2 (gear ratio and efficiency, torque-converter capacity factor
 K = w / sqrt(T) and torque ratio); SKF General Catalogue (bearing friction
 moment M = 0.5 mu F d); the enclosed rotating disk M = C_M rho w^2 r^5 / 2
-with rho = p / (R T) (windage); seed section 7 (eddy losses ~ w^2,
+with rho = p / (R T) (windage); IMPACT summary section 7 (eddy losses ~ w^2,
 hysteresis ~ w)."""
 
 import json

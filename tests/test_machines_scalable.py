@@ -1,4 +1,4 @@
-"""PmsmScalable (seed section 3, Scalable Three-Phase PM Synchronous Machine)
+"""PmsmScalable (IMPACT summary section 3, Scalable Three-Phase PM Synchronous Machine)
 through fmpy: the torque-speed envelope (constant torque to base speed,
 constant power to the top speed, T. M. Jahns, IEEE Trans. Ind. Appl. IA-23(4),
 1987), the power balance (efficiency in the direction of power flow:

@@ -4,7 +4,7 @@ fmpy for the same FMU, inputs and step (issue 5):
 - fmu-manipulation-toolbox's checker, `fmutool -input X.fmu -check`;
 - ecos (ecospy, needs Debian's libtbb12): every FMU alone;
 - libcosim and ecos: two FMUs coupled through an SSP file (the
-  shaft pairs of the seed's normal causality), against the same
+  shaft pairs of the IMPACT summary's normal causality), against the same
   coupling done by hand in fmpy;
 - the Rust side: the `fmi` crate's FMI 2.0 importer (tools/fmu-fuzz/master),
   through its integration test and its command-line runner.
@@ -128,7 +128,7 @@ def test_runs_under_ecos_and_agrees_with_fmpy(unpacked):
 
 # --------------------------------------------------------------------- coupled through SSP
 
-# Shaft pairs with the seed's normal causality: one side sends torque, the
+# Shaft pairs with the IMPACT summary's normal causality: one side sends torque, the
 # other answers with speed. (EngineSpeedOut and Flywheel both send speed, so
 # the engine that drives a flywheel is EngineSpeedIn; EngineSpeedOut drives a
 # load that answers with torque.) Each: (name, {component: FMU}, connections

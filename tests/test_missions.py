@@ -1,4 +1,4 @@
-"""The missions library (seed section 9) through fmpy: Terrain against an
+"""The missions library (IMPACT summary section 9) through fmpy: Terrain against an
 independent bilinear interpolation of its map (the shipped one and a
 replaced one), PulsedWeapon's shots step by step, MissionMobility's legs,
 distance-based switching and weapon triggers, and bad files."""

@@ -507,7 +507,7 @@ def test_a_weapon_s_shots_are_asked_for_at_their_due_times():
 
 
 def test_a_microwave_s_duty_cycle_switches_at_its_instants():
-    """HighPowerMicrowave on its seed duty cycle (0.5 s on, 1 s off),
+    """HighPowerMicrowave on its IMPACT summary duty cycle (0.5 s on, 1 s off),
     triggered at 0.2 s inside the voltage band: the draw switches on at
     0.2 + 1.5 k s and off 0.5 s later, each a time event, off the output
     grid; the energy drawn over 6 s is four pulses of peakPower x onTime."""

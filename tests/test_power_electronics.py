@@ -1,6 +1,6 @@
 """Three-phase power electronics and the dynamic bus controller (issue 12)
 through fmpy: DiodeRectifier3Ph, PwmInverter, LineCommutatedInverter
-(seed section 7) and DynamicBusController (seed section 3), against
+(IMPACT summary section 7) and DynamicBusController (IMPACT summary section 3), against
 limits, levels, balances and closed forms written here independently of
 the Rust code.
 
@@ -11,7 +11,7 @@ lowest phase's bottom diode conduct, dc voltage max - min); sine PWM's
 averaged pole voltage limited to +-Vdc/2; the 180-degree six-step wave,
 line-to-neutral levels +-Vdc/3, +-2Vdc/3 and fundamental 2 Vdc / pi
 (its Fourier coefficient); a lossy two-port with the efficiency in the
-direction of flow (seed section 7); a first-order lag's step response
+direction of flow (IMPACT summary section 7); a first-order lag's step response
 T(t) = Tref + (T0 - Tref) exp(-t / tau); the torque limit
 min(torqueMax, powerMax / |w|)."""
 

@@ -1,4 +1,4 @@
-"""The pulsed-power library (seed section 8) through fmpy: energy bookkeeping
+"""The pulsed-power library (IMPACT summary section 8) through fmpy: energy bookkeeping
 over charge-shot-recharge sequences, with the energy drawn from the bus
 summed here from the bus current the block reports at each communication
 point (the current it draws over the step that follows), the PFN's current
@@ -11,7 +11,7 @@ Sources of the expected values: the kinetic energy of a rotor E = J w^2 / 2
 and J w dw/dt = T w - b w^2 (Meriam & Kraige, Engineering Mechanics:
 Dynamics, ch. 6); a linear capacitor W = C v^2 / 2, C dv/dt = i and its RC
 discharge v = v0 exp(-t / (R C)) (Hayt, Kemmerly, Durbin, Engineering
-Circuit Analysis, 8th ed., sections 7.1 and 8.1); P = V I; the seed's HPM
+Circuit Analysis, 8th ed., sections 7.1 and 8.1); P = V I; the IMPACT summary's HPM
 duty cycle (0.5 s on, 1 s off) and band (80 to 113 kV)."""
 
 import math

@@ -1,4 +1,4 @@
-"""The thermal library (seed section 6) through fmpy: energy balances to
+"""The thermal library (IMPACT summary section 6) through fmpy: energy balances to
 1e-9 (the radiator's coolant loss is its air's gain; the solid-to-liquid
 exchanger at steady state gives the coolant all the heat put into the
 solid; the sump against its closed form for constant flows), two radiators
@@ -83,7 +83,7 @@ def test_radiator_coolant_loss_equals_air_gain_and_follows_epsilon_ntu():
 
 
 def test_two_radiators_stacked_in_the_air_stream():
-    """Radiator 1's air outlet is radiator 2's air inlet (seed section 6: stacked arrangements)."""
+    """Radiator 1's air outlet is radiator 2's air inlet (IMPACT summary section 6: stacked arrangements)."""
     u = fmu("Radiator")
     cpc, cpa = start(u, "coolant.specificHeat"), start(u, "air.specificHeat")
     upstream = Slave(u, name="charge-air cooler").initialize({"hA": 2500.0})

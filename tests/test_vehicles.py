@@ -1,4 +1,4 @@
-"""Vehicle dynamics (seed section 5) through fmpy, against closed forms and
+"""Vehicle dynamics (IMPACT summary section 5) through fmpy, against closed forms and
 an independent reading of the shipped pumpjet table.
 
 Sources of the expected values: Gillespie, "Fundamentals of Vehicle

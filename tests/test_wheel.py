@@ -5,7 +5,7 @@ and simulated through fmpy, the `impact-fmu` command, the close-match error.
 
 Physics asserted through the installed FMUs:
 - Battery: coulomb counting, dSOC/dt = -I / Q with Q = cellsParallel *
-  capacity (the seed, section 4; Plett, "Battery Management Systems,
+  capacity (the IMPACT summary, section 4; Plett, "Battery Management Systems,
   Vol. I", 2015, section 2.2), so at a held current SOC(t) = SOC0 - I t / Q;
 - EngineSpeedOut: at full throttle and rated speed the shipped map develops
   the rated torque P_rated / w_rated (its normalization, checked by

@@ -57,7 +57,7 @@ defects to 1e-9 of the energy drawn, and that the residual itself is below
 0.014 % with --step 0.001). It also asserts three shots, each releasing
 the energy the weapon asked for (the PFN full), and no overcharge.
 
-Sources: the IMPACT Toolbox v3.00 seed, sections 7 (DC to DC Converter,
+Sources: the IMPACT Toolbox v3.00 summary, sections 7 (DC to DC Converter,
 Filter Capacitor), 8 (Pulse Forming Network) and 9 (Pulsed Weapon); the
 block catalogue and bus convention of shared/blocks.md; issue 13.
 

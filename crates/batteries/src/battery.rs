@@ -1,4 +1,4 @@
-//! Generic Battery (IMPACT Toolbox v3.00, seed section 4, figure 10): the
+//! Generic Battery (IMPACT Toolbox v3.00 summary,  section 4, figure 10): the
 //! open-circuit voltage V0(SOC) behind a resistance R(SOC), unit data scaled
 //! to a string, SOC by coulomb counting; the current drawn from the battery
 //! in, the terminal voltage out. Shared physics and variables in
@@ -38,7 +38,7 @@ impl Battery {
 
 const EQ_R: Equation = Equation {
     text: "R_string = R(soc) * cellsSeries / cellsParallel, R(soc) from the table \"resistance\" of cellFile",
-    source: "seed figure 10 (R a function of SOC); Kirchhoff's laws for the string",
+    source: "IMPACT summary figure 10 (R a function of SOC); Kirchhoff's laws for the string",
 };
 
 impl Block for Battery {
@@ -48,7 +48,7 @@ impl Block for Battery {
     const DOCUMENTATION: Documentation = cell::documentation(
         "Generic Battery",
         "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
-            behind a resistance R(SOC) (the seed's figure 10), both from the data of one unit (a cell or \
+            behind a resistance R(SOC) (the IMPACT summary's figure 10), both from the data of one unit (a cell or \
             a module) scaled to a string of cellsSeries units in series and cellsParallel such paths in \
             parallel, every unit at the same SOC and voltage. The block holds the bus voltage: it takes \
             the current the bus draws from it (bus.current, positive discharging) and answers with the \
@@ -119,7 +119,11 @@ mod tests {
         assert!((b.get("power.loss") - 120.0 * 120.0 * r).abs() < 1e-9);
         assert_eq!(b.get("resistance"), r);
         // Doubling the parallel paths halves the resistance and the drop.
-        let mut b2 = B::init_with(&[("socInitial", Value::Real(0.4)), ("cellsParallel", Value::Integer(4)), ("bus.current", Value::Real(120.0))]);
+        let mut b2 = B::init_with(&[
+            ("socInitial", Value::Real(0.4)),
+            ("cellsParallel", Value::Integer(4)),
+            ("bus.current", Value::Real(120.0)),
+        ]);
         assert!((b2.get("ocv") - b2.get("bus.voltage") - 60.0 * r).abs() < 1e-9);
     }
 

@@ -1,5 +1,5 @@
 //! Generic Battery with Temperature Dependent Resistance (IMPACT Toolbox
-//! v3.00, seed section 4): the generic battery's circuit (figure 10) with
+//! v3.00, IMPACT summary section 4): the generic battery's circuit (figure 10) with
 //! the resistance a table over cell temperature and SOC, R(T, SOC); the
 //! temperature is an input. Shared physics and variables in
 //! [`crate::cell`], [`crate::rint`] and [`crate::circuit`].
@@ -43,7 +43,7 @@ impl BatteryThermalR {
 const EQ_R: Equation = Equation {
     text: "R_string = R(temperature, soc) * cellsSeries / cellsParallel, R from the table \"resistanceThermal\" \
            of cellFile (x = temperature in K, y = soc; bilinear interpolation, clamped at the ends)",
-    source: "seed section 4 (Generic Battery with Temperature Dependent Resistance, circuit of figure 10); \
+    source: "IMPACT summary section 4 (Generic Battery with Temperature Dependent Resistance, circuit of figure 10); \
              Kirchhoff's laws for the string",
 };
 
@@ -55,14 +55,14 @@ impl Block for BatteryThermalR {
         "Generic Battery with Temperature Dependent Resistance",
         "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
             behind a resistance R(T, SOC) that depends on the cell temperature T, an input (the circuit of \
-            the seed's figure 10), both from the data of one unit (a cell or a module) scaled to a string \
+            the IMPACT summary's figure 10), both from the data of one unit (a cell or a module) scaled to a string \
             of cellsSeries units in series and cellsParallel such paths in parallel, every unit at the same SOC and voltage. The block holds the bus voltage: it takes \
             the current the bus draws from it (bus.current, positive discharging) and answers with the \
             terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
             empty or full is said once as a warning and shown on the outputs empty and full.",
         &rint::equations(EQ_R),
         concat!(
-            "The seed: most accurate for currents up to about 3C (three times the one-hour current, here \
+            "The IMPACT summary: most accurate for currents up to about 3C (three times the one-hour current, here \
              3 x 50 A for the default string); it cannot show the low-impedance response to pulses that \
              lithium-ion cells have: use a pulse battery when pulse data are at hand. ",
             crate::__limitations!()

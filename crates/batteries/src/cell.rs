@@ -5,10 +5,10 @@
 //! coulomb counting of SOC, and what happens at empty and full; the
 //! variables every battery declares, as groups (`variable_group!`), and the
 //! `impl Block` methods they all have (`battery_steps!`).
-//! The circuit algebra (figures 10 to 12 of the seed) is in [`crate::circuit`].
+//! The circuit algebra (figures 10 to 12 of the IMPACT summary) is in [`crate::circuit`].
 //!
 //! Sources:
-//! - IMPACT Toolbox v3.00 description (the seed), section 4 "Batteries":
+//! - IMPACT Toolbox v3.00 description (the IMPACT summary), section 4 "Batteries":
 //!   every unit has the same SOC and open-circuit voltage; the string is
 //!   scaled from unit (cell or module) performance data and shares charge
 //!   and discharge equally; V0(SOC) behind R(SOC) (figure 10).
@@ -30,10 +30,8 @@ use serde::Deserialize;
 pub const DEFAULT_CELL_FILE: &str = "nmc_25Ah_cell.json";
 
 /// The shipped cell data, copied into every battery FMU's `resources/`.
-pub const CELL_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_CELL_FILE,
-    contents: include_str!("../resources/nmc_25Ah_cell.json"),
-};
+pub const CELL_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_CELL_FILE, contents: include_str!("../resources/nmc_25Ah_cell.json") };
 
 /// Default string: 168 cells in series (168 x 3.0..4.2 V = 504..705.6 V,
 /// about 630 V at mid charge) ...
@@ -267,7 +265,7 @@ impl StringSize {
     }
 
     /// String voltage from a unit voltage: V = Ns v (Kirchhoff's voltage law,
-    /// equal units in series; the seed: every unit has the same V0).
+    /// equal units in series; the IMPACT summary: every unit has the same V0).
     #[inline]
     pub fn voltage(&self, unit_v: f64) -> f64 {
         self.series * unit_v
@@ -288,7 +286,7 @@ impl StringSize {
     }
 
     /// String charge capacity Q = Np q (C): the current divides equally
-    /// over the Np parallel paths (the seed: charge and discharge shared equally).
+    /// over the Np parallel paths (the IMPACT summary: charge and discharge shared equally).
     #[inline]
     pub fn charge_c(&self) -> f64 {
         self.parallel * self.capacity_c
@@ -324,7 +322,7 @@ impl StringSize {
     }
 }
 
-/// The seed's empty and full: the SOC on its limit.
+/// The IMPACT summary's empty and full: the SOC on its limit.
 #[inline]
 pub fn is_empty(soc: f64) -> bool {
     soc <= 0.0
@@ -395,8 +393,8 @@ pub const RK4_STABILITY_LIMIT: f64 = 2.0;
 fmu_runtime::variable_group! {
     /// The bus port's input: the current the bus draws from the battery.
     pub(crate) group bus_current {
-        #[input(name = "bus.current", unit = "A")]
         /// Current drawn from the battery: positive discharging, negative charging
+        #[input(name = "bus.current", unit = "A")]
         current_a: f64 = 0.0,
     }
 }
@@ -405,9 +403,9 @@ fmu_runtime::variable_group! {
     /// The cell temperature the resistance tables are read at
     /// (`temperature_doc` names the tables).
     pub(crate) group temperature(temperature_doc) {
+        #[doc = $temperature_doc]
         #[input(name = "temperature", unit = "K", display_unit = "degC",
                 min = crate::cell::TEMPERATURE_MIN_K, max = crate::cell::TEMPERATURE_MAX_K)]
-        #[doc = $temperature_doc]
         temperature_k: f64 = crate::cell::TEMPERATURE_K,
     }
 }
@@ -416,17 +414,17 @@ fmu_runtime::variable_group! {
     /// The string's size and the SOC it starts at (`soc_initial_doc` says
     /// what else starts with it).
     pub(crate) group string_size(soc_initial_doc) {
-        #[parameter(name = "cellsSeries", min = 1.0, max = crate::cell::MAX_CELLS)]
         /// Units (cells or modules) in series in each parallel path
+        #[parameter(name = "cellsSeries", min = 1.0, max = crate::cell::MAX_CELLS)]
         cells_series: i32 = crate::cell::CELLS_SERIES,
-        #[parameter(name = "cellsParallel", min = 1.0, max = crate::cell::MAX_CELLS)]
         /// Parallel paths of cellsSeries units each
+        #[parameter(name = "cellsParallel", min = 1.0, max = crate::cell::MAX_CELLS)]
         cells_parallel: i32 = crate::cell::CELLS_PARALLEL,
-        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
         /// Charge capacity of one unit (the string holds cellsParallel times this)
+        #[parameter(name = "capacity", unit = "C", display_unit = "A.h", min = 0.0)]
         capacity_c: f64 = crate::cell::CAPACITY_C,
-        #[parameter(name = "socInitial", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         #[doc = $soc_initial_doc]
+        #[parameter(name = "socInitial", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         soc_initial: f64 = crate::cell::SOC_INITIAL,
     }
     impl {
@@ -442,11 +440,11 @@ fmu_runtime::variable_group! {
     /// and the largest internal step (its default `max_step` and what bounds
     /// it, `max_step_doc`).
     pub(crate) group file_and_step(cell_file_doc, max_step, max_step_doc) {
-        #[parameter(name = "cellFile")]
         #[doc = $cell_file_doc]
+        #[parameter(name = "cellFile")]
         cell_file: String = crate::cell::DEFAULT_CELL_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         #[doc = $max_step_doc]
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = $max_step,
     }
 }
@@ -457,39 +455,39 @@ fmu_runtime::variable_group! {
     /// (`loss_doc`), and what the stored energy counts (`energy_depends`,
     /// `energy_doc`) are the family's.
     pub(crate) group terminal(voltage_depends, loss_doc, energy_depends, energy_doc) {
+        /// Terminal voltage of the string
         #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
         #[depends $voltage_depends]
-        /// Terminal voltage of the string
         voltage_v: f64 = 0.0,
+        /// State of charge (a continuous state, held in [0, 1])
         #[output(name = "soc", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         #[depends(soc)]
-        /// State of charge (a continuous state, held in [0, 1])
         soc: f64 = crate::cell::SOC_INITIAL,
+        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
         #[output(name = "ocv", unit = "V", display_unit = "kV")]
         #[depends(soc)]
-        /// Open-circuit voltage of the string, cellsSeries * V0(soc)
         ocv_v: f64 = 0.0,
+        #[doc = $loss_doc]
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends $voltage_depends]
-        #[doc = $loss_doc]
         power_loss_w: f64 = 0.0,
+        #[doc = $energy_doc]
         #[output(name = "energy.stored", unit = "J", display_unit = "kWh")]
         #[depends $energy_depends]
-        #[doc = $energy_doc]
         energy_j: f64 = 0.0,
     }
 }
 
 fmu_runtime::variable_group! {
-    /// The seed's empty and full, as outputs.
+    /// The IMPACT summary's empty and full, as outputs.
     pub(crate) group empty_full {
+        /// True at soc = 0: no more discharge
         #[output(name = "empty")]
         #[depends(soc)]
-        /// True at soc = 0: no more discharge
         empty: bool = false,
+        /// True at soc = 1: no more charge
         #[output(name = "full")]
         #[depends(soc)]
-        /// True at soc = 1: no more charge
         full: bool = false,
     }
     impl {
@@ -504,8 +502,8 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The derivative of the SOC (coulomb counting, [`crate::cell::StringSize::soc_derivative`]).
     pub(crate) group soc_rate {
-        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
         /// Rate of change of the state of charge
+        #[local(name = "der(soc)", unit = "1/s", derivative_of = "soc")]
         der_soc: f64 = 0.0,
     }
 }
@@ -514,11 +512,11 @@ fmu_runtime::variable_group! {
     /// Whether the empty and full warnings have been sent: block variables,
     /// so that they travel with the FMU state.
     pub(crate) group warnings {
-        #[local(name = "soc.emptyWarned")]
         /// True once the empty warning has been sent (re-armed above soc 0.01)
+        #[local(name = "soc.emptyWarned")]
         empty_warned: bool = false,
-        #[local(name = "soc.fullWarned")]
         /// True once the full warning has been sent (re-armed below soc 0.99)
+        #[local(name = "soc.fullWarned")]
         full_warned: bool = false,
     }
     impl {
@@ -600,17 +598,17 @@ pub(crate) use battery_steps;
 pub const EQ_STRING: Equation = Equation {
     text: "ocv = cellsSeries * V0(soc); R_string = R_unit * cellsSeries / cellsParallel; \
            C_string = C_unit * cellsParallel / cellsSeries; unit current = bus.current / cellsParallel",
-    source: "seed section 4 (every unit at the same SOC and V0, string scaled from unit data, current shared \
+    source: "IMPACT summary section 4 (every unit at the same SOC and V0, string scaled from unit data, current shared \
              equally); Kirchhoff's voltage and current laws",
 };
 pub const EQ_SOC: Equation = Equation {
     text: "d(soc)/dt = -bus.current / (cellsParallel * capacity); soc held in [0, 1] \
            (clamped after every sub-step; d(soc)/dt = 0 on 0 while discharging and on 1 while charging)",
-    source: "Plett 2015, vol. I, ch. 2 (coulomb counting, dz/dt = -eta i / Q, eta = 1); seed section 4",
+    source: "Plett 2015, vol. I, ch. 2 (coulomb counting, dz/dt = -eta i / Q, eta = 1); IMPACT summary section 4",
 };
 pub const EQ_OCV: Equation = Equation {
     text: "V0(soc) from the table \"ocv\" of cellFile (linear interpolation, clamped at the ends)",
-    source: "Plett 2015, vol. I, ch. 2 (open-circuit voltage as a function of SOC); seed figure 10",
+    source: "Plett 2015, vol. I, ch. 2 (open-circuit voltage as a function of SOC); IMPACT summary figure 10",
 };
 pub const EQ_ENERGY: Equation = Equation {
     text: "energy.stored = cellsSeries * cellsParallel * capacity * integral_0^soc V0(s) ds \
@@ -620,7 +618,7 @@ pub const EQ_ENERGY: Equation = Equation {
 pub const EQ_LIMITS: Equation = Equation {
     text: "empty = (soc <= 0), full = (soc >= 1); a warning is sent once on reaching either, \
            re-armed when soc is back above 0.01 (below 0.99)",
-    source: "seed section 4 (finite capacity); definition",
+    source: "IMPACT summary section 4 (finite capacity); definition",
 };
 
 /// The documentation of a battery block: its own name, purpose, equations
@@ -658,7 +656,7 @@ macro_rules! __default_data {
 #[doc(hidden)]
 macro_rules! __limitations {
     () => {
-        "Every unit is at the same SOC and voltage (the seed's simplification): no cell-to-cell variation, \
+        "Every unit is at the same SOC and voltage (the IMPACT summary's simplification): no cell-to-cell variation, \
          balancing or string control. Coulombic efficiency 1, no self-discharge, no hysteresis, no \
          separate charge and discharge resistances, no thermal model (the temperature is an input where \
          it is used). Tables are clamped at their ends, never extrapolated (also in temperature). The \
@@ -788,12 +786,18 @@ mod tests {
     fn bad_files_are_refused_naming_the_file_and_the_fault() {
         let e = RintData::load_path(Path::new("/no/such/cell.json")).unwrap_err().to_string();
         assert!(e.contains("/no/such/cell.json") && e.contains("cannot be read"), "{e}");
-        let bad = temp_file("decreasing.json", r#"{"ocv": {"x": [0, 0.6, 0.5, 1], "y": [3, 3.5, 3.6, 4]},
-            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#);
+        let bad = temp_file(
+            "decreasing.json",
+            r#"{"ocv": {"x": [0, 0.6, 0.5, 1], "y": [3, 3.5, 3.6, 4]},
+            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#,
+        );
         let e = RintData::load_path(&bad).unwrap_err().to_string();
         assert!(e.contains("decreasing.json") && e.contains("\"ocv.x\" is not strictly increasing"), "{e}");
-        let short = temp_file("short.json", r#"{"ocv": {"x": [0.1, 1], "y": [3, 4]},
-            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#);
+        let short = temp_file(
+            "short.json",
+            r#"{"ocv": {"x": [0.1, 1], "y": [3, 4]},
+            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#,
+        );
         let e = RintData::load_path(&short).unwrap_err().to_string();
         assert!(e.contains("spans [0.1, 1]; it must cover 0..1"), "{e}");
         let no_r = temp_file("no_r.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]}}"#);
@@ -801,12 +805,18 @@ mod tests {
         assert!(e.contains("has no \"resistance\" table, which Battery needs"), "{e}");
         let e = PulseData::load_path(&no_r).unwrap_err().to_string();
         assert!(e.contains("has no \"re\" table"), "{e}");
-        let zero = temp_file("zero_r.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
-            "resistanceThermal": {"x": [250, 300], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.0]]}}"#);
+        let zero = temp_file(
+            "zero_r.json",
+            r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
+            "resistanceThermal": {"x": [250, 300], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.0]]}}"#,
+        );
         let e = ThermalData::load_path(&zero).unwrap_err().to_string();
         assert!(e.contains("\"resistanceThermal.z[1][1]\" = 0 must be > 0"), "{e}");
-        let celsius = temp_file("celsius.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
-            "resistanceThermal": {"x": [-20, 25], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.001]]}}"#);
+        let celsius = temp_file(
+            "celsius.json",
+            r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
+            "resistanceThermal": {"x": [-20, 25], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.001]]}}"#,
+        );
         let e = ThermalData::load_path(&celsius).unwrap_err().to_string();
         assert!(e.contains("\"resistanceThermal.x[0]\" = -20 must be > 0"), "{e}");
         let malformed = temp_file("malformed.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]"#);

@@ -1,4 +1,4 @@
-//! The circuit algebra of the seed's figures 10 to 12, for the string's
+//! The circuit algebra of the IMPACT summary's figures 10 to 12, for the string's
 //! scaled elements, and the current limits of the pulse battery with
 //! current limits. Written once; the blocks only look up their tables.
 //!
@@ -28,7 +28,7 @@ pub struct RintPoint {
     pub loss_w: f64,
 }
 
-/// v = V0 - R i (Kirchhoff's voltage law, seed figure 10), losses R i^2
+/// v = V0 - R i (Kirchhoff's voltage law, IMPACT summary figure 10), losses R i^2
 /// (Joule's law).
 #[inline]
 pub fn rint(ocv_v: f64, resistance_ohm: f64, current_a: f64) -> RintPoint {
@@ -90,9 +90,8 @@ impl RcBranch {
         // KVL around the loop: v = V0 - Re i - vp.
         let voltage_v = ocv_v - re * current_a - parallel_v;
         // Joule's law in Re, Rt and Rc.
-        let loss_w = re * current_a * current_a
-            + parallel_v * parallel_v / rt
-            + rc * capacitor_current_a * capacitor_current_a;
+        let loss_w =
+            re * current_a * current_a + parallel_v * parallel_v / rt + rc * capacitor_current_a * capacitor_current_a;
         RcPoint { voltage_v, parallel_v, capacitor_current_a, loss_w }
     }
 
@@ -226,7 +225,13 @@ fn largest_within(margin: impl Fn(f64) -> f64, cap: f64) -> f64 {
 /// R_inst i) and at the end within [v_min, v_max]. The SOC limit is the
 /// current that takes the SOC to soc_min (soc_max) in exactly h. Each limit
 /// is the largest current meeting all three, >= 0 (0 at empty or full).
-pub fn current_limits(at_soc: impl Fn(f64) -> (f64, RcBranch), soc: f64, vc_v: f64, charge_c: f64, w: &Window) -> Limits {
+pub fn current_limits(
+    at_soc: impl Fn(f64) -> (f64, RcBranch),
+    soc: f64,
+    vc_v: f64,
+    charge_c: f64,
+    w: &Window,
+) -> Limits {
     let h = w.horizon_s;
     let (ocv_now, now) = at_soc(soc);
     // Voltage right after a step to current i: v(0+) = v_rest - R_inst i.

@@ -1,8 +1,8 @@
-//! IMPACT Batteries library (seed section 4): Battery, BatteryThermalR,
+//! IMPACT Batteries library (IMPACT summary section 4): Battery, BatteryThermalR,
 //! PulseBattery, PulseBatteryChargeR, PulseBatteryLimits (physics only; the
 //! FMI binary is `batteries-fmu`). The physics they share is written once,
 //! in [`cell`] (unit data, string scaling, SOC, stored energy, empty/full)
-//! and [`circuit`] (the circuits of the seed's figures 10 to 12, the
+//! and [`circuit`] (the circuits of the IMPACT summary's figures 10 to 12, the
 //! current limits); the variables they share are declared once, as groups,
 //! in [`cell`] (every battery), [`rint`] (figure 10: Battery,
 //! BatteryThermalR) and [`pulse`] (figures 11 and 12: the pulse batteries),

@@ -1,4 +1,4 @@
-//! What the three pulse batteries (seed figures 11 and 12) share: the
+//! What the three pulse batteries (IMPACT summary figures 11 and 12) share: the
 //! string's elements looked up at the present temperature and SOC, the
 //! whole operating point from the two states, and the parameter checks;
 //! their variables, declared once as groups (over those of [`crate::cell`]),
@@ -42,7 +42,6 @@ pub const fn equations(figure: Equation) -> [Equation; 7] {
     [cell::EQ_STRING, cell::EQ_OCV, EQ_ELEMENTS, figure, cell::EQ_SOC, EQ_PULSE_ENERGY, cell::EQ_LIMITS]
 }
 
-
 // The variables the pulse batteries declare, as groups (over those of
 // [`crate::cell`]), and the equations over them.
 
@@ -63,8 +62,8 @@ fmu_runtime::variable_group! {
         use crate::cell::string_size {
             soc_initial_doc: "State of charge at the start (the capacitor starts uncharged, at rest)",
         };
-        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         /// Capacitance C of one unit, parallel to Rt
+        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         capacitance_f: f64 = crate::pulse::CAPACITANCE_F,
     }
     impl {
@@ -83,8 +82,8 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The charge resistor of figure 12, in series with the capacitor.
     pub(crate) group charge_resistor {
-        #[parameter(name = "chargeResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         /// Resistance Rc of one unit in series with its capacitor
+        #[parameter(name = "chargeResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         charge_resistance_ohm: f64 = crate::pulse::CHARGE_RESISTANCE_OHM,
     }
     impl {
@@ -117,28 +116,28 @@ fmu_runtime::variable_group! {
             energy_depends: (soc, rc_charge_c),
             energy_doc: "Energy stored above empty: the integral of the string OCV over the charge held, plus the capacitor's energy",
         };
+        /// Voltage of the string's capacitor, positive after discharging
         #[output(name = "rc.voltage", unit = "V")]
         #[depends(rc_charge_c)]
-        /// Voltage of the string's capacitor, positive after discharging
         vc_v: f64 = 0.0,
         $more_outputs
         use crate::cell::empty_full;
 
-        #[local(name = "rc.charge", unit = "C")]
         /// Charge on the string's capacitor, C_string * rc.voltage (a continuous state)
+        #[local(name = "rc.charge", unit = "C")]
         rc_charge_c: f64 = 0.0,
         use crate::cell::soc_rate;
-        #[local(name = "der(rc.charge)", unit = "A", derivative_of = "rc.charge")]
         /// Capacitor current
+        #[local(name = "der(rc.charge)", unit = "A", derivative_of = "rc.charge")]
         der_rc_charge_a: f64 = 0.0,
-        #[local(name = "resistance.series", unit = "Ohm", display_unit = "mOhm")]
         /// String series resistance Re
+        #[local(name = "resistance.series", unit = "Ohm", display_unit = "mOhm")]
         re_ohm: f64 = 0.0,
-        #[local(name = "resistance.parallel", unit = "Ohm", display_unit = "mOhm")]
         /// String resistance Rt parallel to the capacitor
+        #[local(name = "resistance.parallel", unit = "Ohm", display_unit = "mOhm")]
         rt_ohm: f64 = 0.0,
-        #[local(name = "rc.timeConstant", unit = "s")]
         #[doc = $time_constant_doc]
+        #[local(name = "rc.timeConstant", unit = "s")]
         time_constant_s: f64 = 0.0,
         use crate::cell::warnings;
     }
@@ -213,7 +212,7 @@ pub struct PulsePoint {
 
 impl PulseString {
     /// The string's OCV and elements at `soc` and `temperature_k`: Re and Rt
-    /// from the tables at the unit's V0(soc) (the seed: "Re, Rt lookup tables
+    /// from the tables at the unit's V0(soc) (the IMPACT summary: "Re, Rt lookup tables
     /// as a function of temperature and V0 resulting from SOC calculations"),
     /// scaled to the string (Kirchhoff, [`StringSize`]).
     #[inline]
@@ -241,7 +240,14 @@ impl PulseString {
     /// inlined into the block's `evaluate`: the step path's body, which must
     /// not depend on how the compiler happens to group modules.
     #[inline(always)]
-    pub fn evaluate(&self, data: &PulseData, temperature_k: f64, soc: f64, rc_charge_c: f64, current_a: f64) -> PulsePoint {
+    pub fn evaluate(
+        &self,
+        data: &PulseData,
+        temperature_k: f64,
+        soc: f64,
+        rc_charge_c: f64,
+        current_a: f64,
+    ) -> PulsePoint {
         let (ocv_v, branch) = self.at(data, temperature_k, soc);
         let c_f = branch.c_f;
         // Definition of capacitance: vC = q / C.
@@ -284,14 +290,14 @@ pub const EQ_ELEMENTS: Equation = Equation {
     text: "V0 = V0(soc) of one unit; Re_string = Re(temperature, V0) * cellsSeries / cellsParallel, \
            Rt_string = Rt(temperature, V0) * cellsSeries / cellsParallel (tables \"re\" and \"rt\" of cellFile, \
            x = temperature in K, y = V0 in V); C_string = capacitance * cellsParallel / cellsSeries",
-    source: "seed section 4 (Pulse Battery: C constant, Re and Rt tables over temperature and V0); \
+    source: "IMPACT summary section 4 (Pulse Battery: C constant, Re and Rt tables over temperature and V0); \
              Kirchhoff's laws for the string",
 };
 pub const EQ_FIGURE_11: Equation = Equation {
     text: "rc.voltage = vC = rc.charge / C_string; d(rc.charge)/dt = iC = bus.current - vC / Rt; \
            bus.voltage = ocv - Re * bus.current - vC; \
            power.loss = Re * bus.current^2 + vC^2 / Rt; tau = C * Rt",
-    source: "seed figure 11 (V0, Re in series, C parallel to Rt); Kirchhoff's current and voltage laws; \
+    source: "IMPACT summary figure 11 (V0, Re in series, C parallel to Rt); Kirchhoff's current and voltage laws; \
              Joule's law; Plett 2015, vol. I, ch. 2 (one RC pair: R0 = Re, R1 = Rt, C1 = C)",
 };
 pub const EQ_FIGURE_12: Equation = Equation {
@@ -300,7 +306,7 @@ pub const EQ_FIGURE_12: Equation = Equation {
            power.loss = Re * bus.current^2 + vp^2 / Rt + Rc * iC^2; tau = C (Rt + Rc); \
            a current step sees Re + Rt Rc / (Rt + Rc) before the capacitor moves \
            (Rc = chargeResistance * cellsSeries / cellsParallel)",
-    source: "seed figure 12 (a resistor in series with the capacitor); Kirchhoff's current law at the \
+    source: "IMPACT summary figure 12 (a resistor in series with the capacitor); Kirchhoff's current law at the \
              parallel node and the voltage law around the loop; Joule's law",
 };
 pub const EQ_PULSE_ENERGY: Equation = Equation {

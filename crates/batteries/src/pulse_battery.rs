@@ -1,4 +1,4 @@
-//! Pulse Battery (IMPACT Toolbox v3.00, seed section 4, figure 11): V0(SOC),
+//! Pulse Battery (IMPACT Toolbox v3.00 summary,  section 4, figure 11): V0(SOC),
 //! a series resistance Re(T, V0), and a capacitor C in parallel with
 //! Rt(T, V0); unit data scaled to a string; SOC by coulomb counting and the
 //! capacitor's charge as the two states. Shared physics and variables in
@@ -44,7 +44,7 @@ impl Block for PulseBattery {
         "Pulse Battery",
         "A voltage source of finite capacity for the DC bus that also shows the pulse behaviour \
             of a battery: the open-circuit voltage V0(SOC), a series resistance Re, and a capacitor C in \
-            parallel with a resistance Rt (the seed's figure 11). A current step first drops the voltage \
+            parallel with a resistance Rt (the IMPACT summary's figure 11). A current step first drops the voltage \
             by Re times the current only; the capacitor then charges through Rt and the voltage relaxes \
             with the time constant C Rt towards V0 - (Re + Rt) times the current. Re and Rt are tables \
             over the cell temperature (an input) and the V0 that the SOC gives, C is a constant. Unit \

@@ -1,4 +1,4 @@
-//! Pulse Battery with Charge Resistor (IMPACT Toolbox v3.00, seed section 4,
+//! Pulse Battery with Charge Resistor (IMPACT Toolbox v3.00 summary,  section 4,
 //! figure 12): the pulse battery of figure 11 with a resistor Rc in series
 //! with the capacitor, so that a current step sees Re + Rt Rc / (Rt + Rc)
 //! at once and the RC branch relaxes with C (Rt + Rc). Shared physics and
@@ -34,7 +34,7 @@ impl Block for PulseBatteryChargeR {
     const DOCUMENTATION: Documentation = cell::documentation(
         "Pulse Battery with Charge Resistor",
         "The pulse battery (V0(SOC), a series resistance Re, a capacitor C in parallel with a \
-            resistance Rt) with a resistor Rc in series with the capacitor (the seed's figure 12), which \
+            resistance Rt) with a resistor Rc in series with the capacitor (the IMPACT summary's figure 12), which \
             lets the pulse behaviour be fitted more closely: a current step first drops the voltage by \
             (Re + Rt Rc / (Rt + Rc)) times the current, then the capacitor charges and the voltage \
             relaxes with the time constant C (Rt + Rc) towards V0 - (Re + Rt) times the current, the same \

@@ -1,4 +1,4 @@
-//! Pulse Battery with Current Limits (IMPACT Toolbox v3.00, seed section 4,
+//! Pulse Battery with Current Limits (IMPACT Toolbox v3.00 summary,  section 4,
 //! figure 12): the pulse battery with charge resistor, plus the present
 //! largest discharge and charge currents that keep the terminal voltage
 //! and the SOC within their limits over the coming communication step.
@@ -22,20 +22,20 @@ block_variables! {
         // chargeResistance
         use crate::pulse::charge_resistor;
 
-        #[parameter(name = "cellVoltageMin", unit = "V", min = 0.0)]
         /// Lowest terminal voltage of one unit (the string's is cellsSeries times this)
+        #[parameter(name = "cellVoltageMin", unit = "V", min = 0.0)]
         cell_voltage_min_v: f64 = 3.0,
-        #[parameter(name = "cellVoltageMax", unit = "V", min = 0.0)]
         /// Highest terminal voltage of one unit
+        #[parameter(name = "cellVoltageMax", unit = "V", min = 0.0)]
         cell_voltage_max_v: f64 = 4.2,
-        #[parameter(name = "socMin", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         /// Lowest SOC the discharge limit allows
+        #[parameter(name = "socMin", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         soc_min: f64 = 0.0,
-        #[parameter(name = "socMax", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         /// Highest SOC the charge limit allows
+        #[parameter(name = "socMax", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         soc_max: f64 = 1.0,
-        #[parameter(name = "limits.horizon", unit = "s", min = 1e-9)]
         /// Time the limits hold for: set it to the master's communication step size
+        #[parameter(name = "limits.horizon", unit = "s", min = 1e-9)]
         horizon_s: f64 = 0.1,
 
         // cellFile, integrator.maxStep
@@ -45,13 +45,13 @@ block_variables! {
         // soc.emptyWarned, soc.fullWarned
         use crate::pulse::figure_12_variables {
             more_outputs: {
+                /// Largest discharge current that keeps bus.voltage >= cellsSeries * cellVoltageMin and soc >= socMin over limits.horizon
                 #[output(name = "current.maxDischarge", unit = "A", min = 0.0)]
                 #[depends(temperature_k, soc, rc_charge_c)]
-                /// Largest discharge current that keeps bus.voltage >= cellsSeries * cellVoltageMin and soc >= socMin over limits.horizon
                 max_discharge_a: f64 = 0.0,
+                /// Largest charge current that keeps bus.voltage <= cellsSeries * cellVoltageMax and soc <= socMax over limits.horizon
                 #[output(name = "current.maxCharge", unit = "A", min = 0.0)]
                 #[depends(temperature_k, soc, rc_charge_c)]
-                /// Largest charge current that keeps bus.voltage <= cellsSeries * cellVoltageMax and soc <= socMax over limits.horizon
                 max_charge_a: f64 = 0.0,
             },
         };
@@ -120,7 +120,7 @@ const EQ_CURRENT_LIMITS: Equation = Equation {
            current.maxCharge = the largest -i >= 0 with v(0+) <= vMax, v(h) <= vMax, soc(h) <= socMax \
            (vMin = cellsSeries cellVoltageMin, vMax = cellsSeries cellVoltageMax); v(h) = vMin (vMax) solved \
            by the Illinois method; both 0 at empty and full",
-    source: "seed section 4 (present-state terminal current limits from SOC); circuit of figure 12 with the \
+    source: "IMPACT summary section 4 (present-state terminal current limits from SOC); circuit of figure 12 with the \
              exact solution of its linear ODE C S dvC/dt = (S - Rc) i - vC (variation of constants); coulomb \
              counting (Plett 2015, vol. I, ch. 2); the extreme of v over the step lies at an end (inside a \
              table segment v is a linear V0 term plus a monotone exponential); Dowell and Jarratt, BIT 11 \
@@ -133,7 +133,7 @@ impl Block for PulseBatteryLimits {
         "Pulse battery with charge resistor and its present maximum discharge and charge currents";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Pulse Battery with Current Limits",
-        purpose: "The pulse battery with charge resistor (the seed's figure 12: V0(SOC), a series \
+        purpose: "The pulse battery with charge resistor (the IMPACT summary's figure 12: V0(SOC), a series \
             resistance Re, and a capacitor C in series with a resistor Rc, both parallel to a resistance Rt) \
             that also says how much current it can give or take right now: current.maxDischarge and \
             current.maxCharge are the largest currents which, held over the coming communication step \
@@ -145,8 +145,16 @@ impl Block for PulseBatteryLimits {
             the SOC gives; C and Rc are constants. The block holds the bus voltage: bus.current in \
             (positive discharging), bus.voltage out. At empty (full) the discharge (charge) limit is 0, \
             and reaching either is said once as a warning.",
-        equations: &[cell::EQ_STRING, cell::EQ_OCV, pulse::EQ_ELEMENTS, pulse::EQ_FIGURE_12, EQ_CURRENT_LIMITS,
-            cell::EQ_SOC, pulse::EQ_PULSE_ENERGY, cell::EQ_LIMITS],
+        equations: &[
+            cell::EQ_STRING,
+            cell::EQ_OCV,
+            pulse::EQ_ELEMENTS,
+            pulse::EQ_FIGURE_12,
+            EQ_CURRENT_LIMITS,
+            cell::EQ_SOC,
+            pulse::EQ_PULSE_ENERGY,
+            cell::EQ_LIMITS,
+        ],
         default_data: crate::__default_data!(),
         limitations: pulse::limitations!(
             "The limits assume the temperature stays as it is over limits.horizon and hold exactly for a \

@@ -1,4 +1,4 @@
-//! What the two batteries of the seed's figure 10 (Battery, BatteryThermalR)
+//! What the two batteries of the IMPACT summary's figure 10 (Battery, BatteryThermalR)
 //! share: V0(SOC) behind one resistance, their parameters and variables
 //! declared once as groups, and the equations over them. Each block looks
 //! up its own unit resistance (`unit_resistance_ohm`: R(SOC), or R(T, SOC)).
@@ -17,10 +17,9 @@ pub const fn equations(eq_r: Equation) -> [Equation; 7] {
     [cell::EQ_STRING, cell::EQ_OCV, eq_r, EQ_RINT, cell::EQ_SOC, cell::EQ_ENERGY, cell::EQ_LIMITS]
 }
 
-
 pub const EQ_RINT: Equation = Equation {
     text: "bus.voltage = ocv - R_string * bus.current; power.loss = R_string * bus.current^2",
-    source: "seed figure 10 (V0(SOC) behind R(SOC)); Kirchhoff's voltage law; Joule's law",
+    source: "IMPACT summary figure 10 (V0(SOC) behind R(SOC)); Kirchhoff's voltage law; Joule's law",
 };
 
 fmu_runtime::variable_group! {
@@ -48,8 +47,8 @@ fmu_runtime::variable_group! {
         };
         use crate::cell::empty_full;
         use crate::cell::soc_rate;
-        #[local(name = "resistance", unit = "Ohm", display_unit = "mOhm")]
         #[doc = $resistance_doc]
+        #[local(name = "resistance", unit = "Ohm", display_unit = "mOhm")]
         resistance_ohm: f64 = 0.0,
         use crate::cell::warnings;
     }

@@ -19,35 +19,35 @@ use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
 block_variables! {
     /// The node of a DC bus: the sum of up to eight load currents.
     pub struct DcBusJunction {
-        #[input(name = "load1.current", unit = "A")]
         /// Current drawn from the bus by load 1 (its bus.current; negative when it feeds the bus)
+        #[input(name = "load1.current", unit = "A")]
         load1_current_a: f64 = 0.0,
-        #[input(name = "load2.current", unit = "A")]
         /// Current drawn from the bus by load 2 (0 when unconnected)
+        #[input(name = "load2.current", unit = "A")]
         load2_current_a: f64 = 0.0,
-        #[input(name = "load3.current", unit = "A")]
         /// Current drawn from the bus by load 3 (0 when unconnected)
+        #[input(name = "load3.current", unit = "A")]
         load3_current_a: f64 = 0.0,
-        #[input(name = "load4.current", unit = "A")]
         /// Current drawn from the bus by load 4 (0 when unconnected)
+        #[input(name = "load4.current", unit = "A")]
         load4_current_a: f64 = 0.0,
-        #[input(name = "load5.current", unit = "A")]
         /// Current drawn from the bus by load 5 (0 when unconnected)
+        #[input(name = "load5.current", unit = "A")]
         load5_current_a: f64 = 0.0,
-        #[input(name = "load6.current", unit = "A")]
         /// Current drawn from the bus by load 6 (0 when unconnected)
+        #[input(name = "load6.current", unit = "A")]
         load6_current_a: f64 = 0.0,
-        #[input(name = "load7.current", unit = "A")]
         /// Current drawn from the bus by load 7 (0 when unconnected)
+        #[input(name = "load7.current", unit = "A")]
         load7_current_a: f64 = 0.0,
-        #[input(name = "load8.current", unit = "A")]
         /// Current drawn from the bus by load 8 (0 when unconnected)
+        #[input(name = "load8.current", unit = "A")]
         load8_current_a: f64 = 0.0,
 
+        /// Net current drawn from the bus by all the loads, the sum of load1.current .. load8.current (to the voltage-holding block's bus.current)
         #[output(name = "bus.current", unit = "A")]
         #[depends(load1_current_a, load2_current_a, load3_current_a, load4_current_a,
                   load5_current_a, load6_current_a, load7_current_a, load8_current_a)]
-        /// Net current drawn from the bus by all the loads, the sum of load1.current .. load8.current (to the voltage-holding block's bus.current)
         bus_current_a: f64 = 0.0,
     }
 }
@@ -78,8 +78,7 @@ impl DcBusJunction {
 
 impl Block for DcBusJunction {
     const IDENTIFIER: &'static str = "DcBusJunction";
-    const DESCRIPTION: &'static str =
-        "DC bus junction: the currents of up to eight loads summed into the one bus.current of the voltage-holding block";
+    const DESCRIPTION: &'static str = "DC bus junction: the currents of up to eight loads summed into the one bus.current of the voltage-holding block";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "none (IMPACT-FMU controls library, for the demonstration vehicle)",
         purpose: "The node of a DC bus. In a master an input takes exactly one connection, so the block that \
@@ -97,7 +96,8 @@ impl Block for DcBusJunction {
             currents are summed in floating point, so the balance holds to rounding (a relative 1e-16 of the \
             largest current per term).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -95,288 +95,288 @@ pub const PFN_CHARGE_EFFICIENCY: f64 = 0.95;
 block_variables! {
     /// The series-hybrid vehicle's controller: driver, energy manager, PFN charging.
     pub struct HybridController {
-        #[input(name = "speed.reference", unit = "m/s", display_unit = "km/h")]
         /// Reference speed, from MissionMobility's speed.reference
+        #[input(name = "speed.reference", unit = "m/s", display_unit = "km/h")]
         speed_reference_m_s: f64 = 0.0,
-        #[input(name = "vehicle.speed", unit = "m/s", display_unit = "km/h")]
         /// Vehicle speed, from the vehicle's speed (TrackedVehicleTurning)
+        #[input(name = "vehicle.speed", unit = "m/s", display_unit = "km/h")]
         vehicle_speed_m_s: f64 = 0.0,
-        #[input(name = "battery.soc", unit = "1", min = 0.0, max = 1.0)]
         /// Battery state of charge, from Battery's soc
+        #[input(name = "battery.soc", unit = "1", min = 0.0, max = 1.0)]
         battery_soc: f64 = 0.75,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from Battery's bus.voltage (sampled at each communication point, acting from the next step on: no direct feedthrough)
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
-        #[input(name = "engine.shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Engine shaft speed, from EngineSpeedOut's shaft.speed
+        #[input(name = "engine.shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         engine_shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "pfn.soc", unit = "1", min = 0.0)]
         /// PFN state of charge, from PulseFormingNetwork's soc
+        #[input(name = "pfn.soc", unit = "1", min = 0.0)]
         pfn_soc: f64 = 0.0,
-        #[input(name = "weapon.trigger")]
         /// Weapon event, from MissionMobility's weapon.trigger (true for one step at the start of a weapon leg)
+        #[input(name = "weapon.trigger")]
         weapon_trigger: bool = false,
 
         // --- the driver
-        #[parameter(name = "vehicle.mass", unit = "kg", min = 0.0)]
         /// Vehicle mass the speed loop is tuned for: K = 2 damping naturalFrequency mass, Ti = 2 damping / naturalFrequency
+        #[parameter(name = "vehicle.mass", unit = "kg", min = 0.0)]
         vehicle_mass_kg: f64 = VEHICLE_MASS_KG,
-        #[parameter(name = "driver.naturalFrequency", unit = "rad/s", min = 0.0)]
         /// Natural frequency of the speed loop closed around the mass (pole placement)
+        #[parameter(name = "driver.naturalFrequency", unit = "rad/s", min = 0.0)]
         driver_natural_frequency_rad_s: f64 = DRIVER_NATURAL_FREQUENCY_RAD_S,
-        #[parameter(name = "driver.damping", unit = "1", min = 0.0)]
         /// Damping ratio of the speed loop closed around the mass (1: a double pole)
+        #[parameter(name = "driver.damping", unit = "1", min = 0.0)]
         driver_damping: f64 = 1.0,
-        #[parameter(name = "driver.decelerationMax", unit = "m/s2", min = 0.0)]
         /// Largest deceleration the driver asks for (a service brake of about 0.25 g): the force limit mass * decelerationMax
+        #[parameter(name = "driver.decelerationMax", unit = "m/s2", min = 0.0)]
         driver_deceleration_max_m_s2: f64 = 2.5,
-        #[parameter(name = "reducer.ratio", unit = "1", min = 0.0)]
         /// Speed ratio motor to sprocket of each side's SpeedReducer
+        #[parameter(name = "reducer.ratio", unit = "1", min = 0.0)]
         reducer_ratio: f64 = REDUCER_RATIO,
-        #[parameter(name = "sprocketRadius", unit = "m", min = 0.0)]
         /// Sprocket radius of the vehicle
+        #[parameter(name = "sprocketRadius", unit = "m", min = 0.0)]
         sprocket_radius_m: f64 = SPROCKET_RADIUS_M,
-        #[parameter(name = "brakeForceMax", unit = "N", display_unit = "kN", min = 0.0)]
         /// The vehicle's brake force at brake.command = 1
+        #[parameter(name = "brakeForceMax", unit = "N", display_unit = "kN", min = 0.0)]
         brake_force_max_n: f64 = BRAKE_FORCE_MAX_N,
-        #[parameter(name = "motor.ratedTorque", unit = "N.m", min = 0.0)]
         /// Traction motor rated torque: the envelope up to motor.ratedSpeed (PmsmScalable's ratedTorque)
+        #[parameter(name = "motor.ratedTorque", unit = "N.m", min = 0.0)]
         motor_rated_torque_n_m: f64 = MOTOR_RATED_TORQUE_N_M,
-        #[parameter(name = "motor.ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Traction motor rated speed: above it the envelope is ratedTorque * ratedSpeed / speed (PmsmScalable's ratedSpeed)
+        #[parameter(name = "motor.ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         motor_rated_speed_rad_s: f64 = MOTOR_RATED_SPEED_RAD_S,
-        #[parameter(name = "drive.efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Efficiency bus to sprocket assumed for the power demand (motor, inverter, reducer)
+        #[parameter(name = "drive.efficiency", unit = "1", min = 0.0, max = 1.0)]
         drive_efficiency: f64 = 0.9,
-        #[parameter(name = "regen.speedMin", unit = "m/s", min = 0.0)]
         /// Below this speed regenerative braking fades linearly to 0 and the brake takes over
+        #[parameter(name = "regen.speedMin", unit = "m/s", min = 0.0)]
         regen_speed_min_m_s: f64 = 1.0,
-        #[parameter(name = "battery.socMax", unit = "1", min = 0.0, max = 1.0)]
         /// Above this battery soc there is no regenerative braking
+        #[parameter(name = "battery.socMax", unit = "1", min = 0.0, max = 1.0)]
         battery_soc_max: f64 = 0.9,
-        #[parameter(name = "bus.voltageMax", unit = "V", min = 0.0)]
         /// Bus voltage at which regenerative braking is cut to 0 (the brake takes over): 600 V + 15 %
+        #[parameter(name = "bus.voltageMax", unit = "V", min = 0.0)]
         bus_voltage_max_v: f64 = 690.0,
-        #[parameter(name = "bus.voltageBand", unit = "V", min = 0.0)]
         /// With regen.cutbackTime: the regeneration's acceptance falls at (V - bus.voltageMax) / (bus.voltageBand * regen.cutbackTime) above the ceiling (and recovers below it)
+        #[parameter(name = "bus.voltageBand", unit = "V", min = 0.0)]
         bus_voltage_band_v: f64 = 20.0,
-        #[parameter(name = "regen.cutbackTime", unit = "s", min = 0.0)]
         /// Time scale of the regeneration's cutback (an integral law on the sampled bus voltage, slow enough for a stiff battery)
+        #[parameter(name = "regen.cutbackTime", unit = "s", min = 0.0)]
         regen_cutback_time_s: f64 = 0.1,
-        #[parameter(name = "halt.speed", unit = "m/s", min = 0.0)]
         /// With speed.reference and the speed both at or below this, the brake holds the vehicle and the integral is reset
+        #[parameter(name = "halt.speed", unit = "m/s", min = 0.0)]
         halt_speed_m_s: f64 = 0.1,
 
         // --- the energy manager
-        #[parameter(name = "soc.low", unit = "1", min = 0.0, max = 1.0)]
         /// The engine is started below this battery soc
+        #[parameter(name = "soc.low", unit = "1", min = 0.0, max = 1.0)]
         soc_low: f64 = 0.6,
-        #[parameter(name = "soc.high", unit = "1", min = 0.0, max = 1.0)]
         /// The engine is stopped above this battery soc (when the demand is below power.engineOff); full charging power up to it
+        #[parameter(name = "soc.high", unit = "1", min = 0.0, max = 1.0)]
         soc_high: f64 = 0.75,
-        #[parameter(name = "power.engineOn", unit = "W", display_unit = "kW", min = 0.0)]
         /// The engine is started when the power demand's average exceeds this
+        #[parameter(name = "power.engineOn", unit = "W", display_unit = "kW", min = 0.0)]
         power_engine_on_w: f64 = 100.0e3,
-        #[parameter(name = "power.engineOff", unit = "W", display_unit = "kW", min = 0.0)]
         /// The engine may be stopped (above soc.high) only while the power demand's average is below this
+        #[parameter(name = "power.engineOff", unit = "W", display_unit = "kW", min = 0.0)]
         power_engine_off_w: f64 = 40.0e3,
-        #[parameter(name = "power.averagingTime", unit = "s", min = 0.0)]
         /// Time constant of the power demand's average, which the engine follows and is switched on (load leveling: bursts are the battery's)
+        #[parameter(name = "power.averagingTime", unit = "s", min = 0.0)]
         power_averaging_time_s: f64 = 30.0,
-        #[parameter(name = "power.charge", unit = "W", display_unit = "kW", min = 0.0)]
         /// Battery charging power added to the demand while the engine runs, up to soc.high (negative above the band)
+        #[parameter(name = "power.charge", unit = "W", display_unit = "kW", min = 0.0)]
         power_charge_w: f64 = 60.0e3,
-        #[parameter(name = "engine.ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
         /// Engine rated power: the largest engine power command (EngineSpeedOut's ratedPower)
+        #[parameter(name = "engine.ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
         engine_rated_power_w: f64 = ENGINE_RATED_POWER_W,
-        #[parameter(name = "engine.ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Engine rated speed: the speed command at rated power (EngineSpeedOut's ratedSpeed)
+        #[parameter(name = "engine.ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         engine_rated_speed_rad_s: f64 = ENGINE_RATED_SPEED_RAD_S,
-        #[parameter(name = "engine.speedMin", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// The engine speed command at zero power; linear in the power up to engine.ratedSpeed
+        #[parameter(name = "engine.speedMin", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         engine_speed_min_rad_s: f64 = ENGINE_SPEED_MIN_RAD_S,
-        #[parameter(name = "engine.powerRiseTime", unit = "s", min = 0.0)]
         /// The engine power command moves by at most ratedPower per this time (3 s: 100 kW/s)
+        #[parameter(name = "engine.powerRiseTime", unit = "s", min = 0.0)]
         engine_power_rise_time_s: f64 = 3.0,
-        #[parameter(name = "engine.powerFallTime", unit = "s", min = 0.0)]
         /// The engine power command falls by at most ratedPower per this time (0.5 s: 600 kW/s; the generator's speed loop absorbs the throttle's lag)
+        #[parameter(name = "engine.powerFallTime", unit = "s", min = 0.0)]
         engine_power_fall_time_s: f64 = 0.5,
-        #[parameter(name = "engine.trimTime", unit = "s", min = 0.0)]
         /// The throttle trim moves by the generator loop's integral torque over ratedTorque in this time (slow against the speed loop)
+        #[parameter(name = "engine.trimTime", unit = "s", min = 0.0)]
         engine_trim_time_s: f64 = 2.0,
-        #[parameter(name = "engine.dragCoulomb", unit = "N.m", min = 0.0)]
         /// The engine's Coulomb drag, for the throttle feedforward (EngineSpeedOut's dragCoulomb)
+        #[parameter(name = "engine.dragCoulomb", unit = "N.m", min = 0.0)]
         engine_drag_coulomb_n_m: f64 = 40.0,
-        #[parameter(name = "engine.dragViscous", unit = "N.m.s/rad", min = 0.0)]
         /// The engine's viscous drag, for the throttle feedforward (EngineSpeedOut's dragViscous)
+        #[parameter(name = "engine.dragViscous", unit = "N.m.s/rad", min = 0.0)]
         engine_drag_viscous_n_m_s_rad: f64 = 0.25,
-        #[parameter(name = "generator.torqueMax", unit = "N.m", min = 0.0)]
         /// Largest generating (braking) torque command: engine.ratedPower / engine.ratedSpeed
+        #[parameter(name = "generator.torqueMax", unit = "N.m", min = 0.0)]
         generator_torque_max_n_m: f64 = ENGINE_RATED_POWER_W / ENGINE_RATED_SPEED_RAD_S,
-        #[parameter(name = "generator.crankTorque", unit = "N.m", min = 0.0)]
         /// Largest motoring torque command (cranking the engine, holding its speed)
+        #[parameter(name = "generator.crankTorque", unit = "N.m", min = 0.0)]
         generator_crank_torque_n_m: f64 = 300.0,
-        #[parameter(name = "engine.inertia", unit = "kg.m2", min = 0.0)]
         /// Engine and generator inertia the speed loop is tuned for (EngineSpeedOut's inertia): Kg = inertia * bandwidth
+        #[parameter(name = "engine.inertia", unit = "kg.m2", min = 0.0)]
         engine_inertia_kg_m2: f64 = ENGINE_INERTIA_KG_M2,
-        #[parameter(name = "generator.bandwidth", unit = "rad/s", min = 0.0)]
         /// Crossover of the engine speed loop: Kg = inertia * bandwidth, Tg = 4 / bandwidth
+        #[parameter(name = "generator.bandwidth", unit = "rad/s", min = 0.0)]
         generator_bandwidth_rad_s: f64 = GENERATOR_LOOP_BANDWIDTH_RAD_S,
 
         // --- PFN charging
-        #[parameter(name = "pfn.holdCharged")]
         /// True: the PFN is kept charged all the time; false: charged only for pfn.engagementTime after each weapon.trigger
+        #[parameter(name = "pfn.holdCharged")]
         pfn_hold_charged: bool = true,
-        #[parameter(name = "pfn.engagementTime", unit = "s", min = 0.0)]
         /// With pfn.holdCharged false: how long after a weapon.trigger the PFN is charged
+        #[parameter(name = "pfn.engagementTime", unit = "s", min = 0.0)]
         pfn_engagement_time_s: f64 = 60.0,
-        #[parameter(name = "pfn.capacitance", unit = "F", min = 0.0)]
         /// PFN capacitance (PulseFormingNetwork's capacitance)
+        #[parameter(name = "pfn.capacitance", unit = "F", min = 0.0)]
         pfn_capacitance_f: f64 = PFN_CAPACITANCE_F,
-        #[parameter(name = "pfn.voltageRated", unit = "V", display_unit = "kV", min = 0.0)]
         /// PFN rated voltage, pfn.soc = 1 (PulseFormingNetwork's voltageRated)
+        #[parameter(name = "pfn.voltageRated", unit = "V", display_unit = "kV", min = 0.0)]
         pfn_voltage_rated_v: f64 = PFN_VOLTAGE_RATED_V,
-        #[parameter(name = "pfn.currentMax", unit = "A", min = 0.0)]
         /// Largest charging current commanded (PulseFormingNetwork's currentMax)
+        #[parameter(name = "pfn.currentMax", unit = "A", min = 0.0)]
         pfn_current_max_a: f64 = PFN_CURRENT_MAX_A,
-        #[parameter(name = "pfn.chargeEfficiency", unit = "1", min = 0.0, max = 1.0)]
         /// PFN charger efficiency (PulseFormingNetwork's chargeEfficiency), for the charger's bus power
+        #[parameter(name = "pfn.chargeEfficiency", unit = "1", min = 0.0, max = 1.0)]
         pfn_charge_efficiency: f64 = PFN_CHARGE_EFFICIENCY,
-        #[parameter(name = "pfn.powerMax", unit = "W", display_unit = "kW", min = 0.0)]
         /// Largest power the PFN charger may draw from the bus
+        #[parameter(name = "pfn.powerMax", unit = "W", display_unit = "kW", min = 0.0)]
         pfn_power_max_w: f64 = 400.0e3,
-        #[parameter(name = "pfn.socStart", unit = "1", min = 0.0, max = 1.0)]
         /// Charging starts when pfn.soc falls below this
+        #[parameter(name = "pfn.socStart", unit = "1", min = 0.0, max = 1.0)]
         pfn_soc_start: f64 = 0.95,
-        #[parameter(name = "pfn.socStop", unit = "1", min = 0.0, max = 1.0)]
         /// Charging stops when pfn.soc reaches this
+        #[parameter(name = "pfn.socStop", unit = "1", min = 0.0, max = 1.0)]
         pfn_soc_stop: f64 = 0.995,
-        #[parameter(name = "pfn.taperTime", unit = "s", min = 0.0)]
         /// Near full, the current is the missing charge over this time (no overshoot for steps up to it)
+        #[parameter(name = "pfn.taperTime", unit = "s", min = 0.0)]
         pfn_taper_time_s: f64 = 0.2,
 
         // --- the outputs, named for the ports they drive
+        /// Left traction motor torque command, to its PmsmScalable's torque.command
         #[output(name = "motorLeft.torque.command", unit = "N.m")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc)]
-        /// Left traction motor torque command, to its PmsmScalable's torque.command
         motor_left_torque_command_n_m: f64 = 0.0,
+        /// Right traction motor torque command, to its PmsmScalable's torque.command
         #[output(name = "motorRight.torque.command", unit = "N.m")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc)]
-        /// Right traction motor torque command, to its PmsmScalable's torque.command
         motor_right_torque_command_n_m: f64 = 0.0,
+        /// Proportional brake command 0..1, to the vehicle's brake.command
         #[output(name = "brake.command", unit = "1", min = 0.0, max = 1.0)]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc)]
-        /// Proportional brake command 0..1, to the vehicle's brake.command
         brake_command: f64 = 0.0,
+        /// Engine on, to EngineSpeedOut's on
         #[output(name = "engine.on")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
-        /// Engine on, to EngineSpeedOut's on
         engine_on: bool = false,
+        /// Throttle command 0..1, to EngineSpeedOut's throttle
         #[output(name = "engine.throttle", unit = "1", min = 0.0, max = 1.0)]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
-        /// Throttle command 0..1, to EngineSpeedOut's throttle
         engine_throttle: f64 = 0.0,
+        /// Generator torque command (negative generating, positive cranking), to the generator PmsmScalable's torque.command
         #[output(name = "generator.torque.command", unit = "N.m")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, engine_shaft_speed_rad_s, pfn_soc, weapon_trigger)]
-        /// Generator torque command (negative generating, positive cranking), to the generator PmsmScalable's torque.command
         generator_torque_command_n_m: f64 = 0.0,
+        /// PFN charging current command, to PulseFormingNetwork's charge.current
         #[output(name = "pfn.charge.current", unit = "A", min = 0.0)]
         #[depends(pfn_soc, weapon_trigger)]
-        /// PFN charging current command, to PulseFormingNetwork's charge.current
         pfn_charge_current_a: f64 = 0.0,
+        /// Electrical power the commands ask of the bus: traction (through drive.efficiency) plus PFN charging
         #[output(name = "power.demand", unit = "W", display_unit = "kW")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
-        /// Electrical power the commands ask of the bus: traction (through drive.efficiency) plus PFN charging
         power_demand_w: f64 = 0.0,
+        /// First-order average of power.demand over power.averagingTime: what the engine follows
         #[output(name = "power.demandAverage", unit = "W", display_unit = "kW")]
         #[depends()]
-        /// First-order average of power.demand over power.averagingTime: what the engine follows
         power_demand_average_w: f64 = 0.0,
+        /// The engine power asked for (rate limited; 0 while off or cranking)
         #[output(name = "engine.power.command", unit = "W", display_unit = "kW")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
-        /// The engine power asked for (rate limited; 0 while off or cranking)
         engine_power_command_w: f64 = 0.0,
+        /// The engine speed the generator holds: engine.speedMin + (engine.ratedSpeed - engine.speedMin) * power / ratedPower
         #[output(name = "engine.speed.command", unit = "rad/s", display_unit = "rpm")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc, pfn_soc, weapon_trigger)]
-        /// The engine speed the generator holds: engine.speedMin + (engine.ratedSpeed - engine.speedMin) * power / ratedPower
         engine_speed_command_rad_s: f64 = ENGINE_SPEED_MIN_RAD_S,
+        /// speed.reference - vehicle.speed
         #[output(name = "speed.error", unit = "m/s", display_unit = "km/h")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s)]
-        /// speed.reference - vehicle.speed
         speed_error_m_s: f64 = 0.0,
+        /// The driver's total sprocket force (the PI's output; motors and brake together)
         #[output(name = "force.command", unit = "N", display_unit = "kN")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s, battery_soc)]
-        /// The driver's total sprocket force (the PI's output; motors and brake together)
         force_command_n: f64 = 0.0,
+        /// True while the PFN is being charged
         #[output(name = "pfn.charging")]
         #[depends(pfn_soc, weapon_trigger)]
-        /// True while the PFN is being charged
         pfn_charging: bool = false,
+        /// True while the brake holds the vehicle at a halt
         #[output(name = "halted")]
         #[depends(speed_reference_m_s, vehicle_speed_m_s)]
-        /// True while the brake holds the vehicle at a halt
         halted: bool = false,
 
         // --- the states at the last communication point and what was held there
-        #[local(name = "step.timeStart", unit = "s")]
         /// Time of the last communication point (the start of the present step)
+        #[local(name = "step.timeStart", unit = "s")]
         step_time_start_s: f64 = 0.0,
-        #[local(name = "step.started")]
         /// True once the first step has started
+        #[local(name = "step.started")]
         step_started: bool = false,
-        #[local(name = "driver.integral", unit = "N", display_unit = "kN")]
         /// Integral term of the speed loop at the last communication point
+        #[local(name = "driver.integral", unit = "N", display_unit = "kN")]
         driver_integral_n: f64 = 0.0,
-        #[local(name = "driver.error.held", unit = "m/s")]
         /// Speed error held over the present step
+        #[local(name = "driver.error.held", unit = "m/s")]
         driver_error_held_m_s: f64 = 0.0,
-        #[local(name = "driver.forceMax.held", unit = "N")]
         /// Upper force limit held over the present step (the motors' envelope at the speed there)
+        #[local(name = "driver.forceMax.held", unit = "N")]
         driver_force_max_held_n: f64 = 0.0,
-        #[local(name = "driver.forceMin.held", unit = "N")]
         /// Lower force limit held over the present step (regeneration and brake)
+        #[local(name = "driver.forceMin.held", unit = "N")]
         driver_force_min_held_n: f64 = 0.0,
-        #[local(name = "bus.voltage.held", unit = "V")]
         /// bus.voltage sampled at the last communication point (what the regeneration limit uses over the step)
+        #[local(name = "bus.voltage.held", unit = "V")]
         bus_voltage_held_v: f64 = 600.0,
-        #[local(name = "regen.acceptance", unit = "1")]
         /// Fraction of the regeneration allowed, at the last communication point (1 below bus.voltageMax)
+        #[local(name = "regen.acceptance", unit = "1")]
         regen_acceptance: f64 = 1.0,
-        #[local(name = "halted.held")]
         /// Halted over the present step (the integral held at 0)
+        #[local(name = "halted.held")]
         halted_held: bool = false,
-        #[local(name = "engine.running.held")]
         /// The engine on/off state over the present step
+        #[local(name = "engine.running.held")]
         engine_on_held: bool = false,
-        #[local(name = "engine.power.start", unit = "W")]
         /// Engine power command at the last communication point
+        #[local(name = "engine.power.start", unit = "W")]
         engine_power_start_w: f64 = 0.0,
-        #[local(name = "engine.power.target.held", unit = "W")]
         /// The power the command moves towards over the present step
+        #[local(name = "engine.power.target.held", unit = "W")]
         engine_power_target_held_w: f64 = 0.0,
-        #[local(name = "power.demandAverage.start", unit = "W")]
         /// power.demandAverage at the last communication point
+        #[local(name = "power.demandAverage.start", unit = "W")]
         power_demand_average_start_w: f64 = 0.0,
-        #[local(name = "power.demand.held", unit = "W")]
         /// power.demand held over the present step (the average's input)
+        #[local(name = "power.demand.held", unit = "W")]
         power_demand_held_w: f64 = 0.0,
-        #[local(name = "generator.integral", unit = "N.m")]
         /// Integral term of the engine speed loop at the last communication point
+        #[local(name = "generator.integral", unit = "N.m")]
         generator_integral_n_m: f64 = 0.0,
-        #[local(name = "generator.error.held", unit = "rad/s")]
         /// Engine speed error held over the present step
+        #[local(name = "generator.error.held", unit = "rad/s")]
         generator_error_held_rad_s: f64 = 0.0,
-        #[local(name = "generator.feedforward.held", unit = "N.m")]
         /// Feedforward torque held over the present step (the PI's limits are around it)
+        #[local(name = "generator.feedforward.held", unit = "N.m")]
         generator_feedforward_held_n_m: f64 = 0.0,
-        #[local(name = "engine.throttleTrim", unit = "1")]
         /// Throttle trim at the last communication point: what the engine's map needs beyond the feedforward
+        #[local(name = "engine.throttleTrim", unit = "1")]
         engine_throttle_trim: f64 = 0.0,
-        #[local(name = "pfn.charging.held")]
         /// The PFN charging state over the present step
+        #[local(name = "pfn.charging.held")]
         pfn_charging_held: bool = false,
-        #[local(name = "pfn.engagementEnd", unit = "s")]
         /// With pfn.holdCharged false: until when the PFN is charged after the last weapon.trigger
+        #[local(name = "pfn.engagementEnd", unit = "s")]
         pfn_engagement_end_s: f64 = f64::MIN,
     }
 }
@@ -520,7 +520,10 @@ impl HybridController {
     /// The engine power command's rate limits, W/s: rising, falling.
     #[inline]
     fn engine_power_rates_w_s(&self) -> (f64, f64) {
-        (self.engine_rated_power_w / self.engine_power_rise_time_s, self.engine_rated_power_w / self.engine_power_fall_time_s)
+        (
+            self.engine_rated_power_w / self.engine_power_rise_time_s,
+            self.engine_rated_power_w / self.engine_power_fall_time_s,
+        )
     }
 
     /// The regenerative braking force available at this speed, soc and
@@ -645,7 +648,8 @@ impl HybridController {
             1.0,
         );
         let regen_n = self.regen_force_max_n(v, self.battery_soc, force_max_n, regen_acceptance);
-        let force_min_n = -(regen_n + self.brake_force_max_n).min(self.vehicle_mass_kg * self.driver_deceleration_max_m_s2);
+        let force_min_n =
+            -(regen_n + self.brake_force_max_n).min(self.vehicle_mass_kg * self.driver_deceleration_max_m_s2);
         let halted = self.speed_reference_m_s <= self.halt_speed_m_s && v.abs() <= self.halt_speed_m_s;
         let (force_n, motor_force_n, brake) = if halted {
             driver_integral_n = 0.0;
@@ -669,7 +673,11 @@ impl HybridController {
         // --- PFN charging
         let enabled = self.pfn_hold_charged || self.weapon_trigger || time < self.pfn_engagement_end_s;
         let pfn_charging = enabled
-            && if self.pfn_charging_held { self.pfn_soc < self.pfn_soc_stop } else { self.pfn_soc < self.pfn_soc_start };
+            && if self.pfn_charging_held {
+                self.pfn_soc < self.pfn_soc_stop
+            } else {
+                self.pfn_soc < self.pfn_soc_start
+            };
         let pfn_current_a = if pfn_charging { self.pfn_current_a() } else { 0.0 };
 
         // --- the power demand and the engine's on/off state
@@ -734,11 +742,8 @@ impl HybridController {
     #[inline]
     fn pfn_current_a(&self) -> f64 {
         let voltage_v = self.pfn_voltage_v();
-        let power_bound_a = if voltage_v > 0.0 {
-            self.pfn_power_max_w * self.pfn_charge_efficiency / voltage_v
-        } else {
-            f64::INFINITY
-        };
+        let power_bound_a =
+            if voltage_v > 0.0 { self.pfn_power_max_w * self.pfn_charge_efficiency / voltage_v } else { f64::INFINITY };
         let missing_charge_c = self.pfn_capacitance_f * (self.pfn_voltage_rated_v - voltage_v);
         let taper_a = missing_charge_c / self.pfn_taper_time_s;
         self.pfn_current_max_a.min(power_bound_a).min(taper_a).max(0.0)
@@ -823,30 +828,87 @@ impl Block for HybridController {
             the engine's power falls at ratedPower / powerFallTime, so its surplus charges the battery for that \
             long when a load stops.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
-        Self::check_positive("driver.naturalFrequency", self.driver_natural_frequency_rad_s, "must be > 0 (Ti = 2 damping / naturalFrequency)")?;
+        Self::check_positive(
+            "driver.naturalFrequency",
+            self.driver_natural_frequency_rad_s,
+            "must be > 0 (Ti = 2 damping / naturalFrequency)",
+        )?;
         Self::check_positive("driver.damping", self.driver_damping, "must be > 0 (Ti = 2 damping / naturalFrequency)")?;
-        Self::check_positive("engine.powerRiseTime", self.engine_power_rise_time_s, "must be > 0 (the rate limit is ratedPower / powerRiseTime)")?;
-        Self::check_positive("engine.powerFallTime", self.engine_power_fall_time_s, "must be > 0 (the rate limit is ratedPower / powerFallTime)")?;
-        Self::check_positive("reducer.ratio", self.reducer_ratio, "must be > 0 (motor speed = ratio * sprocket speed)")?;
+        Self::check_positive(
+            "engine.powerRiseTime",
+            self.engine_power_rise_time_s,
+            "must be > 0 (the rate limit is ratedPower / powerRiseTime)",
+        )?;
+        Self::check_positive(
+            "engine.powerFallTime",
+            self.engine_power_fall_time_s,
+            "must be > 0 (the rate limit is ratedPower / powerFallTime)",
+        )?;
+        Self::check_positive(
+            "reducer.ratio",
+            self.reducer_ratio,
+            "must be > 0 (motor speed = ratio * sprocket speed)",
+        )?;
         Self::check_positive("sprocketRadius", self.sprocket_radius_m, "must be > 0 (force = torque / radius)")?;
         Self::check_positive("motor.ratedSpeed", self.motor_rated_speed_rad_s, "must be > 0 (the envelope's corner)")?;
-        Self::check_positive("drive.efficiency", self.drive_efficiency, "must be > 0 (the power demand divides by it)")?;
-        Self::check_positive("engine.ratedPower", self.engine_rated_power_w, "must be > 0 (the throttle divides by the rated torque)")?;
-        Self::check_positive("engine.ratedSpeed", self.engine_rated_speed_rad_s, "must be > 0 (the rated torque is ratedPower / ratedSpeed)")?;
-        Self::check_positive("engine.speedMin", self.engine_speed_min_rad_s, "must be > 0 (the generator feedforward divides by the speed command)")?;
-        Self::check_positive("bus.voltageBand", self.bus_voltage_band_v, "must be > 0 (the cutback's rate divides by it)")?;
-        Self::check_positive("regen.cutbackTime", self.regen_cutback_time_s, "must be > 0 (the cutback's rate divides by it)")?;
-        Self::check_positive("power.averagingTime", self.power_averaging_time_s, "must be > 0 (the average's time constant)")?;
-        Self::check_positive("engine.trimTime", self.engine_trim_time_s, "must be > 0 (the trim's rate divides by it)")?;
-        Self::check_positive("generator.bandwidth", self.generator_bandwidth_rad_s, "must be > 0 (Tg = 4 / bandwidth)")?;
+        Self::check_positive(
+            "drive.efficiency",
+            self.drive_efficiency,
+            "must be > 0 (the power demand divides by it)",
+        )?;
+        Self::check_positive(
+            "engine.ratedPower",
+            self.engine_rated_power_w,
+            "must be > 0 (the throttle divides by the rated torque)",
+        )?;
+        Self::check_positive(
+            "engine.ratedSpeed",
+            self.engine_rated_speed_rad_s,
+            "must be > 0 (the rated torque is ratedPower / ratedSpeed)",
+        )?;
+        Self::check_positive(
+            "engine.speedMin",
+            self.engine_speed_min_rad_s,
+            "must be > 0 (the generator feedforward divides by the speed command)",
+        )?;
+        Self::check_positive(
+            "bus.voltageBand",
+            self.bus_voltage_band_v,
+            "must be > 0 (the cutback's rate divides by it)",
+        )?;
+        Self::check_positive(
+            "regen.cutbackTime",
+            self.regen_cutback_time_s,
+            "must be > 0 (the cutback's rate divides by it)",
+        )?;
+        Self::check_positive(
+            "power.averagingTime",
+            self.power_averaging_time_s,
+            "must be > 0 (the average's time constant)",
+        )?;
+        Self::check_positive(
+            "engine.trimTime",
+            self.engine_trim_time_s,
+            "must be > 0 (the trim's rate divides by it)",
+        )?;
+        Self::check_positive(
+            "generator.bandwidth",
+            self.generator_bandwidth_rad_s,
+            "must be > 0 (Tg = 4 / bandwidth)",
+        )?;
         Self::check_positive("pfn.capacitance", self.pfn_capacitance_f, "must be > 0 (q = C v)")?;
         Self::check_positive("pfn.voltageRated", self.pfn_voltage_rated_v, "must be > 0 (soc = (v / voltageRated)^2)")?;
-        Self::check_positive("pfn.chargeEfficiency", self.pfn_charge_efficiency, "must be > 0 (the charger's bus power divides by it)")?;
+        Self::check_positive(
+            "pfn.chargeEfficiency",
+            self.pfn_charge_efficiency,
+            "must be > 0 (the charger's bus power divides by it)",
+        )?;
         Self::check_positive("pfn.taperTime", self.pfn_taper_time_s, "must be > 0 (the taper current divides by it)")?;
         if self.soc_low >= self.soc_high {
             return Err(BlockError::InvalidParameter {
@@ -996,13 +1058,25 @@ mod tests {
     #[test]
     fn the_declaration_has_a_real_first_no_state_and_the_ports_it_drives() {
         let info = fmu_runtime::describe::<HybridController>().unwrap();
-        let first_input = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input).unwrap();
+        let first_input =
+            info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input).unwrap();
         assert_eq!(first_input.spec.name, "speed.reference");
         assert!(matches!(first_input.start, Some(fmu_runtime::variables::Start::Real(_))));
         assert!(C::state_names().is_empty(), "every state is advanced exactly per step, none by RK4");
-        for name in ["motorLeft.torque.command", "motorRight.torque.command", "brake.command", "engine.on",
-                     "engine.throttle", "generator.torque.command", "pfn.charge.current"] {
-            assert_eq!(info.variable(name).unwrap().spec.causality, fmu_runtime::variables::Causality::Output, "{name}");
+        for name in [
+            "motorLeft.torque.command",
+            "motorRight.torque.command",
+            "brake.command",
+            "engine.on",
+            "engine.throttle",
+            "generator.torque.command",
+            "pfn.charge.current",
+        ] {
+            assert_eq!(
+                info.variable(name).unwrap().spec.causality,
+                fmu_runtime::variables::Causality::Output,
+                "{name}"
+            );
         }
     }
 
@@ -1154,7 +1228,16 @@ mod tests {
         // At rest, PFN full: the demand is 0.
         let mut c = quiet(&[("battery.soc", 0.65), ("engine.shaft.speed", ENGINE_SPEED_MIN_RAD_S)]);
         assert!(!c.get_bool("engine.on"));
-        for (soc, on) in [(0.61, false), (0.59, true), (0.65, true), (0.749, true), (0.751, false), (0.7, false), (0.601, false), (0.599, true)] {
+        for (soc, on) in [
+            (0.61, false),
+            (0.59, true),
+            (0.65, true),
+            (0.749, true),
+            (0.751, false),
+            (0.7, false),
+            (0.601, false),
+            (0.599, true),
+        ] {
             c.set("battery.soc", soc);
             assert_eq!(c.get_bool("engine.on"), on, "soc {soc}");
             c.step(H);

@@ -21,7 +21,5 @@ mod testing;
 use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
-pub const BLOCKS: &[BlockEntry] = &[
-    entry::<hybrid_controller::HybridController>(),
-    entry::<dc_bus_junction::DcBusJunction>(),
-];
+pub const BLOCKS: &[BlockEntry] =
+    &[entry::<hybrid_controller::HybridController>(), entry::<dc_bus_junction::DcBusJunction>()];

@@ -41,11 +41,11 @@ pub const fn documentation(
 variable_group! {
     /// The driver's commands: throttle and ignition.
     pub(crate) group commands {
-        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
         /// Throttle command, 0..1 (values outside are clamped)
+        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
         throttle: f64 = 0.0,
-        #[input(name = "on")]
         /// Ignition: false stops combustion torque and fuel consumption
+        #[input(name = "on")]
         on: bool = true,
     }
 }
@@ -53,26 +53,26 @@ variable_group! {
 variable_group! {
     /// The rating the map is scaled to, the throttle lag, the tank and the drag.
     pub(crate) group engine_parameters {
-        #[parameter(name = "ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
         /// Rated power: developed power at full throttle and rated speed
+        #[parameter(name = "ratedPower", unit = "W", display_unit = "kW", min = 0.0)]
         rated_power_w: f64 = crate::map::RATED_POWER_W,
-        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Rated speed (the map's normalized speed 1)
+        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         rated_speed_rad_s: f64 = crate::map::RATED_SPEED_RAD_S,
-        #[parameter(name = "throttleTimeConstant", unit = "s", min = 0.0)]
         /// Time constant of the first-order throttle lag (air/fuel mixture equilibrium)
+        #[parameter(name = "throttleTimeConstant", unit = "s", min = 0.0)]
         throttle_time_constant_s: f64 = 0.3,
-        #[parameter(name = "throttleInitial", unit = "1", min = 0.0, max = 1.0)]
         /// Initial value of the lagged throttle
+        #[parameter(name = "throttleInitial", unit = "1", min = 0.0, max = 1.0)]
         throttle_initial: f64 = 0.0,
-        #[parameter(name = "fuelMassInitial", unit = "kg", min = 0.0)]
         /// Fuel in the tank at the start
+        #[parameter(name = "fuelMassInitial", unit = "kg", min = 0.0)]
         fuel_mass_initial_kg: f64 = 600.0,
-        #[parameter(name = "dragCoulomb", unit = "N.m", min = 0.0)]
         /// Constant (Coulomb) drag torque while the shaft turns
+        #[parameter(name = "dragCoulomb", unit = "N.m", min = 0.0)]
         drag_coulomb_n_m: f64 = 40.0,
-        #[parameter(name = "dragViscous", unit = "N.m.s/rad", min = 0.0)]
         /// Speed-proportional drag coefficient while the shaft turns
+        #[parameter(name = "dragViscous", unit = "N.m.s/rad", min = 0.0)]
         drag_viscous_n_m_s_rad: f64 = 0.25,
     }
     impl {
@@ -87,11 +87,11 @@ variable_group! {
     /// The map file and the integrator's step, whose description says what
     /// the block checks it against.
     pub(crate) group map_and_max_step(max_step_doc) {
-        #[parameter(name = "mapFile")]
         /// Normalized torque and SFC map (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "mapFile")]
         map_file: String = crate::map::DEFAULT_MAP_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         #[doc = $max_step_doc]
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 5e-3,
     }
     impl {
@@ -106,29 +106,29 @@ variable_group! {
     /// What both engines send out besides their shaft: developed torque,
     /// SFC, the fuel tank, the lagged throttle and whether they run.
     pub(crate) group engine_outputs {
+        /// Torque developed by combustion, before drag
         #[output(name = "torque", unit = "N.m")]
         #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Torque developed by combustion, before drag
         torque_developed_n_m: f64 = 0.0,
+        /// Specific fuel consumption at the operating point (0 while the engine is off)
         #[output(name = "sfc", unit = "kg/J", display_unit = "g/(kW.h)")]
         #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Specific fuel consumption at the operating point (0 while the engine is off)
         sfc_kg_j: f64 = 0.0,
+        /// Fuel remaining in the tank (a continuous state)
         #[output(name = "fuel.mass", unit = "kg", min = 0.0)]
         #[depends(fuel_mass_kg)]
-        /// Fuel remaining in the tank (a continuous state)
         fuel_mass_kg: f64 = 600.0,
+        /// Fuel drawn from the tank (>= 0)
         #[output(name = "fuel.massFlow", unit = "kg/s", display_unit = "kg/h")]
         #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Fuel drawn from the tank (>= 0)
         fuel_mass_flow_kg_s: f64 = 0.0,
+        /// Lagged throttle: combustion rate as a fraction of the full steady-state rating (a state)
         #[output(name = "throttleLagged", unit = "1", min = 0.0, max = 1.0)]
         #[depends(throttle_lagged)]
-        /// Lagged throttle: combustion rate as a fraction of the full steady-state rating (a state)
         throttle_lagged: f64 = 0.0,
+        /// True while the engine is on and has fuel
         #[output(name = "running")]
         #[depends(on, fuel_mass_kg)]
-        /// True while the engine is on and has fuel
         running: bool = true,
     }
     impl {
@@ -172,11 +172,11 @@ variable_group! {
 variable_group! {
     /// The derivatives of the fuel mass and of the lagged throttle.
     pub(crate) group engine_derivatives {
-        #[local(name = "der(fuel.mass)", unit = "kg/s", derivative_of = "fuel.mass")]
         /// Rate of change of the fuel mass
+        #[local(name = "der(fuel.mass)", unit = "kg/s", derivative_of = "fuel.mass")]
         der_fuel_mass_kg_s: f64 = 0.0,
-        #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
         /// Rate of change of the lagged throttle
+        #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
         der_throttle_lagged: f64 = 0.0,
     }
 }
@@ -184,12 +184,12 @@ variable_group! {
 variable_group! {
     /// The empty-tank warning, sent once.
     pub(crate) group fuel_empty_warning {
-        #[local(name = "fuel.emptyWarned")]
         /// True once the empty-tank warning has been sent
+        #[local(name = "fuel.emptyWarned")]
         fuel_empty_warned: bool = false,
     }
     impl {
-        /// Seed section 2: below epsilon of fuel the engine is shut off; say so once.
+        /// IMPACT summary section 2: below epsilon of fuel the engine is shut off; say so once.
         #[inline]
         fn warn_once_when_the_tank_is_empty(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
             if !self.fuel_empty_warned && self.fuel_mass_kg <= crate::map::EPSILON {

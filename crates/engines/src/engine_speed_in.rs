@@ -1,4 +1,4 @@
-//! Scalable Engine with Speed Input (IMPACT Toolbox v3.00, seed section 2):
+//! Scalable Engine with Speed Input (IMPACT Toolbox v3.00 summary,  section 2):
 //! throttle, on/off and shaft speed in; net shaft torque, SFC and fuel mass
 //! out. No inertia state: the driven side (a coupling or generator model)
 //! integrates the shaft speed and sends it back. The variables and
@@ -16,8 +16,8 @@ block_variables! {
     pub struct EngineSpeedIn {
         // throttle, on
         use crate::engine::commands;
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Shaft speed from the driven side (below 2.2204e-16 rad/s counts as zero)
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
 
         // ratedPower, ratedSpeed, throttleTimeConstant, throttleInitial, fuelMassInitial, dragCoulomb, dragViscous
@@ -25,9 +25,9 @@ block_variables! {
         // mapFile, integrator.maxStep
         use crate::engine::map_and_max_step { max_step_doc: "Largest internal RK4 step (must be <= 2 throttleTimeConstant)" };
 
+        /// Net torque delivered to the shaft: developed torque minus drag
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(on, shaft_speed_rad_s, throttle_lagged, fuel_mass_kg)]
-        /// Net torque delivered to the shaft: developed torque minus drag
         shaft_torque_n_m: f64 = 0.0,
         // torque, sfc, fuel.mass, fuel.massFlow, throttleLagged, running
         use crate::engine::engine_outputs;
@@ -45,7 +45,7 @@ impl EngineSpeedIn {
     /// here the net shaft torque.
     fn evaluate(&mut self, engine_map: &EngineMap) {
         let shaft = self.evaluate_engine(engine_map);
-        // Net shaft torque = developed - drag (seed section 2: drag is part of
+        // Net shaft torque = developed - drag (IMPACT summary section 2: drag is part of
         // the engine model; the shaft sees what is left).
         self.shaft_torque_n_m = shaft.developed.torque_n_m - shaft.drag_n_m;
     }
@@ -53,7 +53,8 @@ impl EngineSpeedIn {
 
 impl Block for EngineSpeedIn {
     const IDENTIFIER: &'static str = "EngineSpeedIn";
-    const DESCRIPTION: &'static str = "Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank";
+    const DESCRIPTION: &'static str =
+        "Scalable engine with speed input: throttle lag, normalized torque/SFC map, drag, fuel tank";
     const DOCUMENTATION: Documentation = crate::engine::documentation(
         "Scalable Engine with Speed Input",
         "A quasi-steady engine driven at the shaft speed it receives from the driven side (a \
@@ -81,7 +82,7 @@ impl Block for EngineSpeedIn {
 
 const NET_TORQUE: Equation = Equation {
     text: "shaft.torque = T_dev - T_drag",
-    source: "seed section 2 (developed torque less the engine's own drag)",
+    source: "IMPACT summary section 2 (developed torque less the engine's own drag)",
 };
 
 #[cfg(test)]
@@ -163,7 +164,8 @@ mod tests {
     fn an_empty_tank_shuts_the_engine_off_and_warns_once() {
         let w = map::RATED_SPEED_RAD_S;
         // 0.05 kg at about 0.0183 kg/s lasts about 2.7 s.
-        let mut e = E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", w), ("fuelMassInitial", 0.05)]);
+        let mut e =
+            E::init(&[("throttle", 1.0), ("throttleInitial", 1.0), ("shaft.speed", w), ("fuelMassInitial", 0.05)]);
         let mut log = WarningCount::default();
         let mut t = 0.0;
         for _ in 0..600 {
@@ -258,7 +260,10 @@ mod tests {
             &shipped.replacen("\"y\": [0.0, 0.25, 0.5, 0.75, 1.0]", "\"y\": [0.0, 0.5, 0.25, 0.75, 1.0]", 1),
         );
         let e = init_map_err::<EngineSpeedIn>(unsorted.to_str().unwrap());
-        assert!(e.contains("in_unsorted.json") && e.contains("torque.y") && e.contains("not strictly increasing"), "{e}");
+        assert!(
+            e.contains("in_unsorted.json") && e.contains("torque.y") && e.contains("not strictly increasing"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! Scalable Engine with Speed Output (IMPACT Toolbox v3.00, seed section 2):
+//! Scalable Engine with Speed Output (IMPACT Toolbox v3.00 summary,  section 2):
 //! throttle, on/off and the torque the driven side applies to the shaft in
 //! (negative while it loads the engine: the one sign rule of every shaft
 //! port, ../shared/blocks.md); shaft speed
@@ -20,37 +20,37 @@ block_variables! {
     pub struct EngineSpeedOut {
         // throttle, on
         use crate::engine::commands;
-        #[input(name = "shaft.torque", unit = "N.m")]
         /// Torque the driven side applies to the engine's shaft, positive in the direction of positive speed (negative while it loads the engine)
+        #[input(name = "shaft.torque", unit = "N.m")]
         shaft_torque_n_m: f64 = 0.0,
 
         // ratedPower, ratedSpeed, throttleTimeConstant, throttleInitial, fuelMassInitial, dragCoulomb, dragViscous
         use crate::engine::engine_parameters;
-        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         /// Rotating inertia of the engine (crankshaft and flywheel)
+        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         inertia_kg_m2: f64 = 2.5,
-        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Shaft speed at the start
+        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         speed_initial_rad_s: f64 = IDLE_SPEED_RAD_S,
         // mapFile, integrator.maxStep
         use crate::engine::map_and_max_step {
             max_step_doc: "Largest internal RK4 step (checked against the lag and the speed dynamics)",
         };
 
+        /// Shaft speed (a continuous state, never negative)
         #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         #[depends(shaft_speed_rad_s)]
-        /// Shaft speed (a continuous state, never negative)
         shaft_speed_rad_s: f64 = IDLE_SPEED_RAD_S,
         // torque, sfc, fuel.mass, fuel.massFlow, throttleLagged, running
         use crate::engine::engine_outputs;
 
-        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         /// Shaft angular acceleration
+        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         der_shaft_speed_rad_s2: f64 = 0.0,
         // der(fuel.mass), der(throttleLagged)
         use crate::engine::engine_derivatives;
-        #[local(name = "drag.torque", unit = "N.m")]
         /// Drag torque of the engine (Coulomb plus viscous, while turning)
+        #[local(name = "drag.torque", unit = "N.m")]
         drag_torque_n_m: f64 = 0.0,
         // fuel.emptyWarned
         use crate::engine::fuel_empty_warning;
@@ -67,7 +67,7 @@ impl EngineSpeedOut {
         // Newton's second law for rotation: J dw/dt = T_dev - T_drag + T_shaft,
         // T_shaft the torque the driven side applies (negative while it loads).
         let net_n_m = shaft.developed.torque_n_m - shaft.drag_n_m + self.shaft_torque_n_m;
-        // A shaft at rest pushed backwards stays at rest (speed >= 0, seed
+        // A shaft at rest pushed backwards stays at rest (speed >= 0, IMPACT summary
         // section 2: the engine does not run below zero rpm); holding the
         // derivative at 0 there is Simulink's limited-integrator rule and
         // keeps every RK4 stage consistent with the clamp at 0.
@@ -133,7 +133,7 @@ impl Block for EngineSpeedOut {
 const EQ_INERTIA: Equation = Equation {
     text: "inertia * d(shaft.speed)/dt = T_dev - T_drag + shaft.torque (negative while loaded); shaft.speed >= 0, held at 0 \
            while the net torque at rest is negative",
-    source: "Newton's second law for rotation (J dw/dt = sum of torques); seed section 2 (speed output)",
+    source: "Newton's second law for rotation (J dw/dt = sum of torques); IMPACT summary section 2 (speed output)",
 };
 
 #[cfg(test)]
@@ -205,7 +205,8 @@ mod tests {
                 ("shaft.torque", -load),
             ]);
             e.run(20.0, 0.01);
-            let w_ss = steady_speed(e.tables(), theta, load, 0.9 * map::RATED_SPEED_RAD_S, 1.15 * map::RATED_SPEED_RAD_S);
+            let w_ss =
+                steady_speed(e.tables(), theta, load, 0.9 * map::RATED_SPEED_RAD_S, 1.15 * map::RATED_SPEED_RAD_S);
             let w = e.get("shaft.speed");
             assert!((w - w_ss).abs() < 1e-6 * w_ss, "theta {theta}, load {load}: {w} vs {w_ss}");
             let balance = e.get("torque") - (C + B * w) - load;
@@ -303,8 +304,11 @@ mod tests {
     fn a_missing_or_malformed_map_names_the_file() {
         let e = init_map_err::<EngineSpeedOut>("missing_map.json");
         assert!(e.contains("missing_map.json") && e.contains("cannot be read"), "{e}");
-        let bad = crate::testing::temp_file("out_ragged.json", r#"{"torque": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [0]]},
-            "sfc": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [0, 0]]}}"#);
+        let bad = crate::testing::temp_file(
+            "out_ragged.json",
+            r#"{"torque": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [0]]},
+            "sfc": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [0, 0]]}}"#,
+        );
         let e = init_map_err::<EngineSpeedOut>(bad.to_str().unwrap());
         assert!(e.contains("out_ragged.json") && e.contains("row 1 of \"torque.z\""), "{e}");
     }

@@ -1,4 +1,4 @@
-//! IMPACT Engines library (seed section 2): scalable engines with speed
+//! IMPACT Engines library (IMPACT summary section 2): scalable engines with speed
 //! output and with speed input. Physics only; the FMI binary is `engines-fmu`.
 
 pub mod engine;
@@ -12,7 +12,5 @@ mod testing;
 use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
-pub const BLOCKS: &[BlockEntry] = &[
-    entry::<engine_speed_out::EngineSpeedOut>(),
-    entry::<engine_speed_in::EngineSpeedIn>(),
-];
+pub const BLOCKS: &[BlockEntry] =
+    &[entry::<engine_speed_out::EngineSpeedOut>(), entry::<engine_speed_in::EngineSpeedIn>()];

@@ -3,7 +3,7 @@
 //! drag torque, the fuel flow and the parameter checks.
 //!
 //! Sources:
-//! - IMPACT Toolbox v3.00 description (the seed, section 2 "Engines"): the
+//! - IMPACT Toolbox v3.00 description (the IMPACT summary, section 2 "Engines"): the
 //!   quasi-steady structure (throttle lag limited to 0..1 feeding a
 //!   steady-state torque table over speed and throttle; tables scaled by rated
 //!   power and speed; SFC table independent of the power rating; Coulomb plus
@@ -21,7 +21,7 @@ use fmu_runtime::{BlockError, Equation, Resource, Resources};
 use serde::Deserialize;
 
 /// Speeds below this are zero rpm; fuel below this (kg) is an empty tank.
-/// Seed section 2: "shaft speeds less than epsilon, defined as 2.2204 E-16,
+/// IMPACT summary section 2: "shaft speeds less than epsilon, defined as 2.2204 E-16,
 /// are considered zero rpm" and "when the mass of fuel remaining is less than
 /// epsilon, the engine is shut off".
 pub const EPSILON: f64 = 2.2204e-16;
@@ -30,10 +30,8 @@ pub const EPSILON: f64 = 2.2204e-16;
 pub const DEFAULT_MAP_FILE: &str = "diesel_300kW.json";
 
 /// The shipped map, copied into each engine FMU's `resources/`.
-pub const MAP_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_MAP_FILE,
-    contents: include_str!("../resources/diesel_300kW.json"),
-};
+pub const MAP_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_MAP_FILE, contents: include_str!("../resources/diesel_300kW.json") };
 
 /// Default rated power: a notional 300 kW diesel for the ~20 t hybrid tracked vehicle.
 pub const RATED_POWER_W: f64 = 300.0e3;
@@ -126,24 +124,19 @@ impl EngineMap {
         for (name, t) in [("torque", &self.torque), ("sfc", &self.sfc)] {
             let (y0, y1) = (t.y[0], t.y[t.y.len() - 1]);
             if y0 > 0.0 || y1 < 1.0 {
-                return Err(self.error(format!(
-                    "throttle axis \"{name}.y\" spans [{y0}, {y1}]; it must cover 0..1"
-                )));
+                return Err(self.error(format!("throttle axis \"{name}.y\" spans [{y0}, {y1}]; it must cover 0..1")));
             }
             for (i, row) in t.z.iter().enumerate() {
                 if let Some(j) = row.iter().position(|&v| v < 0.0) {
-                    return Err(self.error(format!(
-                        "\"{name}.z[{i}][{j}]\" = {} is negative",
-                        row[j]
-                    )));
+                    return Err(self.error(format!("\"{name}.z[{i}][{j}]\" = {} is negative", row[j])));
                 }
             }
         }
         let (x0, x1) = (self.torque.x[0], self.torque.x[self.torque.x.len() - 1]);
         if x0 > 1.0 || x1 < 1.0 {
-            return Err(self.error(format!(
-                "speed axis \"torque.x\" spans [{x0}, {x1}]; it must contain the rated speed 1"
-            )));
+            return Err(
+                self.error(format!("speed axis \"torque.x\" spans [{x0}, {x1}]; it must contain the rated speed 1"))
+            );
         }
         let rated = self.torque.eval(1.0, 1.0);
         if (rated - 1.0).abs() > NORMALIZATION_TOLERANCE {
@@ -176,18 +169,18 @@ impl EngineMap {
     #[inline]
     pub fn operating_point(&self, rating: Rating, speed_rad_s: f64, throttle: f64, running: bool) -> OperatingPoint {
         if !running {
-            // Seed section 2: "Off stops fuel consumption and torque developed
+            // IMPACT summary section 2: "Off stops fuel consumption and torque developed
             // from combustion."
             return OperatingPoint::default();
         }
-        // Normalized speed x = w / w_rated (seed: tables scaled with rated speed).
+        // Normalized speed x = w / w_rated (IMPACT summary: tables scaled with rated speed).
         let x = speed_rad_s / rating.speed_rad_s;
-        // T_dev = T_rated * tau_n(x, theta) (seed: tables scaled with rated
+        // T_dev = T_rated * tau_n(x, theta) (IMPACT summary: tables scaled with rated
         // power and speed; T_rated = P_rated / w_rated, Heywood ch. 2).
         let torque_n_m = rating.torque_n_m() * self.torque.eval(x, throttle);
         // P_dev = T_dev * w (Heywood 1988, ch. 2: P = 2 pi N T with w = 2 pi N), >= 0.
         let power_w = (torque_n_m * speed_rad_s).max(0.0);
-        // sfc from the table, independent of the rating (seed section 2).
+        // sfc from the table, independent of the rating (IMPACT summary section 2).
         let sfc_kg_j = self.sfc.eval(x, throttle);
         // m_dot_f = sfc * P (Heywood 1988, ch. 2, specific fuel consumption: sfc = m_dot_f / P).
         let fuel_mass_flow_kg_s = sfc_kg_j * power_w;
@@ -195,14 +188,14 @@ impl EngineMap {
     }
 }
 
-/// Speeds below epsilon are zero (seed section 2); a shaft turning backwards
+/// Speeds below epsilon are zero (IMPACT summary section 2); a shaft turning backwards
 /// is treated as standing (the engine cannot run in reverse).
 #[inline]
 pub fn effective_speed(speed_rad_s: f64) -> f64 {
     if speed_rad_s < EPSILON { 0.0 } else { speed_rad_s }
 }
 
-/// T_drag = T_coulomb + b w while the shaft turns, 0 at rest (seed section 2:
+/// T_drag = T_coulomb + b w while the shaft turns, 0 at rest (IMPACT summary section 2:
 /// "a constant Coulombic drag torque and a speed-dependent drag torque ...
 /// active when the engine shaft is turning"). `speed_rad_s` is effective.
 #[inline]
@@ -211,14 +204,14 @@ pub fn drag_torque(speed_rad_s: f64, coulomb_n_m: f64, viscous_n_m_s_rad: f64) -
 }
 
 /// The engine burns fuel only when switched on and with fuel in the tank
-/// (seed section 2: off, or fuel below epsilon, shuts the engine off).
+/// (IMPACT summary section 2: off, or fuel below epsilon, shuts the engine off).
 #[inline]
 pub fn is_running(on: bool, fuel_mass_kg: f64) -> bool {
     on && fuel_mass_kg > EPSILON
 }
 
 /// d theta / dt = (theta_cmd - theta) / tau, theta_cmd = clamp(throttle, 0, 1)
-/// while running and 0 while off (seed section 2: first-order lag with
+/// while running and 0 while off (IMPACT summary section 2: first-order lag with
 /// limits so that combustion rates stay in 0..1; the limit on theta itself
 /// is the state's declared [0, 1], applied by the runtime's integrator).
 #[inline]
@@ -227,7 +220,7 @@ pub fn throttle_lag_derivative(throttle_cmd: f64, lagged: f64, time_constant_s: 
     (target - lagged) / time_constant_s
 }
 
-/// d m_fuel / dt = -m_dot_f, and no flow from an empty tank (seed section 2:
+/// d m_fuel / dt = -m_dot_f, and no flow from an empty tank (IMPACT summary section 2:
 /// "the mass of fuel consumed is subtracted from the initial mass of fuel").
 /// The check here keeps every RK4 stage consistent; the runtime clamps the
 /// state to >= 0 after the sub-step.
@@ -275,33 +268,31 @@ pub fn validate_common(
 pub const EQ_LAG: Equation = Equation {
     text: "theta = throttleLagged; d(theta)/dt = (theta_cmd - theta) / throttleTimeConstant, \
            theta_cmd = clamp(throttle, 0, 1) while running, 0 while off; theta held to [0, 1]",
-    source: "seed section 2 (first-order throttle lag with limits 0..1)",
+    source: "IMPACT summary section 2 (first-order throttle lag with limits 0..1)",
 };
 pub const EQ_SPEED: Equation = Equation {
     text: "w = shaft speed if shaft speed >= 2.2204e-16 rad/s, else 0",
-    source: "seed section 2 (speeds below epsilon are zero rpm)",
+    source: "IMPACT summary section 2 (speeds below epsilon are zero rpm)",
 };
 pub const EQ_TORQUE: Equation = Equation {
     text: "torque = T_dev = (ratedPower / ratedSpeed) * tau_n(w / ratedSpeed, theta), tau_n(1, 1) = 1",
-    source: "seed section 2 (table scaled by rated power and speed); Heywood 1988, ch. 2, brake torque and power (P = T w)",
+    source: "IMPACT summary section 2 (table scaled by rated power and speed); Heywood 1988, ch. 2, brake torque and power (P = T w)",
 };
 pub const EQ_DRAG: Equation = Equation {
     text: "T_drag = dragCoulomb + dragViscous * w if w > 0, else 0",
-    source: "seed section 2 (Coulomb and speed-dependent drag while turning)",
+    source: "IMPACT summary section 2 (Coulomb and speed-dependent drag while turning)",
 };
-pub const EQ_POWER: Equation = Equation {
-    text: "P_dev = T_dev * w",
-    source: "Heywood 1988, ch. 2, brake torque and power (P = 2 pi N T)",
-};
+pub const EQ_POWER: Equation =
+    Equation { text: "P_dev = T_dev * w", source: "Heywood 1988, ch. 2, brake torque and power (P = 2 pi N T)" };
 pub const EQ_FUEL: Equation = Equation {
     text: "fuel.massFlow = sfc(w / ratedSpeed, theta) * P_dev; d(fuel.mass)/dt = -fuel.massFlow; fuel.mass >= 0",
-    source: "Heywood 1988, ch. 2, specific fuel consumption (sfc = m_dot_f / P); seed section 2 (SFC table \
+    source: "Heywood 1988, ch. 2, specific fuel consumption (sfc = m_dot_f / P); IMPACT summary section 2 (SFC table \
              independent of rating, \
              fuel subtracted from the initial mass)",
 };
 pub const EQ_OFF: Equation = Equation {
     text: "running = on and fuel.mass > 2.2204e-16; not running: T_dev = 0, fuel.massFlow = 0, sfc = 0",
-    source: "seed section 2 (off stops fuel consumption and developed torque; shut-off when fuel < epsilon)",
+    source: "IMPACT summary section 2 (off stops fuel consumption and developed torque; shut-off when fuel < epsilon)",
 };
 
 /// Default data basis, shared by both blocks' documentation.
@@ -321,7 +312,7 @@ pub const LIMITATIONS: &str = "Quasi-steady: torque and SFC are steady-state map
     no starter, idle governor or combustion dynamics beyond the first-order lag. The map is clamped at its \
     ends (no extrapolation): above 1.15 of rated speed the developed torque is 0 (governor cut-off). \
     Negative shaft speeds are treated as zero (the engine does not run backwards). Drag is zero at rest, \
-    as the seed says, so there is no static friction. While the engine is off the throttle lag relaxes to 0, \
+    as the IMPACT summary says, so there is no static friction. While the engine is off the throttle lag relaxes to 0, \
     so a restart ramps up through the lag. The empty-tank warning is sent at the communication point \
     after the tank ran dry.";
 
@@ -330,8 +321,7 @@ mod tests {
     use super::*;
 
     fn shipped() -> EngineMap {
-        EngineMap::load_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join(DEFAULT_MAP_FILE))
-            .unwrap()
+        EngineMap::load_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join(DEFAULT_MAP_FILE)).unwrap()
     }
 
     fn rating() -> Rating {

@@ -28,7 +28,7 @@ use crate::variables::Variables;
 pub struct Equation {
     /// The equation in plain text (rendered in a monospace block).
     pub text: &'static str,
-    /// Its source: a textbook with section, the seed, or "definition".
+    /// Its source: a textbook with section, the IMPACT summary, or "definition".
     pub source: &'static str,
 }
 
@@ -133,12 +133,7 @@ pub trait Block: Variables + Clone + Send + 'static {
 
     /// Reacts to the inputs at a communication point, before the step's
     /// integration: triggers, on/off, resets. May change states.
-    fn discrete_update(
-        &mut self,
-        _time: f64,
-        _tables: &Self::Tables,
-        _log: &mut dyn Log,
-    ) -> Result<(), BlockError> {
+    fn discrete_update(&mut self, _time: f64, _tables: &Self::Tables, _log: &mut dyn Log) -> Result<(), BlockError> {
         Ok(())
     }
 

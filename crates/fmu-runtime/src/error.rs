@@ -57,22 +57,58 @@ impl From<ErrorKind> for FmiError {
 /// boundary puts it in front (`fmi2DoStep: ...`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum ErrorKind {
-    IllegalCall { state: ModelState },
+    IllegalCall {
+        state: ModelState,
+    },
     /// A function of the other interface (fmi2DoStep on a Model Exchange instance, ...).
-    WrongInterface { interface: Interface },
-    UnknownValueReference { vr: u32 },
-    WrongType { variable: &'static str, declared: &'static str, requested: &'static str },
-    NotFinite { variable: &'static str, value: f64 },
-    OutOfRange { variable: &'static str, value: f64, min: f64, max: f64 },
-    NotSettable { variable: &'static str, causality: &'static str, state: ModelState },
-    NullPointer { argument: &'static str },
+    WrongInterface {
+        interface: Interface,
+    },
+    UnknownValueReference {
+        vr: u32,
+    },
+    WrongType {
+        variable: &'static str,
+        declared: &'static str,
+        requested: &'static str,
+    },
+    NotFinite {
+        variable: &'static str,
+        value: f64,
+    },
+    OutOfRange {
+        variable: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    NotSettable {
+        variable: &'static str,
+        causality: &'static str,
+        state: ModelState,
+    },
+    NullPointer {
+        argument: &'static str,
+    },
     /// An array argument of the wrong length (Model Exchange's state and indicator vectors).
-    WrongLength { argument: &'static str, given: usize, expected: usize },
-    BadStep { reason: String },
+    WrongLength {
+        argument: &'static str,
+        given: usize,
+        expected: usize,
+    },
+    BadStep {
+        reason: String,
+    },
     /// A Model Exchange evaluation (derivatives, outputs, indicators) gave a non-finite value.
-    BadEvaluation { reason: String },
-    Unsupported { why: &'static str },
-    BadState { reason: String },
+    BadEvaluation {
+        reason: String,
+    },
+    Unsupported {
+        why: &'static str,
+    },
+    BadState {
+        reason: String,
+    },
     Block(BlockError),
 }
 
@@ -93,28 +129,22 @@ impl fmt::Display for ErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ErrorKind::IllegalCall { state } => write!(f, "illegal call in state {}", state.name()),
-            ErrorKind::WrongInterface { interface } => write!(
-                f,
-                "not a function of this instance's interface (it was instantiated as {})",
-                interface.name()
-            ),
+            ErrorKind::WrongInterface { interface } => {
+                write!(f, "not a function of this instance's interface (it was instantiated as {})", interface.name())
+            }
             ErrorKind::UnknownValueReference { vr } => write!(f, "unknown value reference {vr}"),
-            ErrorKind::WrongType { variable, declared, requested } => write!(
-                f,
-                "variable \"{variable}\" is of type {declared}, not {requested}"
-            ),
+            ErrorKind::WrongType { variable, declared, requested } => {
+                write!(f, "variable \"{variable}\" is of type {declared}, not {requested}")
+            }
             ErrorKind::NotFinite { variable, value } => {
                 write!(f, "variable \"{variable}\" set to {value}: only finite values are accepted")
             }
-            ErrorKind::OutOfRange { variable, value, min, max } => write!(
-                f,
-                "variable \"{variable}\" set to {value}: outside its range [{min}, {max}]"
-            ),
-            ErrorKind::NotSettable { variable, causality, state } => write!(
-                f,
-                "variable \"{variable}\" ({causality}) cannot be set in state {}",
-                state.name()
-            ),
+            ErrorKind::OutOfRange { variable, value, min, max } => {
+                write!(f, "variable \"{variable}\" set to {value}: outside its range [{min}, {max}]")
+            }
+            ErrorKind::NotSettable { variable, causality, state } => {
+                write!(f, "variable \"{variable}\" ({causality}) cannot be set in state {}", state.name())
+            }
             ErrorKind::NullPointer { argument } => write!(f, "argument \"{argument}\" is NULL"),
             ErrorKind::WrongLength { argument, given, expected } => {
                 write!(f, "argument \"{argument}\" = {given}: this FMU has {expected}")

@@ -18,10 +18,10 @@ use std::path::PathBuf;
 
 use crate::fmi2::*;
 
+use crate::block::Block;
 use crate::block::Log;
 use crate::component::{BlockEntry, dispatch, find_by_guid};
 use crate::error::{ErrorKind, FmiError};
-use crate::block::Block;
 use crate::instance::{Instance, Model};
 use crate::model_info::LOG_CATEGORIES;
 use crate::snapshot::Snapshot;
@@ -172,8 +172,10 @@ struct Calls {
     get_integer: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status,
     get_boolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status,
     set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
-    set_integer: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
-    set_boolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
+    set_integer:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
+    set_boolean:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
     do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real) -> fmi2Status,
 }
 
@@ -731,7 +733,12 @@ value_exports! {
 
 /// # Safety
 /// As [`get_array`].
-pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::GetString, |m, _, strings| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
@@ -751,7 +758,12 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: u
 
 /// # Safety
 /// As [`set_array`]; each string is NUL-terminated.
-pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::SetString, |m, _, _| {
         // SAFETY: FMI 2.0 array arguments, `nvr` elements each.
@@ -791,7 +803,9 @@ unsafe fn store_state(state: *mut fmi2FMUstate, snapshot: Snapshot) -> Result<fm
     // pointer; the magic refuses anything else.
     match unsafe { (*slot as *mut SavedState).as_mut() } {
         Some(saved) if saved.magic == STATE_MAGIC => saved.snapshot = snapshot,
-        Some(_) => return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into()),
+        Some(_) => {
+            return Err(ErrorKind::BadState { reason: "the FMUstate slot holds a foreign pointer".into() }.into());
+        }
         None => *slot = Box::into_raw(Box::new(SavedState { magic: STATE_MAGIC, snapshot })) as fmi2FMUstate,
     }
     Ok(OK)
@@ -860,7 +874,12 @@ pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, s
 
 /// # Safety
 /// `bytes` has room for `size` bytes.
-pub unsafe fn serialize_fmu_state(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
     guarded(unsafe { component(c) }, FmiFunction::SerializeFMUstate, |_, _, _| {
         // SAFETY: forwarded contract.
@@ -869,7 +888,8 @@ pub unsafe fn serialize_fmu_state(c: fmi2Component, state: fmi2FMUstate, bytes: 
         if data.len() != size {
             return Err(ErrorKind::BadState {
                 reason: format!("buffer of {size} bytes given, the state needs {}", data.len()),
-            }.into());
+            }
+            .into());
         }
         // SAFETY: `bytes` has room for `size` bytes.
         let out = unsafe { slice_mut(bytes as *mut u8, size, "serializedState") }?;
@@ -894,7 +914,8 @@ pub unsafe fn deserialize_fmu_state(
         if snapshot.guid != m.guid() {
             return Err(ErrorKind::BadState {
                 reason: format!("the state belongs to the FMU with GUID {}, not {}", snapshot.guid, m.guid()),
-            }.into());
+            }
+            .into());
         }
         if state.is_null() {
             return Err(ErrorKind::NullPointer { argument: "FMUstate" }.into());
@@ -955,9 +976,7 @@ pub unsafe fn new_discrete_states(c: fmi2Component, event_info: *mut fmi2EventIn
 /// `c` is NULL or a live component from [`instantiate`].
 pub unsafe fn enter_continuous_time_mode(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` is passed on under this function's own contract.
-    guarded(unsafe { component(c) }, FmiFunction::EnterContinuousTimeMode, |m, _, _| {
-        ok(m.enter_continuous_time_mode())
-    })
+    guarded(unsafe { component(c) }, FmiFunction::EnterContinuousTimeMode, |m, _, _| ok(m.enter_continuous_time_mode()))
 }
 
 /// # Safety
@@ -1228,12 +1247,12 @@ mod tests {
     crate::block_variables! {
         /// Panics when its input exceeds 1: stands in for a block with a bug.
         pub struct Faulty {
-            #[input(name = "u", unit = "1")]
             /// Input
+            #[input(name = "u", unit = "1")]
             u: f64 = 0.0,
+            /// Output
             #[output(name = "y", unit = "1")]
             #[depends(u)]
-            /// Output
             y: f64 = 0.0,
         }
     }
@@ -1263,7 +1282,16 @@ mod tests {
         // SAFETY: every pointer is a valid NUL-terminated string or NULL,
         // as fmi2Instantiate expects.
         unsafe {
-            instantiate(BLOCKS, c"t".as_ptr(), fmi2Type_fmi2CoSimulation, guid.as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0)
+            instantiate(
+                BLOCKS,
+                c"t".as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                dir.as_ptr(),
+                std::ptr::null(),
+                0,
+                0,
+            )
         }
     }
 
@@ -1307,13 +1335,31 @@ mod tests {
         // SAFETY: valid strings and a NULL callbacks pointer, which
         // fmi2Instantiate accepts (no logger).
         unsafe {
-            let c = instantiate(BLOCKS, c"t".as_ptr(), fmi2Type_fmi2CoSimulation, c"{nope}".as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
+            let c = instantiate(
+                BLOCKS,
+                c"t".as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                c"{nope}".as_ptr(),
+                dir.as_ptr(),
+                std::ptr::null(),
+                0,
+                0,
+            );
             assert!(c.is_null());
             let guid = CString::new(crate::model_info::guid::<Faulty>().unwrap()).unwrap();
             let c = instantiate(BLOCKS, c"t".as_ptr(), 7, guid.as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
             assert!(c.is_null());
             // Both interfaces of the same binary.
-            let c = instantiate(BLOCKS, c"t".as_ptr(), fmi2Type_fmi2ModelExchange, guid.as_ptr(), dir.as_ptr(), std::ptr::null(), 0, 0);
+            let c = instantiate(
+                BLOCKS,
+                c"t".as_ptr(),
+                fmi2Type_fmi2ModelExchange,
+                guid.as_ptr(),
+                dir.as_ptr(),
+                std::ptr::null(),
+                0,
+                0,
+            );
             assert!(!c.is_null());
             assert_eq!(do_step(c, 0.0, 0.1, 0), ERROR);
             free_instance(c);

@@ -200,8 +200,7 @@ impl<B: Block> Instance<B> {
     /// variable at its start.
     pub fn with_interface(resources_dir: PathBuf, interface: Interface) -> Result<Self, String> {
         let info = describe::<B>()?;
-        let states: Vec<(usize, usize)> =
-            info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect();
+        let states: Vec<(usize, usize)> = info.states.iter().map(|&(s, d)| (s as usize, d as usize)).collect();
         let n = states.len();
         let block = B::from_start_values();
         let mut reals = vec![0.0; B::VARIABLES.len()].into_boxed_slice();
@@ -365,12 +364,8 @@ impl<B: Block> Instance<B> {
         if settable(var, stepping(self.state)) {
             Ok(())
         } else {
-            Err(ErrorKind::NotSettable {
-                variable: spec.name,
-                causality: spec.causality.xml_name(),
-                state: self.state,
-            }
-            .into())
+            Err(ErrorKind::NotSettable { variable: spec.name, causality: spec.causality.xml_name(), state: self.state }
+                .into())
         }
     }
 
@@ -514,7 +509,6 @@ fn too_many_sub_steps(h: f64, max_step: f64) -> FmiError {
     ))
 }
 
-
 /// A refused step: formatted out of line, so the step itself stays short.
 #[cold]
 #[inline(never)]
@@ -651,7 +645,8 @@ impl<B: Block> Model for Instance<B> {
                         variable: var.spec.name,
                         declared: var.field.var_type().xml_name(),
                         requested: "String",
-                    }.into());
+                    }
+                    .into());
                 }
             }
         }
@@ -703,19 +698,31 @@ impl<B: Block> Model for Instance<B> {
 
     /// FMI 2.0 Booleans are C ints: any non-zero value is true.
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
-        self.set_values(vrs, values, VarType::Boolean, |_, _| Ok(()), |b, v, x| {
-            if let Field::Boolean(_, get_mut) = v.field {
-                *get_mut(b) = x != 0;
-            }
-        })
+        self.set_values(
+            vrs,
+            values,
+            VarType::Boolean,
+            |_, _| Ok(()),
+            |b, v, x| {
+                if let Field::Boolean(_, get_mut) = v.field {
+                    *get_mut(b) = x != 0;
+                }
+            },
+        )
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmiError> {
-        self.set_values(vrs, values, VarType::String, |_, _| Ok(()), |b, v, x| {
-            if let Field::String(_, get_mut) = v.field {
-                *get_mut(b) = x.to_string();
-            }
-        })?;
+        self.set_values(
+            vrs,
+            values,
+            VarType::String,
+            |_, _| Ok(()),
+            |b, v, x| {
+                if let Field::String(_, get_mut) = v.field {
+                    *get_mut(b) = x.to_string();
+                }
+            },
+        )?;
         // A String parameter names a table file: load it again when next needed.
         self.tables = None;
         Ok(())
@@ -786,7 +793,8 @@ impl<B: Block> Model for Instance<B> {
         if s.guid != self.guid {
             return Err(ErrorKind::BadState {
                 reason: format!("the state belongs to the FMU with GUID {}, not {}", s.guid, self.guid),
-            }.into());
+            }
+            .into());
         }
         let count = |ty: VarType| B::VARIABLES.iter().filter(|v| v.field.var_type() == ty).count();
         if s.reals.len() != count(VarType::Real)
@@ -804,7 +812,8 @@ impl<B: Block> Model for Instance<B> {
         if matches!(s.state, ModelState::Error | ModelState::Fatal) {
             return Err(ErrorKind::BadState {
                 reason: format!("the state claims state {}, which no saved FMU state can hold", s.state.name()),
-            }.into());
+            }
+            .into());
         }
         if !s.state.belongs_to(self.interface) {
             return Err(ErrorKind::BadState {
@@ -813,7 +822,8 @@ impl<B: Block> Model for Instance<B> {
                     s.state.name(),
                     self.interface.name()
                 ),
-            }.into());
+            }
+            .into());
         }
         // A stop time of +inf is legal (fmi2SetupExperiment accepts it); the
         // times themselves are always finite.
@@ -824,10 +834,23 @@ impl<B: Block> Model for Instance<B> {
         let (mut r, mut i, mut b, mut st) = (0, 0, 0, 0);
         for (vr, var) in B::VARIABLES.iter().enumerate() {
             match var.field {
-                Field::Real(_, m) => { *m(&mut self.block) = s.reals[r]; self.reals[vr] = s.reals[r]; r += 1; }
-                Field::Integer(_, m) => { *m(&mut self.block) = s.integers[i]; i += 1; }
-                Field::Boolean(_, m) => { *m(&mut self.block) = s.booleans[b]; b += 1; }
-                Field::String(_, m) => { *m(&mut self.block) = s.strings[st].clone(); st += 1; }
+                Field::Real(_, m) => {
+                    *m(&mut self.block) = s.reals[r];
+                    self.reals[vr] = s.reals[r];
+                    r += 1;
+                }
+                Field::Integer(_, m) => {
+                    *m(&mut self.block) = s.integers[i];
+                    i += 1;
+                }
+                Field::Boolean(_, m) => {
+                    *m(&mut self.block) = s.booleans[b];
+                    b += 1;
+                }
+                Field::String(_, m) => {
+                    *m(&mut self.block) = s.strings[st].clone();
+                    st += 1;
+                }
             }
         }
         if old_strings != s.strings {

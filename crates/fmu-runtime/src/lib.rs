@@ -30,8 +30,8 @@ pub use block::{Block, DefaultExperiment, Documentation, Equation, Log, NoLog, R
 pub use component::{BlockEntry, entry};
 pub use error::{BlockError, ErrorKind, FmiError};
 pub use instance::{EventInfo, Instance, Model};
-pub use state_machine::Interface;
 pub use model_info::{ModelInfo, describe};
+pub use state_machine::Interface;
 pub use table::{Table1D, Table2D};
 pub use variables::Variables;
 

@@ -215,9 +215,7 @@ pub fn guid_of(identifier: &str, variables: &[VariableInfo], event_indicators: u
             v.depends_on
         );
     }
-    let lane = |basis: u64| {
-        text.bytes().fold(basis, |h, byte| (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3))
-    };
+    let lane = |basis: u64| text.bytes().fold(basis, |h, byte| (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3));
     let a = lane(0xcbf2_9ce4_8422_2325);
     let b = lane(0x6c62_272e_07bb_0142);
     format!(

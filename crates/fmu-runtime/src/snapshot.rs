@@ -63,9 +63,7 @@ impl Snapshot {
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
         if version != FORMAT_VERSION {
-            return Err(bad(format!(
-                "state format version {version}, this FMU reads version {FORMAT_VERSION}"
-            )));
+            return Err(bad(format!("state format version {version}, this FMU reads version {FORMAT_VERSION}")));
         }
         bincode::deserialize(&bytes[12..]).map_err(|e| bad(format!("corrupt state: {e}")))
     }

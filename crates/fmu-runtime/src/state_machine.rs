@@ -198,11 +198,25 @@ impl FmiFunction {
     pub const fn interfaces(self) -> u8 {
         use FmiFunction::*;
         match self {
-            SetRealInputDerivatives | GetRealOutputDerivatives | DoStep | CancelStep | GetStatus
-            | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => CS,
-            EnterEventMode | NewDiscreteStates | EnterContinuousTimeMode | CompletedIntegratorStep
-            | SetTime | SetContinuousStates | GetDerivatives | GetEventIndicators
-            | GetContinuousStates | GetNominalsOfContinuousStates => ME,
+            SetRealInputDerivatives
+            | GetRealOutputDerivatives
+            | DoStep
+            | CancelStep
+            | GetStatus
+            | GetRealStatus
+            | GetIntegerStatus
+            | GetBooleanStatus
+            | GetStringStatus => CS,
+            EnterEventMode
+            | NewDiscreteStates
+            | EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates => ME,
             _ => CS | ME,
         }
     }
@@ -238,9 +252,7 @@ impl FmiFunction {
             GetDirectionalDerivative => IM | SC | SF | EM | CT | T,
             SetRealInputDerivatives | GetRealOutputDerivatives | CancelStep => IM | SC | SF | T,
             DoStep => SC,
-            GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
-                SC | SF | T | E
-            }
+            GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => SC | SF | T | E,
             // Model Exchange (section 3.2.3).
             EnterEventMode => EM | CT,
             NewDiscreteStates | EnterContinuousTimeMode => EM,
@@ -354,10 +366,7 @@ mod tests {
     #[test]
     fn illegal_call_message_names_function_and_state() {
         let e = check(FmiFunction::DoStep, ModelState::Instantiated, Interface::CoSimulation).unwrap_err();
-        assert_eq!(
-            format!("{}: {e}", FmiFunction::DoStep.name()),
-            "fmi2DoStep: illegal call in state Instantiated"
-        );
+        assert_eq!(format!("{}: {e}", FmiFunction::DoStep.name()), "fmi2DoStep: illegal call in state Instantiated");
         let e = check(FmiFunction::DoStep, ModelState::Instantiated, Interface::ModelExchange).unwrap_err();
         assert_eq!(
             format!("{}: {e}", FmiFunction::DoStep.name()),
@@ -375,15 +384,47 @@ mod tests {
     pub(crate) fn all_functions() -> Vec<FmiFunction> {
         use FmiFunction::*;
         vec![
-            FreeInstance, SetDebugLogging, SetupExperiment, EnterInitializationMode,
-            ExitInitializationMode, Terminate, Reset, GetReal, GetInteger, GetBoolean, GetString,
-            SetReal, SetInteger, SetBoolean, SetString, GetFMUstate, SetFMUstate, FreeFMUstate,
-            SerializedFMUstateSize, SerializeFMUstate, DeSerializeFMUstate,
-            GetDirectionalDerivative, SetRealInputDerivatives, GetRealOutputDerivatives, DoStep,
-            CancelStep, GetStatus, GetRealStatus, GetIntegerStatus, GetBooleanStatus,
-            GetStringStatus, EnterEventMode, NewDiscreteStates, EnterContinuousTimeMode,
-            CompletedIntegratorStep, SetTime, SetContinuousStates, GetDerivatives,
-            GetEventIndicators, GetContinuousStates, GetNominalsOfContinuousStates,
+            FreeInstance,
+            SetDebugLogging,
+            SetupExperiment,
+            EnterInitializationMode,
+            ExitInitializationMode,
+            Terminate,
+            Reset,
+            GetReal,
+            GetInteger,
+            GetBoolean,
+            GetString,
+            SetReal,
+            SetInteger,
+            SetBoolean,
+            SetString,
+            GetFMUstate,
+            SetFMUstate,
+            FreeFMUstate,
+            SerializedFMUstateSize,
+            SerializeFMUstate,
+            DeSerializeFMUstate,
+            GetDirectionalDerivative,
+            SetRealInputDerivatives,
+            GetRealOutputDerivatives,
+            DoStep,
+            CancelStep,
+            GetStatus,
+            GetRealStatus,
+            GetIntegerStatus,
+            GetBooleanStatus,
+            GetStringStatus,
+            EnterEventMode,
+            NewDiscreteStates,
+            EnterContinuousTimeMode,
+            CompletedIntegratorStep,
+            SetTime,
+            SetContinuousStates,
+            GetDerivatives,
+            GetEventIndicators,
+            GetContinuousStates,
+            GetNominalsOfContinuousStates,
         ]
     }
 }

@@ -35,7 +35,8 @@ fn check_axis(axis: &[f64], what: &str) -> Result<(), String> {
     if let Some(i) = (1..axis.len()).find(|&i| axis[i] <= axis[i - 1]) {
         return Err(format!(
             "axis \"{what}\" is not strictly increasing: {} then {} at index {i}",
-            axis[i - 1], axis[i]
+            axis[i - 1],
+            axis[i]
         ));
     }
     Ok(())
@@ -91,11 +92,7 @@ impl Table2D {
         check_axis(&self.x, &format!("{name}.x"))?;
         check_axis(&self.y, &format!("{name}.y"))?;
         if self.z.len() != self.x.len() {
-            return Err(format!(
-                "\"{name}.z\" has {} rows for {} points of \"{name}.x\"",
-                self.z.len(),
-                self.x.len()
-            ));
+            return Err(format!("\"{name}.z\" has {} rows for {} points of \"{name}.x\"", self.z.len(), self.x.len()));
         }
         for (i, row) in self.z.iter().enumerate() {
             if row.len() != self.y.len() {
@@ -123,19 +120,15 @@ impl Table2D {
 
 /// Parses a table file's text. `file` is used in the error message.
 pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, BlockError> {
-    serde_json::from_str(text).map_err(|e| BlockError::Table {
-        file: file.to_string(),
-        reason: format!("malformed JSON: {e}"),
-    })
+    serde_json::from_str(text)
+        .map_err(|e| BlockError::Table { file: file.to_string(), reason: format!("malformed JSON: {e}") })
 }
 
 /// Reads and parses a table file.
 pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T, BlockError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| BlockError::Table {
-        file: file.clone(),
-        reason: format!("cannot be read: {e}"),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BlockError::Table { file: file.clone(), reason: format!("cannot be read: {e}") })?;
     parse(&file, &text)
 }
 

@@ -106,9 +106,7 @@ impl<B: Block> Harness<B> {
     }
 
     pub fn set_bool(&mut self, name: &str, value: bool) {
-        self.instance
-            .set_boolean(&[Self::vr(name)], &[value as i32])
-            .unwrap_or_else(|e| panic!("setting {name}: {e}"));
+        self.instance.set_boolean(&[Self::vr(name)], &[value as i32]).unwrap_or_else(|e| panic!("setting {name}: {e}"));
     }
 
     pub fn get(&mut self, name: &str) -> f64 {

@@ -65,7 +65,11 @@ pub const UNITS: &[Unit] = &[
     Unit { name: "m/s2", base: b(0, 1, -2, 0, 0, 0), display: &[] },
     Unit { name: "m3/s", base: b(0, 3, -1, 0, 0, 0), display: &[d("l/min", 6e4)] },
     Unit { name: "Pa", base: b(1, -1, -2, 0, 0, 0), display: &[d("kPa", 1e-3), d("bar", 1e-5)] },
-    Unit { name: "K", base: b(0, 0, 0, 0, 1, 0), display: &[DisplayUnit { name: "degC", factor: 1.0, offset: -273.15 }] },
+    Unit {
+        name: "K",
+        base: b(0, 0, 0, 0, 1, 0),
+        display: &[DisplayUnit { name: "degC", factor: 1.0, offset: -273.15 }],
+    },
     Unit { name: "V", base: b(1, 2, -3, -1, 0, 0), display: &[d("kV", 1e-3)] },
     Unit { name: "A", base: b(0, 0, 0, 1, 0, 0), display: &[] },
     // Charge: 1 A.h = 3600 C.

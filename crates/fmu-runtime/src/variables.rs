@@ -155,8 +155,7 @@ impl VarSpec {
     /// Whether the XML carries a start value: FMI 2.0 requires one for inputs
     /// and for `initial` exact or approx, and forbids one for calculated.
     pub fn has_start(&self) -> bool {
-        self.causality == Causality::Input
-            || matches!(self.initial(), Some(Initial::Exact | Initial::Approx))
+        self.causality == Causality::Input || matches!(self.initial(), Some(Initial::Exact | Initial::Approx))
     }
 
     pub fn is_parameter(&self) -> bool {
@@ -231,26 +230,46 @@ pub trait Variables: Sized + 'static {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __field_of {
-    (f64, $f:ident) => { $crate::variables::Field::Real(|b| &b.$f, |b| &mut b.$f) };
-    (i32, $f:ident) => { $crate::variables::Field::Integer(|b| &b.$f, |b| &mut b.$f) };
-    (bool, $f:ident) => { $crate::variables::Field::Boolean(|b| &b.$f, |b| &mut b.$f) };
-    (String, $f:ident) => { $crate::variables::Field::String(|b| &b.$f, |b| &mut b.$f) };
+    (f64, $f:ident) => {
+        $crate::variables::Field::Real(|b| &b.$f, |b| &mut b.$f)
+    };
+    (i32, $f:ident) => {
+        $crate::variables::Field::Integer(|b| &b.$f, |b| &mut b.$f)
+    };
+    (bool, $f:ident) => {
+        $crate::variables::Field::Boolean(|b| &b.$f, |b| &mut b.$f)
+    };
+    (String, $f:ident) => {
+        $crate::variables::Field::String(|b| &b.$f, |b| &mut b.$f)
+    };
 }
 
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __start_of {
-    (f64, $v:expr) => { $crate::variables::Start::Real($v) };
-    (i32, $v:expr) => { $crate::variables::Start::Integer($v) };
-    (bool, $v:expr) => { $crate::variables::Start::Boolean($v) };
-    (String, $v:expr) => { $crate::variables::Start::String($v) };
+    (f64, $v:expr) => {
+        $crate::variables::Start::Real($v)
+    };
+    (i32, $v:expr) => {
+        $crate::variables::Start::Integer($v)
+    };
+    (bool, $v:expr) => {
+        $crate::variables::Start::Boolean($v)
+    };
+    (String, $v:expr) => {
+        $crate::variables::Start::String($v)
+    };
 }
 
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __init_of {
-    (String, $v:expr) => { ::std::string::String::from($v) };
-    ($t:ident, $v:expr) => { $v };
+    (String, $v:expr) => {
+        ::std::string::String::from($v)
+    };
+    ($t:ident, $v:expr) => {
+        $v
+    };
 }
 
 /// One arm of `set_settable_real`: Real inputs and parameters only.
@@ -316,11 +335,21 @@ macro_rules! __store_real {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __causality {
-    (parameter) => { $crate::variables::Causality::Parameter };
-    (calculated_parameter) => { $crate::variables::Causality::CalculatedParameter };
-    (input) => { $crate::variables::Causality::Input };
-    (output) => { $crate::variables::Causality::Output };
-    (local) => { $crate::variables::Causality::Local };
+    (parameter) => {
+        $crate::variables::Causality::Parameter
+    };
+    (calculated_parameter) => {
+        $crate::variables::Causality::CalculatedParameter
+    };
+    (input) => {
+        $crate::variables::Causality::Input
+    };
+    (output) => {
+        $crate::variables::Causality::Output
+    };
+    (local) => {
+        $crate::variables::Causality::Local
+    };
 }
 
 /// Declares a block struct and its variable table in one place.
@@ -345,12 +374,26 @@ macro_rules! __causality {
 /// }
 /// ```
 ///
-/// Each field starts with an attribute naming its causality (`parameter`,
+/// Each field is written in Rust's order: its doc comment, which becomes
+/// the description; an attribute naming its causality (`parameter`,
 /// `calculated_parameter`, `input`, `output`, `local`) whose keys are fields
-/// of [`VarSpec`]; then, for an output, `#[depends(...)]`; then its doc
-/// comment, which becomes the description, the initializer the start
-/// value. `#[depends(...)]` lists, by Rust field name, the inputs and states
+/// of [`VarSpec`]; then, for an output, `#[depends(...)]`; the initializer
+/// is the start value. Any other order is a `compile_error!` that names the
+/// field. `#[depends(...)]` lists, by Rust field name, the inputs and states
 /// an output depends on; the names are checked at compile time.
+///
+/// A doc comment written after the causality does not compile, and the
+/// error names the field:
+///
+/// ```compile_fail
+/// fmu_runtime::block_variables! {
+///     pub struct Misplaced {
+///         #[input(name = "u", unit = "1")]
+///         /// Input signal
+///         u: f64 = 0.0,
+///     }
+/// }
+/// ```
 ///
 /// A run of variables that several blocks share is declared once with
 /// [`crate::variable_group!`] and spliced in with `use group_name;` where
@@ -388,15 +431,59 @@ macro_rules! block_variables {
     (@munch $head:tt $fields:tt use $($group:ident)::+ { $($slots:tt)* } ; $($rest:tt)*) => {
         $($group)::+! { @splice $head $fields { $($slots)* } $($rest)* }
     };
-    // One field, moved onto the flat list as written.
+    // One field, in Rust's order: its doc comment, its causality, then for an
+    // output `#[depends(...)]`; moved onto the flat list in the order `@emit`
+    // reads. One arm per causality keyword: a keyword token, unlike an `ident`
+    // fragment, cannot be mistaken for `doc`, so the doc comments are read in
+    // the same step as their field (one expansion per field).
     (@munch $head:tt [$($fields:tt)*]
-        #$causality:tt $(#$meta:tt)* $field:ident : $ty:ident = $start:expr , $($rest:tt)*
+        $(#[doc = $doc:tt])* #[parameter $args:tt] $(#[depends $deps:tt])? $field:ident : $ty:ident = $start:expr , $($rest:tt)*
     ) => {
-        $crate::block_variables! { @munch $head [$($fields)* #$causality $(#$meta)* $field: $ty = $start,] $($rest)* }
+        $crate::block_variables! {
+            @munch $head [$($fields)* #[parameter $args] $(#[depends $deps])? $(#[doc = $doc])* $field: $ty = $start,] $($rest)*
+        }
+    };
+    (@munch $head:tt [$($fields:tt)*]
+        $(#[doc = $doc:tt])* #[calculated_parameter $args:tt] $(#[depends $deps:tt])? $field:ident : $ty:ident = $start:expr , $($rest:tt)*
+    ) => {
+        $crate::block_variables! {
+            @munch $head [$($fields)* #[calculated_parameter $args] $(#[depends $deps])? $(#[doc = $doc])* $field: $ty = $start,] $($rest)*
+        }
+    };
+    (@munch $head:tt [$($fields:tt)*]
+        $(#[doc = $doc:tt])* #[input $args:tt] $(#[depends $deps:tt])? $field:ident : $ty:ident = $start:expr , $($rest:tt)*
+    ) => {
+        $crate::block_variables! {
+            @munch $head [$($fields)* #[input $args] $(#[depends $deps])? $(#[doc = $doc])* $field: $ty = $start,] $($rest)*
+        }
+    };
+    (@munch $head:tt [$($fields:tt)*]
+        $(#[doc = $doc:tt])* #[output $args:tt] $(#[depends $deps:tt])? $field:ident : $ty:ident = $start:expr , $($rest:tt)*
+    ) => {
+        $crate::block_variables! {
+            @munch $head [$($fields)* #[output $args] $(#[depends $deps])? $(#[doc = $doc])* $field: $ty = $start,] $($rest)*
+        }
+    };
+    (@munch $head:tt [$($fields:tt)*]
+        $(#[doc = $doc:tt])* #[local $args:tt] $(#[depends $deps:tt])? $field:ident : $ty:ident = $start:expr , $($rest:tt)*
+    ) => {
+        $crate::block_variables! {
+            @munch $head [$($fields)* #[local $args] $(#[depends $deps])? $(#[doc = $doc])* $field: $ty = $start,] $($rest)*
+        }
+    };
+    // Any other order of a field's attributes.
+    (@munch $head:tt $fields:tt $(#$meta:tt)* $field:ident : $ty:ident = $start:expr , $($rest:tt)*) => {
+        compile_error!(concat!(
+            "block_variables!: field `",
+            stringify!($field),
+            "`: write its doc comment first, then its causality (`#[input(...)]`, ...), then for an output \
+             `#[depends(...)]`; found: ",
+            stringify!($(#$meta)*)
+        ));
     };
     (@munch $head:tt $fields:tt $($rest:tt)*) => {
         compile_error!(concat!(
-            "block_variables!: expected a field (`#[causality(...)] /// doc name: type = start,`) or \
+            "block_variables!: expected a field (`/// doc #[causality(...)] name: type = start,`) or \
              `use group;` here: ",
             stringify!($($rest)*)
         ));

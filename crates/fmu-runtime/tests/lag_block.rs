@@ -2,40 +2,42 @@
 //! and an event: it exercises the runtime end to end without any library.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Instance, Log, Model, NoLog, Resources};
 use fmu_runtime::state_machine::ModelState;
+use fmu_runtime::{
+    Block, BlockError, DefaultExperiment, Documentation, Equation, Instance, Log, Model, NoLog, Resources,
+};
 
 block_variables! {
     /// y' = (k u - y) / T
     pub struct Lag {
-        #[input(name = "u", unit = "1")]
         /// Input signal
+        #[input(name = "u", unit = "1")]
         u: f64 = 0.0,
-        #[input(name = "hold")]
         /// Holds the output at zero while true
+        #[input(name = "hold")]
         hold: bool = false,
-        #[parameter(name = "timeConstant", unit = "s", min = 0.0)]
         /// Time constant
+        #[parameter(name = "timeConstant", unit = "s", min = 0.0)]
         time_constant_s: f64 = 0.5,
-        #[parameter(name = "gain", unit = "1", variability = Some(fmu_runtime::variables::Variability::Tunable))]
         /// Gain
+        #[parameter(name = "gain", unit = "1", variability = Some(fmu_runtime::variables::Variability::Tunable))]
         gain: f64 = 2.0,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal step
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 0.01,
+        /// Lagged output
         #[output(name = "y", unit = "1")]
         #[depends(y)]
-        /// Lagged output
         y: f64 = 0.0,
-        #[local(name = "der(y)", unit = "1/s", derivative_of = "y")]
         /// Derivative of y
+        #[local(name = "der(y)", unit = "1/s", derivative_of = "y")]
         der_y: f64 = 0.0,
+        /// Number of steps taken with hold on
         #[output(name = "holds")]
         #[depends(hold)]
-        /// Number of steps taken with hold on
         holds: i32 = 0,
-        #[parameter(name = "tableFile")]
         /// Data file
+        #[parameter(name = "tableFile")]
         table_file: String = "none",
     }
 }
@@ -50,7 +52,8 @@ impl Block for Lag {
         default_data: "-",
         limitations: "-",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 2.0, step_size: 0.01 };
     type Tables = ();
 
     fn load_tables(&self, _: &Resources<'_>) -> Result<(), BlockError> {
@@ -62,11 +65,14 @@ impl Block for Lag {
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         if self.time_constant_s <= 0.0 {
-            return Err(BlockError::InvalidParameter { name: "timeConstant", value: self.time_constant_s, reason: "must be > 0" });
+            return Err(BlockError::InvalidParameter {
+                name: "timeConstant",
+                value: self.time_constant_s,
+                reason: "must be > 0",
+            });
         }
         Ok(())
     }
-
 
     fn discrete_update(&mut self, _t: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
         if self.hold {
@@ -180,10 +186,7 @@ fn unknown_value_references_and_wrong_types_are_named() {
     let mut i = initialized(0.01);
     let mut out = [0.0];
     assert_eq!(i.get_real(&[99], &mut out).unwrap_err().to_string(), "unknown value reference 99");
-    assert_eq!(
-        i.get_real(&[1], &mut out).unwrap_err().to_string(),
-        "variable \"hold\" is of type Boolean, not Real"
-    );
+    assert_eq!(i.get_real(&[1], &mut out).unwrap_err().to_string(), "variable \"hold\" is of type Boolean, not Real");
     // Setting a Real into a Boolean input is refused and changes nothing,
     // before stepping and while stepping alike.
     for mut i in [Instance::<Lag>::new(std::path::PathBuf::new()).unwrap(), initialized(0.01)] {

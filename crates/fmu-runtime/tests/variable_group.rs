@@ -9,11 +9,11 @@ mod family {
     fmu_runtime::variable_group! {
         /// Two parameters every member of the family has.
         pub(crate) group gains {
-            #[parameter(name = "gain", unit = "1", min = 0.0)]
             /// Gain
+            #[parameter(name = "gain", unit = "1", min = 0.0)]
             gain: f64 = 2.0,
-            #[parameter(name = "steps", min = 1.0)]
             /// Steps
+            #[parameter(name = "steps", min = 1.0)]
             steps: i32 = 3,
         }
         impl {
@@ -30,9 +30,9 @@ mod family {
         pub(crate) group tail(y_doc, between) {
             use crate::family::gains;
             $between
+            #[doc = $y_doc]
             #[output(name = "y", unit = "1")]
             #[depends(u)]
-            #[doc = $y_doc]
             y: f64 = 0.0,
         }
         impl {
@@ -46,19 +46,19 @@ mod family {
 block_variables! {
     /// Written with groups.
     pub struct Grouped {
-        #[input(name = "u", unit = "1")]
         /// Input
+        #[input(name = "u", unit = "1")]
         u: f64 = 0.0,
         use family::tail {
             y_doc: "Output of the grouped block",
             between: {
-                #[parameter(name = "offset", unit = "1")]
                 /// Offset
+                #[parameter(name = "offset", unit = "1")]
                 offset_value: f64 = 0.5,
             },
         };
-        #[local(name = "flag")]
         /// Flag
+        #[local(name = "flag")]
         flag: bool = true,
     }
 }
@@ -72,24 +72,24 @@ impl Grouped {
 block_variables! {
     /// The same, written out.
     pub struct Flat {
-        #[input(name = "u", unit = "1")]
         /// Input
+        #[input(name = "u", unit = "1")]
         u: f64 = 0.0,
-        #[parameter(name = "gain", unit = "1", min = 0.0)]
         /// Gain
+        #[parameter(name = "gain", unit = "1", min = 0.0)]
         gain: f64 = 2.0,
-        #[parameter(name = "steps", min = 1.0)]
         /// Steps
+        #[parameter(name = "steps", min = 1.0)]
         steps: i32 = 3,
-        #[parameter(name = "offset", unit = "1")]
         /// Offset
+        #[parameter(name = "offset", unit = "1")]
         offset_value: f64 = 0.5,
+        /// Output of the grouped block
         #[output(name = "y", unit = "1")]
         #[depends(u)]
-        /// Output of the grouped block
         y: f64 = 0.0,
-        #[local(name = "flag")]
         /// Flag
+        #[local(name = "flag")]
         flag: bool = true,
     }
 }
@@ -99,13 +99,8 @@ macro_rules! test_block {
         impl Block for $t {
             const IDENTIFIER: &'static str = "Same";
             const DESCRIPTION: &'static str = "test";
-            const DOCUMENTATION: Documentation = Documentation {
-                impact_name: "-",
-                purpose: "-",
-                equations: &[],
-                default_data: "-",
-                limitations: "-",
-            };
+            const DOCUMENTATION: Documentation =
+                Documentation { impact_name: "-", purpose: "-", equations: &[], default_data: "-", limitations: "-" };
             const DEFAULT_EXPERIMENT: DefaultExperiment =
                 DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1 };
             type Tables = ();

@@ -1,4 +1,4 @@
-//! IMPACT Loads and Couplings library (seed section 7). Physics only; the
+//! IMPACT Loads and Couplings library (IMPACT summary section 7). Physics only; the
 //! FMI binary is `loads-fmu`.
 //!
 //! - [`mechanical`]: couplings (speed reducer, torque converter, automatic
@@ -26,7 +26,7 @@ use mechanical::{
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
-    // Mechanical couplings and loads (seed section 7).
+    // Mechanical couplings and loads (IMPACT summary section 7).
     entry::<speed_reducer::SpeedReducer>(),
     entry::<torque_converter::TorqueConverter>(),
     entry::<automatic_transmission::AutomaticTransmission>(),
@@ -38,14 +38,14 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<flywheel_reset::FlywheelReset>(),
     entry::<flywheel_mag_bearing::FlywheelMagBearing>(),
     entry::<flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
-    // Electrical couplings (seed section 7).
+    // Electrical couplings (IMPACT summary section 7).
     entry::<electrical::controlled_converter::ControlledConverter>(),
     entry::<electrical::dc_dc_converter::DcDcConverter>(),
     entry::<electrical::ac_ac_converter::AcAcConverter>(),
     entry::<electrical::diode_rectifier_3ph::DiodeRectifier3Ph>(),
     entry::<electrical::pwm_inverter::PwmInverter>(),
     entry::<electrical::line_commutated_inverter::LineCommutatedInverter>(),
-    // Electrical loads (seed section 7).
+    // Electrical loads (IMPACT summary section 7).
     entry::<electrical::dc_dump_resistor::DcDumpResistor>(),
     entry::<electrical::ac_dump_resistor::AcDumpResistor>(),
     entry::<electrical::filter_capacitor::FilterCapacitor>(),

@@ -1,4 +1,4 @@
-//! Reference Frame Transformation: abc to qd0 (IMPACT Toolbox v3.00, seed
+//! Reference Frame Transformation: abc to qd0 (IMPACT Toolbox v3.00 summary, 
 //! section 3, "Miscellaneous"): Park's transformation of three stator
 //! quantities from the fixed abc frame of the stator to a qd0 frame at a
 //! given angle (the rotor's, for the rotor reference frame). Equations in
@@ -12,30 +12,30 @@ use crate::park::{self, Abc};
 block_variables! {
     /// Park's transformation: three phase quantities to the qd0 frame at a given angle.
     pub struct AbcToQd0 {
-        #[input(name = "a", unit = "1")]
         /// Phase a quantity (any unit: a voltage, a current, a flux linkage; the transformation is linear)
+        #[input(name = "a", unit = "1")]
         a: f64 = 0.0,
-        #[input(name = "b", unit = "1")]
         /// Phase b quantity, in the unit of a
+        #[input(name = "b", unit = "1")]
         b: f64 = 0.0,
-        #[input(name = "c", unit = "1")]
         /// Phase c quantity, in the unit of a
+        #[input(name = "c", unit = "1")]
         c: f64 = 0.0,
-        #[input(name = "angle", unit = "rad", display_unit = "deg")]
         /// Angle of the q axis from the phase a axis (the rotor's electrical angle for the rotor frame), any real value
+        #[input(name = "angle", unit = "rad", display_unit = "deg")]
         angle_rad: f64 = 0.0,
 
+        /// q component, 2/3 [a cos θ + b cos(θ - 2π/3) + c cos(θ + 2π/3)] (a balanced set's peak value)
         #[output(name = "q", unit = "1")]
         #[depends(a, b, c, angle_rad)]
-        /// q component, 2/3 [a cos θ + b cos(θ - 2π/3) + c cos(θ + 2π/3)] (a balanced set's peak value)
         q: f64 = 0.0,
+        /// d component, 2/3 [a sin θ + b sin(θ - 2π/3) + c sin(θ + 2π/3)]
         #[output(name = "d", unit = "1")]
         #[depends(a, b, c, angle_rad)]
-        /// d component, 2/3 [a sin θ + b sin(θ - 2π/3) + c sin(θ + 2π/3)]
         d: f64 = 0.0,
+        /// Zero-sequence component, (a + b + c) / 3
         #[output(name = "zero", unit = "1")]
         #[depends(a, b, c)]
-        /// Zero-sequence component, (a + b + c) / 3
         zero: f64 = 0.0,
     }
 }
@@ -60,7 +60,8 @@ impl Block for AbcToQd0 {
         default_data: "No parameters: a transformation.",
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

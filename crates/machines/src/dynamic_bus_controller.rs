@@ -1,4 +1,4 @@
-//! Dynamic Electrical Controller (IMPACT Toolbox v3.00, seed section 3,
+//! Dynamic Electrical Controller (IMPACT Toolbox v3.00 summary,  section 3,
 //! "Dynamic Electrical Controllers"): the dynamic bus current of a traction
 //! drive for a commanded torque at a given bus voltage. The drive's closed
 //! current loop is a first-order lag from the command to the shaft torque;
@@ -34,57 +34,57 @@ pub const MAX_STEP_S: f64 = 0.5e-3;
 block_variables! {
     /// A traction drive's torque loop as a first-order lag, its limits, and its bus current.
     pub struct DynamicBusController {
-        #[input(name = "torque.command", unit = "N.m")]
         /// Torque the drive is asked to apply to the shaft (motor convention: positive in the direction of positive speed)
+        #[input(name = "torque.command", unit = "N.m")]
         torque_command_n_m: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Measured mechanical shaft speed, held over each step
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it (must be > 0)
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
 
-        #[parameter(name = "timeConstant", unit = "s", display_unit = "ms", min = 0.0)]
         /// Time constant of the closed current loop: the first-order lag from the limited command to shaft.torque
+        #[parameter(name = "timeConstant", unit = "s", display_unit = "ms", min = 0.0)]
         time_constant_s: f64 = TIME_CONSTANT_S,
-        #[parameter(name = "torqueMax", unit = "N.m", min = 0.0)]
         /// Largest torque magnitude (the drive's current limit)
+        #[parameter(name = "torqueMax", unit = "N.m", min = 0.0)]
         torque_max_n_m: f64 = TORQUE_MAX_N_M,
-        #[parameter(name = "powerMax", unit = "W", display_unit = "kW", min = 0.0)]
         /// Largest shaft power magnitude |shaft.torque * shaft.speed| (the drive's rating)
+        #[parameter(name = "powerMax", unit = "W", display_unit = "kW", min = 0.0)]
         power_max_w: f64 = POWER_MAX_W,
-        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Efficiency between the bus and the shaft (converter and machine), applied in the direction of power flow
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         efficiency: f64 = EFFICIENCY,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step of the lag (at most 2 timeConstant)
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = MAX_STEP_S,
 
+        /// Torque the drive applies to the shaft: the limited command through the lag (a continuous state, within the limits)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_torque_n_m)]
-        /// Torque the drive applies to the shaft: the limited command through the lag (a continuous state, within the limits)
         shaft_torque_n_m: f64 = 0.0,
+        /// Current drawn from the bus: T w / (efficiency bus.voltage) motoring, efficiency T w / bus.voltage generating
         #[output(name = "bus.current", unit = "A")]
         #[depends(shaft_torque_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// Current drawn from the bus: T w / (efficiency bus.voltage) motoring, efficiency T w / bus.voltage generating
         bus_current_a: f64 = 0.0,
+        /// Power lost between the bus and the shaft, bus.voltage * bus.current - shaft.torque * shaft.speed (>= 0)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_torque_n_m, shaft_speed_rad_s)]
-        /// Power lost between the bus and the shaft, bus.voltage * bus.current - shaft.torque * shaft.speed (>= 0)
         power_loss_w: f64 = 0.0,
+        /// True while |torque.command| is beyond the torque or power limit at the present speed
         #[output(name = "torque.limited")]
         #[depends(torque_command_n_m, shaft_speed_rad_s)]
-        /// True while |torque.command| is beyond the torque or power limit at the present speed
         torque_limited: bool = false,
 
-        #[local(name = "der(shaft.torque)", unit = "N.m/s", derivative_of = "shaft.torque")]
         /// Rate of change of the shaft torque, (torque.reference - shaft.torque) / timeConstant
+        #[local(name = "der(shaft.torque)", unit = "N.m/s", derivative_of = "shaft.torque")]
         der_shaft_torque_n_m_s: f64 = 0.0,
-        #[local(name = "torque.reference", unit = "N.m")]
         /// The command limited to +-torque.limit, held over the step: the lag's input
+        #[local(name = "torque.reference", unit = "N.m")]
         torque_reference_n_m: f64 = 0.0,
-        #[local(name = "torque.limit", unit = "N.m")]
         /// The torque limit at the speed held over the step, min(torqueMax, powerMax / |shaft.speed|)
+        #[local(name = "torque.limit", unit = "N.m")]
         torque_limit_n_m: f64 = TORQUE_MAX_N_M,
     }
 }
@@ -104,7 +104,7 @@ const EQ_LIMIT: Equation = Equation {
     source: "the constant-torque and constant-power regions of a traction motor's torque-speed envelope: the \
              torque limited by the current below base speed, the power by the drive's rating above it (M. Ehsani, \
              Y. Gao, A. Emadi, Modern Electric, Hybrid Electric, and Fuel Cell Vehicles, 2nd ed., CRC 2010, the \
-             chapter on vehicle propulsion characteristics); seed section 3 (a torque command at a bus voltage)",
+             chapter on vehicle propulsion characteristics); IMPACT summary section 3 (a torque command at a bus voltage)",
 };
 const EQ_LAG: Equation = Equation {
     text: "timeConstant * d(shaft.torque)/dt = torque.reference - shaft.torque, torque.reference and the limit held \
@@ -118,9 +118,9 @@ const EQ_LAG: Equation = Equation {
 const EQ_BUS: Equation = Equation {
     text: "P = shaft.torque * shaft.speed; P_dc = P / efficiency motoring (P > 0), efficiency * P generating; \
            bus.current = P_dc / bus.voltage; power.loss = P_dc - P",
-    source: "seed section 3 (the dynamic bus current for a commanded torque at a bus voltage); mechanical power \
+    source: "IMPACT summary section 3 (the dynamic bus current for a commanded torque at a bus voltage); mechanical power \
              T w (definition); loads::electrical::converter::dc_power_w, the Controlled Converter's balance \
-             (conservation of energy across a lossy two-port, seed section 7)",
+             (conservation of energy across a lossy two-port, IMPACT summary section 7)",
 };
 const EQ_DEAD_BUS: Equation = Equation {
     text: "bus.voltage <= 0 at a communication step: an error naming bus.voltage and its value",
@@ -139,8 +139,7 @@ impl DynamicBusController {
 
 impl Block for DynamicBusController {
     const IDENTIFIER: &'static str = "DynamicBusController";
-    const DESCRIPTION: &'static str =
-        "Dynamic electrical controller: torque command through a first-order lag, limited in torque and power, and the bus current it draws";
+    const DESCRIPTION: &'static str = "Dynamic electrical controller: torque command through a first-order lag, limited in torque and power, and the bus current it draws";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Dynamic Electrical Controller",
         purpose: "The dynamic bus current of a traction drive (a controller, its converter and its machine) for a \
@@ -163,7 +162,8 @@ impl Block for DynamicBusController {
             the speed and the bus voltage are held over each step, so the power limit follows the speed at the \
             communication points. integrator.maxStep must be at most 2 timeConstant (RK4 on the lag).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

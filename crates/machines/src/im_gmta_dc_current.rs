@@ -1,5 +1,5 @@
 //! Global Maximum Torque Per Ampere DC Current Controller, induction
-//! machine (IMPACT Toolbox v3.00, seed section 3): ImGmtaTorque with the
+//! machine (IMPACT Toolbox v3.00 summary,  section 3): ImGmtaTorque with the
 //! torque command derived from a DC current command through the machine's
 //! equations and the Controlled Converter's power balance, so that the
 //! chain draws exactly the commanded DC current. Equations in
@@ -51,7 +51,8 @@ impl Block for ImGmtaDcCurrent {
         default_data: induction::DERIVATION,
         limitations: GMTA_LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -80,7 +81,14 @@ mod tests {
 
     #[test]
     fn the_chain_draws_the_commanded_dc_current() {
-        for (i, w, v) in [(200.0, 200.0, 600.0), (-150.0, 200.0, 600.0), (40.0, 80.0, 550.0), (3.0, 0.0, 600.0), (100.0, -150.0, 600.0), (-50.0, -150.0, 600.0)] {
+        for (i, w, v) in [
+            (200.0, 200.0, 600.0),
+            (-150.0, 200.0, 600.0),
+            (40.0, 80.0, 550.0),
+            (3.0, 0.0, 600.0),
+            (100.0, -150.0, 600.0),
+            (-50.0, -150.0, 600.0),
+        ] {
             let mut c = B::init(&[("busCurrent.command", i), ("shaft.speed", w), ("bus.voltage", v)]);
             assert!(!c.get_bool("current.limited"), "{i} A at {w}");
             let d = drive_induction(&mut c, w, v);

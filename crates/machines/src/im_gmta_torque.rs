@@ -1,6 +1,6 @@
 //! Global Maximum Torque Per Ampere Torque Controller, induction machine
-//! (IMPACT Toolbox v3.00, seed section 3; Wasynczuk and Sudhoff, the
-//! seed's reference [4]): the commanded torque with the least stator
+//! (IMPACT Toolbox v3.00 summary,  section 3; Wasynczuk and Sudhoff, the
+//! IMPACT summary's reference [4]): the commanded torque with the least stator
 //! current over all slip frequencies; from the commanded torque and the
 //! measured shaft speed, the dq voltage commands and the frequency omegaE
 //! for InductionDq through the Controlled Converter. Closed form with the
@@ -48,7 +48,8 @@ impl Block for ImGmtaTorque {
         default_data: induction::DERIVATION,
         limitations: GMTA_LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -140,9 +141,19 @@ mod tests {
         let (rr, lr, lm) = (m.rr_ohm, m.lr_h(), m.lm_h);
         let den = rr * rr + ws * ws * lr * lr;
         // Ir = -j ws Lm / (rr + j ws Lr) = (-ws^2 Lm Lr - j ws Lm rr) / den; idr = -Im.
-        let trial = induction::ImCurrents { iqs_a: 1.0, ids_a: 0.0, iqr_a: -ws * ws * lm * lr / den, idr_a: ws * lm * rr / den };
+        let trial = induction::ImCurrents {
+            iqs_a: 1.0,
+            ids_a: 0.0,
+            iqr_a: -ws * ws * lm * lr / den,
+            idr_a: ws * lm * rr / den,
+        };
         let (vq, vd) = m.stator_voltages(&trial, omega_e);
-        let mut b = Harness::<InductionDq>::init(&[("vqs", vq), ("vds", vd), ("omegaE", omega_e), ("shaft.speed", speed_rad_s)]);
+        let mut b = Harness::<InductionDq>::init(&[
+            ("vqs", vq),
+            ("vds", vd),
+            ("omegaE", omega_e),
+            ("shaft.speed", speed_rad_s),
+        ]);
         let is1 = b.get("iqs").hypot(b.get("ids"));
         is1 * (torque_n_m / b.get("shaft.torque")).sqrt()
     }
@@ -172,7 +183,8 @@ mod tests {
         for flux in [0.1, 0.3, 0.45, 0.7, 1.0] {
             for t in [-477.5, -100.0, 1.0, 50.0, 200.0, 477.5, 900.0] {
                 let mut g = B::init(&[("torque.command", t), ("shaft.speed", 300.0)]);
-                let mut r = Harness::<ImRfoTorque>::init(&[("torque.command", t), ("shaft.speed", 300.0), ("rotorFlux", flux)]);
+                let mut r =
+                    Harness::<ImRfoTorque>::init(&[("torque.command", t), ("shaft.speed", 300.0), ("rotorFlux", flux)]);
                 let is_g = g.get("iqs.command").hypot(g.get("ids.command"));
                 let is_r = r.get("iqs.command").hypot(r.get("ids.command"));
                 assert!(is_g <= is_r * (1.0 + 1e-12), "{t} N.m at {flux} Wb: GMTA {is_g} A > RFO {is_r} A");
@@ -181,7 +193,8 @@ mod tests {
         // Equal where rotor flux orientation's currents are equal: the flux Lm ids of GMTA's point.
         let mut g = B::init(&[("torque.command", 250.0), ("shaft.speed", 300.0)]);
         let flux = induction::MAGNETIZING_INDUCTANCE_H * g.get("ids.command");
-        let mut r = Harness::<ImRfoTorque>::init(&[("torque.command", 250.0), ("shaft.speed", 300.0), ("rotorFlux", flux)]);
+        let mut r =
+            Harness::<ImRfoTorque>::init(&[("torque.command", 250.0), ("shaft.speed", 300.0), ("rotorFlux", flux)]);
         for name in ["vqs.command", "vds.command", "omegaE", "iqs.command", "ids.command"] {
             assert!((g.get(name) - r.get(name)).abs() < 1e-9 * g.get(name).abs().max(1.0), "{name}");
         }

@@ -1,5 +1,5 @@
 //! Rotor Flux Orientation DC Current Controller, induction machine (IMPACT
-//! Toolbox v3.00, seed section 3): ImRfoTorque with the torque command
+//! Toolbox v3.00, IMPACT summary section 3): ImRfoTorque with the torque command
 //! derived from a DC current command through the machine's equations and
 //! the Controlled Converter's power balance, so that the chain draws
 //! exactly the commanded DC current. Equations in [`crate::induction`] and
@@ -54,7 +54,8 @@ impl Block for ImRfoDcCurrent {
             beyond what the bus voltage allows the Controlled Converter saturates and the current falls short. With \
             bus.voltage = 0 the equivalent torque is that of zero DC power.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -85,7 +86,13 @@ mod tests {
 
     #[test]
     fn the_chain_draws_the_commanded_dc_current() {
-        for (i, w, v) in [(250.0, 314.16, 600.0), (-200.0, 300.0, 600.0), (40.0, 80.0, 550.0), (3.0, 0.0, 600.0), (100.0, -200.0, 600.0)] {
+        for (i, w, v) in [
+            (250.0, 314.16, 600.0),
+            (-200.0, 300.0, 600.0),
+            (40.0, 80.0, 550.0),
+            (3.0, 0.0, 600.0),
+            (100.0, -200.0, 600.0),
+        ] {
             let mut c = B::init(&[("busCurrent.command", i), ("shaft.speed", w), ("bus.voltage", v)]);
             assert!(!c.get_bool("current.limited"));
             let d = drive_induction(&mut c, w, v);
@@ -94,7 +101,12 @@ mod tests {
             assert!((d.torque_n_m - c.get("torque.equivalent")).abs() <= 1e-9 * d.torque_n_m.abs().max(1.0));
         }
         // A different efficiency and flux, inverted as exactly.
-        let mut c = B::init(&[("busCurrent.command", -120.0), ("shaft.speed", 250.0), ("converterEfficiency", 0.9), ("rotorFlux", 0.3)]);
+        let mut c = B::init(&[
+            ("busCurrent.command", -120.0),
+            ("shaft.speed", 250.0),
+            ("converterEfficiency", 0.9),
+            ("rotorFlux", 0.3),
+        ]);
         let d = drive_induction(&mut c, 250.0, 600.0);
         assert!((d.torque_n_m - c.get("torque.equivalent")).abs() <= 1e-9 * d.torque_n_m.abs());
         // The chain's converter has the default efficiency: the bus current through one of 0.9.
@@ -104,7 +116,9 @@ mod tests {
 
     #[test]
     fn random_constants_and_efficiencies_draw_the_commanded_current() {
-        crate::induction::chain::assert_random_dc_commands_drawn::<ImRfoDcCurrent>(|rng| vec![("rotorFlux", Value::Real(0.1 + 0.5 * rng.next()))]);
+        crate::induction::chain::assert_random_dc_commands_drawn::<ImRfoDcCurrent>(|rng| {
+            vec![("rotorFlux", Value::Real(0.1 + 0.5 * rng.next()))]
+        });
     }
 
     #[test]

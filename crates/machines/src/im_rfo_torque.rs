@@ -1,5 +1,5 @@
 //! Rotor Flux Orientation Torque Vector Controller, induction machine
-//! (IMPACT Toolbox v3.00, seed section 3): constant rotor flux (vector
+//! (IMPACT Toolbox v3.00 summary,  section 3): constant rotor flux (vector
 //! current control) on the d axis of the synchronous frame; from the
 //! commanded torque and the measured shaft speed, the dq voltage commands
 //! and the frequency omegaE for InductionDq through the Controlled
@@ -43,7 +43,8 @@ impl Block for ImRfoTorque {
             and the torque falls short. Constant rotor flux: no flux weakening above base speed (lower rotorFlux \
             for higher speeds).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -78,7 +79,10 @@ mod tests {
             assert!((d.iqs_a - c.get("iqs.command")).abs() < 1e-9 * d.iqs_a.abs().max(1.0));
             assert!((d.ids_a - c.get("ids.command")).abs() < 1e-9 * d.ids_a.abs().max(1.0));
             // The rotor flux is rotorFlux, on the d axis.
-            let (lm, lr) = (induction::MAGNETIZING_INDUCTANCE_H, induction::MAGNETIZING_INDUCTANCE_H + induction::ROTOR_LEAKAGE_INDUCTANCE_H);
+            let (lm, lr) = (
+                induction::MAGNETIZING_INDUCTANCE_H,
+                induction::MAGNETIZING_INDUCTANCE_H + induction::ROTOR_LEAKAGE_INDUCTANCE_H,
+            );
             assert!((lr * d.idr_a + lm * d.ids_a - induction::ROTOR_FLUX_WB).abs() < 1e-12);
             assert!((lr * d.iqr_a + lm * d.iqs_a).abs() < 1e-12);
         }
@@ -91,7 +95,11 @@ mod tests {
             let constants = rng.constants();
             let (flux, t, w) = (0.1 + 0.5 * rng.next(), 400.0 * (rng.next() - 0.5), 500.0 * (rng.next() - 0.3));
             let mut values = constants.to_vec();
-            values.extend([("rotorFlux", Value::Real(flux)), ("torque.command", Value::Real(t)), ("shaft.speed", Value::Real(w))]);
+            values.extend([
+                ("rotorFlux", Value::Real(flux)),
+                ("torque.command", Value::Real(t)),
+                ("shaft.speed", Value::Real(w)),
+            ]);
             let mut c = B::init_with(&values);
             // A bus high enough never to saturate: the equations alone.
             let d = drive_induction_with(&mut c, &constants, w, 1e5);
@@ -116,7 +124,8 @@ mod tests {
         let mut c = B::init(&[("torque.command", 477.5), ("shaft.speed", w)]);
         let d = drive_induction(&mut c, w, 600.0);
         assert!(d.saturated && d.torque_n_m.is_finite() && d.torque_n_m < 477.5, "{d:?}");
-        let v_limit = loads::electrical::converter::voltage_limit_v(loads::electrical::converter::MODULATION_MAX, 600.0);
+        let v_limit =
+            loads::electrical::converter::voltage_limit_v(loads::electrical::converter::MODULATION_MAX, 600.0);
         assert!((d.voltage_v - v_limit).abs() < 1e-9 * v_limit, "{d:?}");
         let mut c = B::init(&[("torque.command", 1e12), ("shaft.speed", 1e4)]);
         for name in ["vqs.command", "vds.command", "omegaE", "iqs.command", "ids.command"] {

@@ -89,23 +89,23 @@ fmu_runtime::variable_group! {
         rotor_leakage_inductance,
         magnetizing_inductance
     ) {
-        #[parameter(name = "poles", min = 2.0)]
         /// Number of poles (even)
+        #[parameter(name = "poles", min = 2.0)]
         poles: i32 = $poles,
-        #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         /// Stator resistance per phase, rs
+        #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         stator_resistance_ohm: f64 = $stator_resistance,
-        #[parameter(name = "rotorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         /// Rotor resistance per phase referred to the stator, r'r
+        #[parameter(name = "rotorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         rotor_resistance_ohm: f64 = $rotor_resistance,
-        #[parameter(name = "statorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
         /// Stator leakage inductance, Lls
+        #[parameter(name = "statorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
         stator_leakage_inductance_h: f64 = $stator_leakage_inductance,
-        #[parameter(name = "rotorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
         /// Rotor leakage inductance referred to the stator, L'lr
+        #[parameter(name = "rotorLeakageInductance", unit = "H", display_unit = "mH", min = 0.0)]
         rotor_leakage_inductance_h: f64 = $rotor_leakage_inductance,
-        #[parameter(name = "magnetizingInductance", unit = "H", display_unit = "mH", min = 0.0)]
         /// Magnetizing inductance, Lm (Ls = Lls + Lm, L'r = L'lr + Lm)
+        #[parameter(name = "magnetizingInductance", unit = "H", display_unit = "mH", min = 0.0)]
         magnetizing_inductance_h: f64 = $magnetizing_inductance,
     }
     impl {
@@ -139,11 +139,11 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The commanded torque and the measured shaft speed of the torque controllers.
     pub(crate) group torque_command {
-        #[input(name = "torque.command", unit = "N.m")]
         /// Commanded electromagnetic torque (positive motoring)
+        #[input(name = "torque.command", unit = "N.m")]
         torque_command_n_m: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Measured mechanical shaft speed
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
     }
 }
@@ -152,25 +152,25 @@ fmu_runtime::variable_group! {
     /// The commands every induction-machine controller gives the converter
     /// and the machine; `depends` names the inputs they follow.
     pub(crate) group controller_outputs(depends) {
+        /// q-axis stator voltage command (peak phase, synchronous frame, d axis on the rotor flux)
         #[output(name = "vqs.command", unit = "V")]
         #[depends $depends]
-        /// q-axis stator voltage command (peak phase, synchronous frame, d axis on the rotor flux)
         vqs_command_v: f64 = 0.0,
+        /// d-axis stator voltage command
         #[output(name = "vds.command", unit = "V")]
         #[depends $depends]
-        /// d-axis stator voltage command
         vds_command_v: f64 = 0.0,
+        /// Electrical speed of the synchronous frame, poles/2 * shaft.speed + slip frequency
         #[output(name = "omegaE", unit = "rad/s")]
         #[depends $depends]
-        /// Electrical speed of the synchronous frame, poles/2 * shaft.speed + slip frequency
         omega_e_rad_s: f64 = 0.0,
+        /// q-axis (torque-producing) stator current the commands give
         #[output(name = "iqs.command", unit = "A")]
         #[depends $depends]
-        /// q-axis (torque-producing) stator current the commands give
         iqs_command_a: f64 = 0.0,
+        /// d-axis (flux-producing) stator current the commands give
         #[output(name = "ids.command", unit = "A")]
         #[depends $depends]
-        /// d-axis (flux-producing) stator current the commands give
         ids_command_a: f64 = 0.0,
     }
     impl {
@@ -189,8 +189,8 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The rotor flux that rotor flux orientation holds.
     pub(crate) group rotor_flux {
-        #[parameter(name = "rotorFlux", unit = "Wb", min = 0.0)]
         /// Rotor flux linkage held by rotor flux orientation, lambda_dr* (peak; lambda_qr = 0)
+        #[parameter(name = "rotorFlux", unit = "Wb", min = 0.0)]
         rotor_flux_wb: f64 = crate::induction::ROTOR_FLUX_WB,
     }
 }
@@ -526,7 +526,7 @@ pub const EQ_RFO: Equation = Equation {
            ids = rotorFlux / Lm, iqr = -(Lm/Lr) iqs, iqs = Te / (3/2 (poles/2) (Lm/Lr) rotorFlux), slip frequency \
            ws = rr Lm iqs / (Lr rotorFlux), omegaE = poles/2 shaft.speed + ws; vqs = rs iqs + omegaE Ls ids, \
            vds = rs ids - omegaE (Ls - Lm^2/Lr) iqs",
-    source: "seed section 3 (rotor flux orientation, constant rotor flux control, also known as vector current \
+    source: "IMPACT summary section 3 (rotor flux orientation, constant rotor flux control, also known as vector current \
              control); Krause, Wasynczuk, Sudhoff 2002, chapter 14 (induction motor drives: indirect rotor \
              field-oriented control; chapter 13 of the 3rd ed.)",
 };
@@ -536,7 +536,7 @@ pub const EQ_GMTA: Equation = Equation {
            where ids = |iqs| = sqrt(|Te| / (3/2 (poles/2) Lm^2/Lr)) in the rotor flux frame (lambda_dr = Lm ids, \
            idr = 0, iqr = -(Lm/Lr) iqs); omegaE = poles/2 shaft.speed + ws, voltages as for rotor flux orientation. \
            Closed form: no iteration on the step path",
-    source: "seed section 3 and its reference [4]: O. Wasynczuk, S. D. Sudhoff, K. A. Corzine, J. L. Tichenor, \
+    source: "IMPACT summary section 3 and its reference [4]: O. Wasynczuk, S. D. Sudhoff, K. A. Corzine, J. L. Tichenor, \
              P. C. Krause, I. G. Hansen, L. M. Taylor, A maximum torque per ampere control strategy for induction \
              motor drives, IEEE Trans. Energy Conversion 13(2) (1998) 163-169 (here with linear magnetics, where \
              the global optimum is the slip of Krause, Wasynczuk, Sudhoff 2002, chapter 14, constant slip current \
@@ -551,8 +551,8 @@ pub const EQ_DC_CURRENT: Equation = Equation {
            linear, B = (3 rs + 3/2 rr (Lm/Lr)^2) / (3/2 (poles/2) Lm^2/Lr)), both closed form; beyond what the \
            machine can give back at this speed the nearest it can, and at bus.voltage <= 0 torque 0, with \
            current.limited set",
-    source: "seed section 3 (the equivalent torque command from the DC current command, the machine equations and \
-             the power balance across the controlled converter); seed section 7 (Controlled Converter)",
+    source: "IMPACT summary section 3 (the equivalent torque command from the DC current command, the machine equations and \
+             the power balance across the controlled converter); IMPACT summary section 7 (Controlled Converter)",
 };
 
 #[cfg(test)]
@@ -753,7 +753,9 @@ pub(crate) mod chain {
     /// parameters after them). Each reachable command, through
     /// ControlledConverter into InductionDq, draws exactly the commanded
     /// current and gives the controller's torque.equivalent, to 1e-9.
-    pub fn assert_random_dc_commands_drawn<C: Block>(more: impl Fn(&mut Random) -> Vec<(&'static str, Value<'static>)>) {
+    pub fn assert_random_dc_commands_drawn<C: Block>(
+        more: impl Fn(&mut Random) -> Vec<(&'static str, Value<'static>)>,
+    ) {
         let mut rng = Random(0x5851_f42d_4c95_7f2d);
         let mut checked = 0;
         for _ in 0..200 {

@@ -1,5 +1,5 @@
-//! Three-Phase Induction Machine (dq), steady state (IMPACT Toolbox v3.00,
-//! seed section 3): the four steady-state voltage equations of the
+//! Three-Phase Induction Machine (dq), steady state (IMPACT Toolbox v3.00 summary,
+//!  section 3): the four steady-state voltage equations of the
 //! squirrel-cage induction machine in the synchronously rotating frame,
 //! solved as one linear system for the stator and rotor currents from the
 //! applied dq voltages, the frame's electrical speed and the shaft speed.
@@ -13,52 +13,52 @@ use crate::induction;
 block_variables! {
     /// Steady-state dq equations of an induction machine: currents, torque, slip, power from dq voltages, frequency and speed.
     pub struct InductionDq {
-        #[input(name = "vqs", unit = "V")]
         /// q-axis stator voltage applied (peak phase, synchronous frame)
+        #[input(name = "vqs", unit = "V")]
         vqs_v: f64 = 0.0,
-        #[input(name = "vds", unit = "V")]
         /// d-axis stator voltage applied
+        #[input(name = "vds", unit = "V")]
         vds_v: f64 = 0.0,
-        #[input(name = "omegaE", unit = "rad/s")]
         /// Electrical speed of the synchronous frame (the stator frequency, rad/s)
+        #[input(name = "omegaE", unit = "rad/s")]
         omega_e_rad_s: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Mechanical shaft speed
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
 
         use crate::induction::im_constants;  // poles, resistances, leakages, magnetizingInductance
 
+        /// q-axis stator current (peak phase)
         #[output(name = "iqs", unit = "A")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// q-axis stator current (peak phase)
         iqs_a: f64 = 0.0,
+        /// d-axis stator current
         #[output(name = "ids", unit = "A")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// d-axis stator current
         ids_a: f64 = 0.0,
+        /// q-axis rotor current, referred to the stator
         #[output(name = "iqr", unit = "A")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// q-axis rotor current, referred to the stator
         iqr_a: f64 = 0.0,
+        /// d-axis rotor current, referred to the stator
         #[output(name = "idr", unit = "A")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// d-axis rotor current, referred to the stator
         idr_a: f64 = 0.0,
+        /// Electromagnetic torque applied to the shaft (positive motoring)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// Electromagnetic torque applied to the shaft (positive motoring)
         shaft_torque_n_m: f64 = 0.0,
+        /// Slip (omegaE - poles/2 shaft.speed) / omegaE (0 at omegaE = 0)
         #[output(name = "slip", unit = "1")]
         #[depends(omega_e_rad_s, shaft_speed_rad_s)]
-        /// Slip (omegaE - poles/2 shaft.speed) / omegaE (0 at omegaE = 0)
         slip: f64 = 0.0,
+        /// Electrical power into the machine, 3/2 (vqs iqs + vds ids) (negative generating)
         #[output(name = "power.electric", unit = "W", display_unit = "kW")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// Electrical power into the machine, 3/2 (vqs iqs + vds ids) (negative generating)
         power_electric_w: f64 = 0.0,
+        /// Stator and rotor copper loss, 3/2 rs (iqs^2 + ids^2) + 3/2 rr (iqr^2 + idr^2)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(vqs_v, vds_v, omega_e_rad_s, shaft_speed_rad_s)]
-        /// Stator and rotor copper loss, 3/2 rs (iqs^2 + ids^2) + 3/2 rr (iqr^2 + idr^2)
         power_loss_w: f64 = 0.0,
     }
 }
@@ -84,7 +84,8 @@ impl Block for InductionDq {
             windage or stray loss: add a RollerBearing or Windage on the shaft). The voltages and omegaE must come \
             from one controller, in one frame. Mechanical dynamics belong to the shaft's other side.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -256,8 +257,8 @@ mod tests {
         let zs = Complex::new(rs, xls + xm);
         let vth = Complex::new(v_rms, 0.0) * Complex::new(0.0, xm) / zs;
         let zth = Complex::new(0.0, xm) * Complex::new(rs, xls) / zs;
-        let thevenin = 3.0 * 2.0 / we * vth.norm_sqr() * (rr / s)
-            / ((zth.re + rr / s).powi(2) + (zth.im + xlr).powi(2));
+        let thevenin =
+            3.0 * 2.0 / we * vth.norm_sqr() * (rr / s) / ((zth.re + rr / s).powi(2) + (zth.im + xlr).powi(2));
         let mut b = machine([4.0, rs, rr, xls / we, xlr / we, xm / we], [v_rms * 2f64.sqrt(), 0.0, we, speed]);
         let torque = b.get("shaft.torque");
         assert!((torque - thevenin).abs() < 1e-9 * thevenin, "{torque} vs {thevenin}");
@@ -289,7 +290,8 @@ mod tests {
         // Below the declared minimum the runtime refuses the value as it is
         // set; at the minimum (0) or odd, validate does; both name it.
         let names_it = |e: &str, name: &str, value: &str| {
-            e.contains(&format!("\"{name}\"")) && (e.contains(&format!("= {value} ")) || e.contains(&format!("set to {value}:")))
+            e.contains(&format!("\"{name}\""))
+                && (e.contains(&format!("= {value} ")) || e.contains(&format!("set to {value}:")))
         };
         for value in [0, 3, -4] {
             let e = B::init_err_with(&[("poles", Value::Integer(value))]);

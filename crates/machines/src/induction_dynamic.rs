@@ -1,8 +1,8 @@
-//! Dynamic Induction Machine (IMPACT Toolbox v3.00, seed section 3,
+//! Dynamic Induction Machine (IMPACT Toolbox v3.00 summary,  section 3,
 //! "Dynamic Electrical Machines"): the symmetrical squirrel-cage induction
 //! machine with its full electrical dynamics, "the inputs and outputs in
 //! the fixed abc frame, the calculation of the machine variables carried out
-//! in the rotating (qd0) frame" (the seed): abc voltages and the load torque
+//! in the rotating (qd0) frame" (the IMPACT summary): abc voltages and the load torque
 //! in; abc currents, torque, speed and rotor angle out.
 //!
 //! Source: P. C. Krause, O. Wasynczuk, S. D. Sudhoff, "Analysis of Electric
@@ -95,17 +95,17 @@ pub const LIMITATIONS: &str = "Linear magnetics (no saturation), a single cage (
 block_variables! {
     /// Dynamic induction machine: abc voltages and load torque in, abc currents, torque, speed and angle out.
     pub struct InductionDynamic {
-        #[input(name = "va", unit = "V")]
         /// Phase a voltage across the winding (line to neutral), held over each communication step
+        #[input(name = "va", unit = "V")]
         va_v: f64 = 0.0,
-        #[input(name = "vb", unit = "V")]
         /// Phase b voltage
+        #[input(name = "vb", unit = "V")]
         vb_v: f64 = 0.0,
-        #[input(name = "vc", unit = "V")]
         /// Phase c voltage
+        #[input(name = "vc", unit = "V")]
         vc_v: f64 = 0.0,
-        #[input(name = "load.torque", unit = "N.m")]
         /// Torque the load applies to the shaft (sign rule: negative while it loads the machine turning forward)
+        #[input(name = "load.torque", unit = "N.m")]
         load_torque_n_m: f64 = 0.0,
 
         // poles, statorResistance, rotorResistance, statorLeakageInductance,
@@ -119,142 +119,142 @@ block_variables! {
             rotor_leakage_inductance: (crate::induction_dynamic::MSL_LEAKAGE_INDUCTANCE_H),
             magnetizing_inductance: (crate::induction_dynamic::MSL_MAGNETIZING_INDUCTANCE_H),
         };
-        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         /// Inertia on the shaft: the rotor's and whatever turns rigidly with it
+        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         inertia_kg_m2: f64 = MSL_INERTIA_KG_M2,
-        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         /// Viscous friction of the rotor, drag torque per unit speed
+        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         viscous_drag_n_m_s_rad: f64 = 0.0,
-        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm")]
         /// Mechanical shaft speed at the start (the flux linkages start at 0: de-energized)
+        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm")]
         speed_initial_rad_s: f64 = 0.0,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step; must stay below integrator.stepLimit
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = MAX_STEP_S,
 
+        /// Phase a current into the winding (motor convention)
         #[output(name = "ia", unit = "A")]
         #[depends(lambda_qs_wb, lambda_ds_wb, lambda_0s_wb, lambda_qr_wb, lambda_dr_wb, rotor_angle_integrated_rad)]
-        /// Phase a current into the winding (motor convention)
         ia_a: f64 = 0.0,
+        /// Phase b current
         #[output(name = "ib", unit = "A")]
         #[depends(lambda_qs_wb, lambda_ds_wb, lambda_0s_wb, lambda_qr_wb, lambda_dr_wb, rotor_angle_integrated_rad)]
-        /// Phase b current
         ib_a: f64 = 0.0,
+        /// Phase c current
         #[output(name = "ic", unit = "A")]
         #[depends(lambda_qs_wb, lambda_ds_wb, lambda_0s_wb, lambda_qr_wb, lambda_dr_wb, rotor_angle_integrated_rad)]
-        /// Phase c current
         ic_a: f64 = 0.0,
+        /// Electromagnetic torque on the shaft, 3/2 (poles/2)(λds iqs - λqs ids) (positive motoring)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(lambda_qs_wb, lambda_ds_wb, lambda_qr_wb, lambda_dr_wb)]
-        /// Electromagnetic torque on the shaft, 3/2 (poles/2)(λds iqs - λqs ids) (positive motoring)
         shaft_torque_n_m: f64 = 0.0,
+        /// Mechanical shaft speed (a continuous state)
         #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         #[depends(shaft_speed_rad_s)]
-        /// Mechanical shaft speed (a continuous state)
         shaft_speed_rad_s: f64 = 0.0,
+        /// Electrical rotor angle θr (poles/2 times the mechanical angle, q axis from phase a), wrapped to [0, 2π): AbcToQd0's angle for the rotor frame
         #[output(name = "rotor.angle", unit = "rad", display_unit = "deg", min = 0.0)]
         #[depends(rotor_angle_integrated_rad)]
-        /// Electrical rotor angle θr (poles/2 times the mechanical angle, q axis from phase a), wrapped to [0, 2π): AbcToQd0's angle for the rotor frame
         rotor_angle_rad: f64 = 0.0,
+        /// q-axis stator current in the rotor reference frame (peak phase)
         #[output(name = "iqs", unit = "A")]
         #[depends(lambda_qs_wb, lambda_qr_wb)]
-        /// q-axis stator current in the rotor reference frame (peak phase)
         iqs_a: f64 = 0.0,
+        /// d-axis stator current in the rotor reference frame
         #[output(name = "ids", unit = "A")]
         #[depends(lambda_ds_wb, lambda_dr_wb)]
-        /// d-axis stator current in the rotor reference frame
         ids_a: f64 = 0.0,
+        /// Zero-sequence stator current, (ia + ib + ic) / 3
         #[output(name = "i0s", unit = "A")]
         #[depends(lambda_0s_wb)]
-        /// Zero-sequence stator current, (ia + ib + ic) / 3
         i0s_a: f64 = 0.0,
+        /// q-axis rotor current referred to the stator, rotor reference frame
         #[output(name = "iqr", unit = "A")]
         #[depends(lambda_qs_wb, lambda_qr_wb)]
-        /// q-axis rotor current referred to the stator, rotor reference frame
         iqr_a: f64 = 0.0,
+        /// d-axis rotor current referred to the stator
         #[output(name = "idr", unit = "A")]
         #[depends(lambda_ds_wb, lambda_dr_wb)]
-        /// d-axis rotor current referred to the stator
         idr_a: f64 = 0.0,
+        /// Electrical power into the stator, va ia + vb ib + vc ic = 3/2 (vqs iqs + vds ids) + 3 v0s i0s
         #[output(name = "power.electric", unit = "W", display_unit = "kW")]
         #[depends(va_v, vb_v, vc_v, lambda_qs_wb, lambda_ds_wb, lambda_0s_wb, lambda_qr_wb, lambda_dr_wb, rotor_angle_integrated_rad)]
-        /// Electrical power into the stator, va ia + vb ib + vc ic = 3/2 (vqs iqs + vds ids) + 3 v0s i0s
         power_electric_w: f64 = 0.0,
+        /// Copper loss 3/2 rs (iqs^2 + ids^2) + 3 rs i0s^2 + 3/2 rr (iqr^2 + idr^2), plus the viscous drag's viscousDrag ωm^2
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(lambda_qs_wb, lambda_ds_wb, lambda_0s_wb, lambda_qr_wb, lambda_dr_wb, shaft_speed_rad_s)]
-        /// Copper loss 3/2 rs (iqs^2 + ids^2) + 3 rs i0s^2 + 3/2 rr (iqr^2 + idr^2), plus the viscous drag's viscousDrag ωm^2
         power_loss_w: f64 = 0.0,
+        /// Electrical energy drawn since the start, ∫ power.electric dt (a state)
         #[output(name = "energy.electric", unit = "J", display_unit = "kJ")]
         #[depends(energy_electric_j)]
-        /// Electrical energy drawn since the start, ∫ power.electric dt (a state)
         energy_electric_j: f64 = 0.0,
+        /// Energy lost since the start, ∫ power.loss dt (a state)
         #[output(name = "energy.loss", unit = "J", display_unit = "kJ")]
         #[depends(energy_loss_j)]
-        /// Energy lost since the start, ∫ power.loss dt (a state)
         energy_loss_j: f64 = 0.0,
+        /// Work the load torque did on the shaft since the start, ∫ load.torque ωm dt (negative while loading; a state)
         #[output(name = "energy.load", unit = "J", display_unit = "kJ")]
         #[depends(energy_load_j)]
-        /// Work the load torque did on the shaft since the start, ∫ load.torque ωm dt (negative while loading; a state)
         energy_load_j: f64 = 0.0,
+        /// Kinetic energy of the inertia, inertia ωm^2 / 2
         #[output(name = "energy.kinetic", unit = "J", display_unit = "kJ")]
         #[depends(shaft_speed_rad_s)]
-        /// Kinetic energy of the inertia, inertia ωm^2 / 2
         energy_kinetic_j: f64 = 0.0,
+        /// Energy stored in the magnetic field, 3/4 (λqs iqs + λds ids + λqr iqr + λdr idr) + 3/2 λ0s i0s
         #[output(name = "energy.magnetic", unit = "J")]
         #[depends(lambda_qs_wb, lambda_ds_wb, lambda_0s_wb, lambda_qr_wb, lambda_dr_wb)]
-        /// Energy stored in the magnetic field, 3/4 (λqs iqs + λds ids + λqr iqr + λdr idr) + 3/2 λ0s i0s
         energy_magnetic_j: f64 = 0.0,
 
-        #[local(name = "lambda.qs", unit = "Wb")]
         /// q-axis stator flux linkage, rotor frame (a state)
+        #[local(name = "lambda.qs", unit = "Wb")]
         lambda_qs_wb: f64 = 0.0,
-        #[local(name = "lambda.ds", unit = "Wb")]
         /// d-axis stator flux linkage (a state)
+        #[local(name = "lambda.ds", unit = "Wb")]
         lambda_ds_wb: f64 = 0.0,
-        #[local(name = "lambda.zero", unit = "Wb")]
         /// Zero-sequence stator flux linkage (a state)
+        #[local(name = "lambda.zero", unit = "Wb")]
         lambda_0s_wb: f64 = 0.0,
-        #[local(name = "lambda.qr", unit = "Wb")]
         /// q-axis rotor flux linkage referred to the stator (a state)
+        #[local(name = "lambda.qr", unit = "Wb")]
         lambda_qr_wb: f64 = 0.0,
-        #[local(name = "lambda.dr", unit = "Wb")]
         /// d-axis rotor flux linkage referred to the stator (a state)
+        #[local(name = "lambda.dr", unit = "Wb")]
         lambda_dr_wb: f64 = 0.0,
-        #[local(name = "rotor.angleIntegrated", unit = "rad")]
         /// θr integrated over the step from its value wrapped to [0, 2π) at the step's start (the state behind rotor.angle)
+        #[local(name = "rotor.angleIntegrated", unit = "rad")]
         rotor_angle_integrated_rad: f64 = 0.0,
-        #[local(name = "der(lambda.qs)", unit = "V", derivative_of = "lambda.qs")]
         /// vqs - rs iqs - ωr λds
+        #[local(name = "der(lambda.qs)", unit = "V", derivative_of = "lambda.qs")]
         der_lambda_qs_v: f64 = 0.0,
-        #[local(name = "der(lambda.ds)", unit = "V", derivative_of = "lambda.ds")]
         /// vds - rs ids + ωr λqs
+        #[local(name = "der(lambda.ds)", unit = "V", derivative_of = "lambda.ds")]
         der_lambda_ds_v: f64 = 0.0,
-        #[local(name = "der(lambda.zero)", unit = "V", derivative_of = "lambda.zero")]
         /// v0s - rs i0s
+        #[local(name = "der(lambda.zero)", unit = "V", derivative_of = "lambda.zero")]
         der_lambda_0s_v: f64 = 0.0,
-        #[local(name = "der(lambda.qr)", unit = "V", derivative_of = "lambda.qr")]
         /// -rr iqr (rotor frame, cage short-circuited)
+        #[local(name = "der(lambda.qr)", unit = "V", derivative_of = "lambda.qr")]
         der_lambda_qr_v: f64 = 0.0,
-        #[local(name = "der(lambda.dr)", unit = "V", derivative_of = "lambda.dr")]
         /// -rr idr
+        #[local(name = "der(lambda.dr)", unit = "V", derivative_of = "lambda.dr")]
         der_lambda_dr_v: f64 = 0.0,
-        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         /// (shaft.torque + load.torque - viscousDrag ωm) / inertia
+        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         der_shaft_speed_rad_s2: f64 = 0.0,
-        #[local(name = "der(rotor.angleIntegrated)", unit = "rad/s", derivative_of = "rotor.angleIntegrated")]
         /// Electrical rotor speed ωr = poles/2 ωm
+        #[local(name = "der(rotor.angleIntegrated)", unit = "rad/s", derivative_of = "rotor.angleIntegrated")]
         der_rotor_angle_integrated_rad_s: f64 = 0.0,
-        #[local(name = "der(energy.electric)", unit = "W", derivative_of = "energy.electric")]
         /// power.electric
+        #[local(name = "der(energy.electric)", unit = "W", derivative_of = "energy.electric")]
         der_energy_electric_w: f64 = 0.0,
-        #[local(name = "der(energy.loss)", unit = "W", derivative_of = "energy.loss")]
         /// power.loss
+        #[local(name = "der(energy.loss)", unit = "W", derivative_of = "energy.loss")]
         der_energy_loss_w: f64 = 0.0,
-        #[local(name = "der(energy.load)", unit = "W", derivative_of = "energy.load")]
         /// load.torque ωm
+        #[local(name = "der(energy.load)", unit = "W", derivative_of = "energy.load")]
         der_energy_load_w: f64 = 0.0,
-        #[local(name = "integrator.stepLimit", unit = "s")]
         /// RK4's stability limit at the present speed, 2 / |fastest eigenvalue|: integrator.maxStep must not exceed it
+        #[local(name = "integrator.stepLimit", unit = "s")]
         step_limit_s: f64 = 0.0,
     }
 }
@@ -352,7 +352,8 @@ impl InductionDynamic {
 
     /// maxStep within RK4's stability limit at the shaft speed `speed_rad_s`.
     fn check_step(&self, m: &ImMachine, speed_rad_s: f64) -> Result<(), BlockError> {
-        let rho = fastest_eigenvalue(m, m.electrical_speed(speed_rad_s), self.viscous_drag_n_m_s_rad / self.inertia_kg_m2);
+        let rho =
+            fastest_eigenvalue(m, m.electrical_speed(speed_rad_s), self.viscous_drag_n_m_s_rad / self.inertia_kg_m2);
         if self.max_step_s * rho > RK4_STABILITY_LIMIT || rho.is_nan() {
             return Err(BlockError::InvalidParameter {
                 name: "integrator.maxStep",
@@ -416,17 +417,26 @@ impl Block for InductionDynamic {
             va, vb, vc (from a VoltageSource3Ph or an inverter) and the torque the load applies to the shaft in; the \
             phase currents, the electromagnetic torque, the shaft speed and the electrical rotor angle out. The \
             inputs and outputs are in the stator's fixed abc frame; the machine is computed in the rotor's qd0 \
-            frame, with the five flux linkages, the speed and the angle as states (seed section 3). Its rotor angle \
+            frame, with the five flux linkages, the speed and the angle as states (IMPACT summary section 3). Its rotor angle \
             wired to AbcToQd0 gives the frame of its iqs and ids. The machine constants have InductionDq's names, \
             so the same constants give InductionDq's steady state at any settled operating point. Motor convention: \
             positive torque and electrical power when motoring; the load torque under the project's sign rule \
             (negative while it brakes the shaft). Energy outputs (drawn, lost, done by the load, kinetic, magnetic) \
             let a master check the balance over any run.",
-        equations: &[park::EQ_PARK, EQ_STATES, EQ_CURRENTS, EQ_MECHANICAL, EQ_ENERGY, EQ_STABILITY, induction::EQ_FRAME],
+        equations: &[
+            park::EQ_PARK,
+            EQ_STATES,
+            EQ_CURRENTS,
+            EQ_MECHANICAL,
+            EQ_ENERGY,
+            EQ_STABILITY,
+            induction::EQ_FRAME,
+        ],
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-4 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-4 };
 
     fmu_runtime::no_tables!();
 

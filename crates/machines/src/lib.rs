@@ -1,4 +1,4 @@
-//! IMPACT Machines library (seed section 3): electric machines and their
+//! IMPACT Machines library (IMPACT summary section 3): electric machines and their
 //! controllers, physics only (the FMI binary is `machines-fmu`).
 //!
 //! - [`pm`]: the steady-state permanent-magnet machine, its constants
@@ -41,11 +41,11 @@ use fmu_runtime::{BlockEntry, entry};
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[
-    // Steady-state electrical machines (seed section 3).
+    // Steady-state electrical machines (IMPACT summary section 3).
     entry::<pmsm_dq::PmsmDq>(),
     entry::<induction_dq::InductionDq>(),
     entry::<pmsm_scalable::PmsmScalable>(),
-    // Steady-state electrical controllers (seed section 3).
+    // Steady-state electrical controllers (IMPACT summary section 3).
     entry::<pm_sfo_torque::PmSfoTorque>(),
     entry::<pm_sfo_torque_fw::PmSfoTorqueFw>(),
     entry::<pm_sfo_dc_current::PmSfoDcCurrent>(),
@@ -54,11 +54,11 @@ pub const BLOCKS: &[BlockEntry] = &[
     entry::<im_gmta_torque::ImGmtaTorque>(),
     entry::<im_rfo_dc_current::ImRfoDcCurrent>(),
     entry::<im_gmta_dc_current::ImGmtaDcCurrent>(),
-    // Dynamic electrical controllers (seed section 3).
+    // Dynamic electrical controllers (IMPACT summary section 3).
     entry::<dynamic_bus_controller::DynamicBusController>(),
-    // Dynamic electrical machines (seed section 3).
+    // Dynamic electrical machines (IMPACT summary section 3).
     entry::<induction_dynamic::InductionDynamic>(),
-    // Miscellaneous (seed section 3).
+    // Miscellaneous (IMPACT summary section 3).
     entry::<voltage_source_3ph::VoltageSource3Ph>(),
     entry::<abc_to_qd0::AbcToQd0>(),
     entry::<qd0_to_abc::Qd0ToAbc>(),

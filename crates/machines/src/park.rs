@@ -140,7 +140,8 @@ mod tests {
         let mut rng = Random(0x51ed_2701_a3c4_99f1);
         for _ in 0..10_000 {
             let theta = 200.0 * (rng.next() - 0.5);
-            let abc = Abc { a: 400.0 * (rng.next() - 0.5), b: 400.0 * (rng.next() - 0.5), c: 400.0 * (rng.next() - 0.5) };
+            let abc =
+                Abc { a: 400.0 * (rng.next() - 0.5), b: 400.0 * (rng.next() - 0.5), c: 400.0 * (rng.next() - 0.5) };
             let back = qd0_to_abc(abc_to_qd0(abc, theta), theta);
             for (x, y) in [(back.a, abc.a), (back.b, abc.b), (back.c, abc.c)] {
                 assert!((x - y).abs() <= 1e-12 * 200.0, "{back:?} {abc:?}");

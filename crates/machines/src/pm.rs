@@ -43,20 +43,20 @@ fmu_runtime::variable_group! {
     /// The constants of the PM machine, with the same names and defaults in
     /// PmsmDq and in every controller written for it.
     pub(crate) group pm_constants {
-        #[parameter(name = "poles", min = 2.0)]
         /// Number of poles (even)
+        #[parameter(name = "poles", min = 2.0)]
         poles: i32 = crate::pm::POLES,
-        #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         /// Stator resistance per phase, rs
+        #[parameter(name = "statorResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         stator_resistance_ohm: f64 = crate::pm::STATOR_RESISTANCE_OHM,
-        #[parameter(name = "inductanceD", unit = "H", display_unit = "mH", min = 0.0)]
         /// d-axis inductance Ld (leakage plus magnetizing)
+        #[parameter(name = "inductanceD", unit = "H", display_unit = "mH", min = 0.0)]
         inductance_d_h: f64 = crate::pm::INDUCTANCE_H,
-        #[parameter(name = "inductanceQ", unit = "H", display_unit = "mH", min = 0.0)]
         /// q-axis inductance Lq (leakage plus magnetizing)
+        #[parameter(name = "inductanceQ", unit = "H", display_unit = "mH", min = 0.0)]
         inductance_q_h: f64 = crate::pm::INDUCTANCE_H,
-        #[parameter(name = "magnetFlux", unit = "Wb", min = 0.0)]
         /// Peak flux linkage of the magnets, lambda_m
+        #[parameter(name = "magnetFlux", unit = "Wb", min = 0.0)]
         magnet_flux_wb: f64 = crate::pm::MAGNET_FLUX_WB,
     }
     impl {
@@ -331,7 +331,13 @@ impl PmMachine {
     /// the root lies between T = 0 and the voltage limit's torque on the
     /// side of the power's sign. Bounded: a golden-section search for T_e
     /// when generating, then one Illinois search.
-    pub fn fw_torque_for_power(&self, power_w: f64, id_command: f64, shaft_speed_rad_s: f64, v_limit: f64) -> (f64, bool) {
+    pub fn fw_torque_for_power(
+        &self,
+        power_w: f64,
+        id_command: f64,
+        shaft_speed_rad_s: f64,
+        v_limit: f64,
+    ) -> (f64, bool) {
         let w = shaft_speed_rad_s;
         let omega_e = self.electrical_speed(w);
         // The voltage limit's largest torque of each sign, found once here
@@ -380,12 +386,9 @@ impl PmMachine {
                 reason: "must be an even number >= 2 (the poles come in north-south pairs)",
             });
         }
-        for (name, value) in [
-            ("statorResistance", rs_ohm),
-            ("inductanceD", ld_h),
-            ("inductanceQ", lq_h),
-            ("magnetFlux", magnet_flux_wb),
-        ] {
+        for (name, value) in
+            [("statorResistance", rs_ohm), ("inductanceD", ld_h), ("inductanceQ", lq_h), ("magnetFlux", magnet_flux_wb)]
+        {
             if !(value > 0.0) {
                 return Err(BlockError::InvalidParameter {
                     name,
@@ -437,9 +440,10 @@ pub(crate) fn golden_max(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
     }
     // The ends too: the largest value may sit on the boundary.
     let mid = 0.5 * (a + b);
-    [(lo, f(lo)), (hi, f(hi)), (mid, f(mid))].into_iter().fold((mid, f64::NEG_INFINITY), |best, x| {
-        if x.1 > best.1 { x } else { best }
-    }).0
+    [(lo, f(lo)), (hi, f(hi)), (mid, f(mid))]
+        .into_iter()
+        .fold((mid, f64::NEG_INFINITY), |best, x| if x.1 > best.1 { x } else { best })
+        .0
 }
 
 /// A root of `f` between `a` and `b`, where f(a) and f(b) differ in sign
@@ -503,7 +507,7 @@ pub const EQ_POWER: Equation = Equation {
 pub const EQ_SFO: Equation = Equation {
     text: "ids.command = idCommand; iqs.command = torque / (3/2 (poles/2) (lambda_m + (Ld - Lq) idCommand)); \
            (vqs, vds).command from the steady-state voltage equations at we = poles/2 * shaft.speed",
-    source: "seed section 3 (stator flux orientation torque vector control, \"brushless DC\" control: one stator \
+    source: "IMPACT summary section 3 (stator flux orientation torque vector control, \"brushless DC\" control: one stator \
              current component held, the other varied for the torque); Krause, Wasynczuk, Sudhoff 2002, \
              section 7.2 and chapter 15 (brushless dc drives)",
 };
@@ -513,7 +517,7 @@ pub const EQ_FLUX_WEAKENING: Equation = Equation {
            for the ids of least |vs|, then an Illinois root search, both bounded); if even the least |vs| exceeds \
            vLimit, the largest torque on the voltage circle (rs^2 + c^2) iq^2 + 2 (rs a - b c) iq + a^2 + b^2 = \
            vLimit^2 (a = we (Ld ids + lambda_m), b = rs ids, c = we Lq) is commanded and torque.limited is set",
-    source: "seed section 3 (flux weakening: above the speed where the back EMF reaches its limit, ids goes negative \
+    source: "IMPACT summary section 3 (flux weakening: above the speed where the back EMF reaches its limit, ids goes negative \
              to hold it); Krause, Wasynczuk, Sudhoff 2002, section 15.8 (the voltage limit of the inverter-fed PM \
              machine); Kiefer (1953) golden section; Dowell and Jarratt, BIT 11 (1971) 168-174",
 };
@@ -522,8 +526,8 @@ pub const EQ_DC_CURRENT: Equation = Equation {
            P_dc / converterEfficiency; torque.equivalent = the torque whose controlled point takes P: \
            P = Te shaft.speed + 3/2 rs (iqs^2 + ids^2), on the motoring branch; beyond what the machine can take or \
            give at this speed, the nearest it can, and current.limited is set",
-    source: "seed section 3 (the equivalent torque command from the DC current command, the machine equations and \
-             the power balance across the controlled converter); seed section 7 (Controlled Converter)",
+    source: "IMPACT summary section 3 (the equivalent torque command from the DC current command, the machine equations and \
+             the power balance across the controlled converter); IMPACT summary section 7 (Controlled Converter)",
 };
 
 #[cfg(test)]

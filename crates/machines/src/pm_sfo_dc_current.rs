@@ -1,5 +1,5 @@
 //! Stator Flux Orientation DC Current Controller, PM machine (IMPACT
-//! Toolbox v3.00, seed section 3): PmSfoTorque with the torque command
+//! Toolbox v3.00, IMPACT summary section 3): PmSfoTorque with the torque command
 //! derived from a DC current command through the machine's equations and
 //! the Controlled Converter's power balance, so that the chain draws
 //! exactly the commanded DC current. Equations in [`crate::pm`] and
@@ -26,8 +26,7 @@ block_variables! {
 
 impl Block for PmSfoDcCurrent {
     const IDENTIFIER: &'static str = "PmSfoDcCurrent";
-    const DESCRIPTION: &'static str =
-        "Stator flux orientation DC current controller for the PM machine: the torque that draws the commanded bus current";
+    const DESCRIPTION: &'static str = "Stator flux orientation DC current controller for the PM machine: the torque that draws the commanded bus current";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Stator Flux Orientation DC Current Controller (PM Machine)",
         purpose: "The stator flux orientation controller of PmSfoTorque (ids held at idCommand, iqs for the torque) \
@@ -37,13 +36,21 @@ impl Block for PmSfoDcCurrent {
             then gives the equivalent torque, in closed form. Driving PmsmDq through the Controlled Converter, the \
             chain draws exactly the commanded current. A current the machine cannot draw or give at this speed (the \
             most it can give back is bounded by its copper loss) is replaced by the nearest it can (current.limited).",
-        equations: &[pm::EQ_FRAME, pm::EQ_DC_CURRENT, converter::EQ_BALANCE, pm::EQ_SFO, pm::EQ_VOLTAGES, pm::EQ_TORQUE],
+        equations: &[
+            pm::EQ_FRAME,
+            pm::EQ_DC_CURRENT,
+            converter::EQ_BALANCE,
+            pm::EQ_SFO,
+            pm::EQ_VOLTAGES,
+            pm::EQ_TORQUE,
+        ],
         default_data: pm::DERIVATION,
         limitations: "Steady state; the machine's constants and converterEfficiency must be those of the machine and \
             converter driven (the defaults are). No voltage limit: see PmSfoDcCurrentFw. With bus.voltage = 0 no \
             current can be drawn: the equivalent torque is that of zero DC power.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

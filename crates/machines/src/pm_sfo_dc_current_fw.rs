@@ -1,5 +1,5 @@
 //! Stator Flux Orientation DC Current Controller with Flux Weakening, PM
-//! machine (IMPACT Toolbox v3.00, seed section 3): PmSfoTorqueFw with the
+//! machine (IMPACT Toolbox v3.00 summary,  section 3): PmSfoTorqueFw with the
 //! torque command derived from a DC current command through the machine's
 //! equations and the Controlled Converter's power balance. Equations in
 //! [`crate::pm`] and `loads::electrical::converter`; ports in [`crate::sfo`].
@@ -39,15 +39,24 @@ impl Block for PmSfoDcCurrentFw {
             back when generating). Driving PmsmDq through the Controlled Converter, the chain draws the commanded \
             current; one the machine cannot draw or give at this speed under the voltage limit is replaced by the \
             nearest it can (current.limited).",
-        equations: &[pm::EQ_FRAME, pm::EQ_DC_CURRENT, converter::EQ_BALANCE, converter::EQ_VOLTAGE_LIMIT, pm::EQ_SFO,
-            pm::EQ_FLUX_WEAKENING, pm::EQ_VOLTAGES, pm::EQ_TORQUE],
+        equations: &[
+            pm::EQ_FRAME,
+            pm::EQ_DC_CURRENT,
+            converter::EQ_BALANCE,
+            converter::EQ_VOLTAGE_LIMIT,
+            pm::EQ_SFO,
+            pm::EQ_FLUX_WEAKENING,
+            pm::EQ_VOLTAGES,
+            pm::EQ_TORQUE,
+        ],
         default_data: pm::DERIVATION,
         limitations: "Steady state; the machine's constants, modulationMax and converterEfficiency must be those of \
             the machine and converter driven (the defaults are). No current limit. The most expensive of the PM \
             controllers: each evaluation nests the flux-weakening search inside the torque search (bounded, a few \
             tens of microseconds).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -1,5 +1,5 @@
 //! Stator Flux Orientation Torque Vector Controller, PM machine (IMPACT
-//! Toolbox v3.00, seed section 3): feed-forward "brushless DC" control, ids
+//! Toolbox v3.00, IMPACT summary section 3): feed-forward "brushless DC" control, ids
 //! held at idCommand and iqs set for the commanded torque; the dq voltage
 //! commands and frequency for PmsmDq through the Controlled Converter.
 //! Equations in [`crate::pm`]; ports shared with the sibling controllers
@@ -13,11 +13,11 @@ use crate::pm;
 block_variables! {
     /// ids held, iqs for the torque: the dq voltage commands of a PM machine.
     pub struct PmSfoTorque {
-        #[input(name = "torque.command", unit = "N.m")]
         /// Torque to apply to the shaft (negative: generate)
+        #[input(name = "torque.command", unit = "N.m")]
         torque_command_n_m: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Measured mechanical shaft speed
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
 
         use crate::sfo::sfo_parameters;  // the machine's constants, idCommand
@@ -27,8 +27,7 @@ block_variables! {
 
 impl Block for PmSfoTorque {
     const IDENTIFIER: &'static str = "PmSfoTorque";
-    const DESCRIPTION: &'static str =
-        "Stator flux orientation torque controller for the PM machine: ids held, iqs for the torque, dq voltage commands";
+    const DESCRIPTION: &'static str = "Stator flux orientation torque controller for the PM machine: ids held, iqs for the torque, dq voltage commands";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Stator Flux Orientation Torque Vector Controller (PM Machine)",
         purpose: "A feed-forward torque controller for the steady-state PM machine (PmsmDq) through a Controlled \
@@ -45,7 +44,8 @@ impl Block for PmSfoTorque {
              Converter then saturates and the torque falls short. "
         ),
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -63,8 +63,8 @@ impl Block for PmSfoTorque {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{Harness, Value};
     use crate::chain::drive_machine;
+    use crate::testing::{Harness, Value};
 
     #[test]
     fn it_drives_the_default_machine_to_the_commanded_torque() {
@@ -80,7 +80,8 @@ mod tests {
 
     #[test]
     fn a_held_d_current_is_kept_and_the_torque_still_met() {
-        let mut c = Harness::<PmSfoTorque>::init(&[("torque.command", 200.0), ("shaft.speed", 250.0), ("idCommand", -60.0)]);
+        let mut c =
+            Harness::<PmSfoTorque>::init(&[("torque.command", 200.0), ("shaft.speed", 250.0), ("idCommand", -60.0)]);
         let m = drive_machine(&mut c, 250.0, 600.0);
         assert!((m.ids_a + 60.0).abs() < 1e-9 && (m.torque_n_m - 200.0).abs() < 1e-9);
     }

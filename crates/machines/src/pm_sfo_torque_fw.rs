@@ -1,5 +1,5 @@
 //! Stator Flux Orientation Torque Vector Controller with Flux Weakening, PM
-//! machine (IMPACT Toolbox v3.00, seed section 3): as PmSfoTorque up to the
+//! machine (IMPACT Toolbox v3.00 summary,  section 3): as PmSfoTorque up to the
 //! speed where the commanded point's voltage reaches the converter's
 //! limit; above it ids goes negative to hold |vs| at the limit while iqs
 //! gives the torque. Equations in [`crate::pm`]; ports in [`crate::sfo`].
@@ -14,14 +14,14 @@ use crate::pm;
 block_variables! {
     /// ids held, or weakened to hold the voltage limit; iqs for the torque.
     pub struct PmSfoTorqueFw {
-        #[input(name = "torque.command", unit = "N.m")]
         /// Torque to apply to the shaft (negative: generate)
+        #[input(name = "torque.command", unit = "N.m")]
         torque_command_n_m: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Measured mechanical shaft speed
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it (sets the voltage limit)
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
 
         use crate::sfo::sfo_parameters;  // the machine's constants, idCommand
@@ -33,8 +33,7 @@ block_variables! {
 
 impl Block for PmSfoTorqueFw {
     const IDENTIFIER: &'static str = "PmSfoTorqueFw";
-    const DESCRIPTION: &'static str =
-        "Stator flux orientation torque controller with flux weakening for the PM machine: |vs| held at the converter's limit above base speed";
+    const DESCRIPTION: &'static str = "Stator flux orientation torque controller with flux weakening for the PM machine: |vs| held at the converter's limit above base speed";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Stator Flux Orientation Torque Vector Controller with Flux Weakening (PM Machine)",
         purpose: "The stator flux orientation torque controller (ids held at idCommand, iqs for the commanded \
@@ -45,15 +44,22 @@ impl Block for PmSfoTorqueFw {
             still gives the commanded torque. The extra current produces no torque, so the efficiency falls in \
             that region. A torque beyond what the voltage limit allows at this speed is replaced by the largest \
             it allows (torque.limited); there is no current limit.",
-        equations: &[pm::EQ_FRAME, pm::EQ_SFO, pm::EQ_VOLTAGES, pm::EQ_TORQUE, converter::EQ_VOLTAGE_LIMIT,
-            pm::EQ_FLUX_WEAKENING],
+        equations: &[
+            pm::EQ_FRAME,
+            pm::EQ_SFO,
+            pm::EQ_VOLTAGES,
+            pm::EQ_TORQUE,
+            converter::EQ_VOLTAGE_LIMIT,
+            pm::EQ_FLUX_WEAKENING,
+        ],
         default_data: pm::DERIVATION,
         limitations: "Steady state; the machine's constants must be those of the machine driven (the defaults are), \
             and modulationMax that of the Controlled Converter. No current limit: the currents it commands at high \
             torque and speed are what the machine equations need, whatever the winding's rating. The ids search is \
             bounded at -lambda_m / Ld (the d-axis flux cancelled).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -89,7 +95,10 @@ mod tests {
     fn below_base_speed_it_is_the_plain_controller() {
         let mut c = B::init(&[("torque.command", 477.0), ("shaft.speed", 2500.0 * RPM)]);
         assert!(!c.get_bool("fluxWeakening") && !c.get_bool("torque.limited"));
-        let mut plain = Harness::<crate::pm_sfo_torque::PmSfoTorque>::init(&[("torque.command", 477.0), ("shaft.speed", 2500.0 * RPM)]);
+        let mut plain = Harness::<crate::pm_sfo_torque::PmSfoTorque>::init(&[
+            ("torque.command", 477.0),
+            ("shaft.speed", 2500.0 * RPM),
+        ]);
         for name in ["vqs.command", "vds.command", "iqs.command", "ids.command", "omegaE"] {
             assert_eq!(c.get(name), plain.get(name), "{name}");
         }

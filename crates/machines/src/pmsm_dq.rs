@@ -1,5 +1,5 @@
 //! Three-Phase PM Synchronous Machine (dq), steady state (IMPACT Toolbox
-//! v3.00, seed section 3): the steady-state voltage equations of the
+//! v3.00, IMPACT summary section 3): the steady-state voltage equations of the
 //! permanent-magnet machine in the rotor frame, solved for the currents
 //! from the applied dq voltages and the shaft speed. Equations in
 //! [`crate::pm`], shared with the controllers.
@@ -12,49 +12,48 @@ use crate::pm;
 block_variables! {
     /// Steady-state dq equations of a PM machine: currents, torque, power from dq voltages and speed.
     pub struct PmsmDq {
-        #[input(name = "vqs", unit = "V")]
         /// q-axis stator voltage applied (peak phase, rotor frame)
+        #[input(name = "vqs", unit = "V")]
         vqs_v: f64 = 0.0,
-        #[input(name = "vds", unit = "V")]
         /// d-axis stator voltage applied
+        #[input(name = "vds", unit = "V")]
         vds_v: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Mechanical shaft speed
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
 
         use crate::pm::pm_constants;  // poles, statorResistance, inductanceD, inductanceQ, magnetFlux
 
+        /// q-axis stator current (peak phase)
         #[output(name = "iqs", unit = "A")]
         #[depends(vqs_v, vds_v, shaft_speed_rad_s)]
-        /// q-axis stator current (peak phase)
         iqs_a: f64 = 0.0,
+        /// d-axis stator current
         #[output(name = "ids", unit = "A")]
         #[depends(vqs_v, vds_v, shaft_speed_rad_s)]
-        /// d-axis stator current
         ids_a: f64 = 0.0,
+        /// Electromagnetic torque applied to the shaft (positive motoring)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(vqs_v, vds_v, shaft_speed_rad_s)]
-        /// Electromagnetic torque applied to the shaft (positive motoring)
         shaft_torque_n_m: f64 = 0.0,
+        /// Electrical speed of the rotor frame, poles/2 * shaft.speed
         #[output(name = "omegaE", unit = "rad/s")]
         #[depends(shaft_speed_rad_s)]
-        /// Electrical speed of the rotor frame, poles/2 * shaft.speed
         omega_e_rad_s: f64 = 0.0,
+        /// Electrical power into the machine, 3/2 (vqs iqs + vds ids) (negative generating)
         #[output(name = "power.electric", unit = "W", display_unit = "kW")]
         #[depends(vqs_v, vds_v, shaft_speed_rad_s)]
-        /// Electrical power into the machine, 3/2 (vqs iqs + vds ids) (negative generating)
         power_electric_w: f64 = 0.0,
+        /// Stator copper loss, 3/2 rs (iqs^2 + ids^2)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(vqs_v, vds_v, shaft_speed_rad_s)]
-        /// Stator copper loss, 3/2 rs (iqs^2 + ids^2)
         power_loss_w: f64 = 0.0,
     }
 }
 
 impl Block for PmsmDq {
     const IDENTIFIER: &'static str = "PmsmDq";
-    const DESCRIPTION: &'static str =
-        "Three-phase PM synchronous machine, steady-state dq equations: currents, torque and power from dq voltages and speed";
+    const DESCRIPTION: &'static str = "Three-phase PM synchronous machine, steady-state dq equations: currents, torque and power from dq voltages and speed";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Three-Phase Permanent Magnet Synchronous Machine (dq)",
         purpose: "A three-phase permanent-magnet synchronous machine in steady state, from the equivalent circuits \
@@ -70,7 +69,8 @@ impl Block for PmsmDq {
             the voltages must come from a controller (with no voltage the magnets brake a turning shaft through \
             the short-circuited stator). Mechanical dynamics belong to the shaft's other side.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -113,7 +113,8 @@ mod tests {
             let rs = 0.005 + 0.2 * random(&mut s);
             let (ld, lq) = (1e-4 + 5e-3 * random(&mut s), 1e-4 + 5e-3 * random(&mut s));
             let lm = 0.02 + 0.5 * random(&mut s);
-            let (vq, vd, w) = (600.0 * (random(&mut s) - 0.3), 400.0 * (random(&mut s) - 0.5), 900.0 * (random(&mut s) - 0.2));
+            let (vq, vd, w) =
+                (600.0 * (random(&mut s) - 0.3), 400.0 * (random(&mut s) - 0.5), 900.0 * (random(&mut s) - 0.2));
             let mut b = B::init_with(&[
                 ("poles", Value::Integer(poles)),
                 ("statorResistance", Value::Real(rs)),
@@ -178,7 +179,8 @@ mod tests {
 
     #[test]
     fn bad_constants_are_refused_with_their_names() {
-        for (name, value) in [("poles", Value::Integer(0)), ("poles", Value::Integer(3)), ("poles", Value::Integer(-4))] {
+        for (name, value) in [("poles", Value::Integer(0)), ("poles", Value::Integer(3)), ("poles", Value::Integer(-4))]
+        {
             let e = B::init_err_with(&[(name, value)]);
             assert!(e.contains("\"poles\""), "{e}");
         }

@@ -1,4 +1,4 @@
-//! Scalable Three-Phase PM Synchronous Machine (IMPACT Toolbox v3.00, seed
+//! Scalable Three-Phase PM Synchronous Machine (IMPACT Toolbox v3.00 summary, 
 //! section 3): a machine described by its system (motor + inverter)
 //! efficiency and winding-current maps, normalized by a rated torque and a
 //! rated (base) speed so that one map scales to any machine of its kind.
@@ -6,7 +6,7 @@
 //! allows, the bus current, the losses and the winding current out.
 //!
 //! Sources:
-//! - the seed, section 3 ("Scalable Three-Phase Permanent Magnet Synchronous
+//! - the IMPACT summary, section 3 ("Scalable Three-Phase Permanent Magnet Synchronous
 //!   Machine": system efficiency maps, normalized so that the model scales
 //!   through torque and speed parameters, give the bus and winding currents
 //!   and the torque);
@@ -18,7 +18,7 @@
 //!   2nd ed., 2002, section 15.8);
 //! - efficiency in the direction of power flow (electric-to-mechanical when
 //!   motoring, mechanical-to-electric when generating): the definition, the
-//!   same rule as the Controlled Converter's (seed section 7);
+//!   same rule as the Controlled Converter's (IMPACT summary section 7);
 //! - the map lookup: bilinear interpolation clamped at the table's ends
 //!   (`fmu_runtime::table`, as Simulink's 2-D Lookup Table with "Use End
 //!   Values").
@@ -36,10 +36,8 @@ use crate::pm;
 pub const DEFAULT_MAP_FILE: &str = "pm_traction_150kW.json";
 
 /// The shipped map, copied into the FMU's `resources/`.
-pub const MAP_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_MAP_FILE,
-    contents: include_str!("../resources/pm_traction_150kW.json"),
-};
+pub const MAP_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_MAP_FILE, contents: include_str!("../resources/pm_traction_150kW.json") };
 
 /// Default rated (base) speed: 3000 rpm, the notional traction motor of [`pm::DERIVATION`].
 pub const RATED_SPEED_RAD_S: f64 = 3000.0 * std::f64::consts::PI / 30.0;
@@ -64,63 +62,63 @@ const AXIS_TOLERANCE: f64 = 1e-9;
 block_variables! {
     /// Efficiency-map PM machine: torque limited by the envelope, bus and winding currents from normalized maps.
     pub struct PmsmScalable {
-        #[input(name = "torque.command", unit = "N.m")]
         /// Torque commanded (positive along positive speed; a generator is commanded a negative torque)
+        #[input(name = "torque.command", unit = "N.m")]
         torque_command_n_m: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Mechanical shaft speed, from the driven side
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it (0: a dead bus, no torque)
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = BUS_VOLTAGE_V,
 
-        #[parameter(name = "ratedTorque", unit = "N.m", min = 0.0)]
         /// Rated torque: the envelope up to ratedSpeed, the map's normalized torque 1
+        #[parameter(name = "ratedTorque", unit = "N.m", min = 0.0)]
         rated_torque_n_m: f64 = RATED_TORQUE_N_M,
-        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Rated (base) speed: the end of the constant-torque region, the map's normalized speed 1
+        #[parameter(name = "ratedSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         rated_speed_rad_s: f64 = RATED_SPEED_RAD_S,
-        #[parameter(name = "maxSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Top speed: no torque beyond it
+        #[parameter(name = "maxSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         max_speed_rad_s: f64 = MAX_SPEED_RAD_S,
-        #[parameter(name = "ratedCurrent", unit = "A", min = 0.0)]
         /// Rms winding current at rated torque and rated speed (the current map's 1)
+        #[parameter(name = "ratedCurrent", unit = "A", min = 0.0)]
         rated_current_a: f64 = RATED_CURRENT_A,
-        #[parameter(name = "mapFile")]
         /// Normalized efficiency and current maps (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "mapFile")]
         map_file: String = DEFAULT_MAP_FILE,
 
+        /// Torque applied to the shaft: the command limited to +-torque.max
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// Torque applied to the shaft: the command limited to +-torque.max
         shaft_torque_n_m: f64 = 0.0,
+        /// The envelope at this speed, the same bound motoring and generating
         #[output(name = "torque.max", unit = "N.m")]
         #[depends(shaft_speed_rad_s, bus_voltage_v)]
-        /// The envelope at this speed, the same bound motoring and generating
         torque_max_n_m: f64 = 0.0,
+        /// Current drawn from the DC bus (negative while generating)
         #[output(name = "bus.current", unit = "A")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// Current drawn from the DC bus (negative while generating)
         bus_current_a: f64 = 0.0,
+        /// Power drawn from the bus, bus.voltage * bus.current
         #[output(name = "power.electric", unit = "W", display_unit = "kW")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// Power drawn from the bus, bus.voltage * bus.current
         power_electric_w: f64 = 0.0,
+        /// Power lost in motor and inverter, power.electric - shaft.torque * shaft.speed (>= 0)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// Power lost in motor and inverter, power.electric - shaft.torque * shaft.speed (>= 0)
         power_loss_w: f64 = 0.0,
+        /// System efficiency from the map at the operating point, in the direction of power flow
         #[output(name = "efficiency", unit = "1", display_unit = "%")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// System efficiency from the map at the operating point, in the direction of power flow
         efficiency: f64 = 0.0,
+        /// Rms winding current, ratedCurrent times the normalized current map
         #[output(name = "current.winding", unit = "A")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// Rms winding current, ratedCurrent times the normalized current map
         current_winding_a: f64 = 0.0,
+        /// True while the command is beyond the envelope (shaft.torque is the envelope's bound)
         #[output(name = "torque.limited")]
         #[depends(torque_command_n_m, shaft_speed_rad_s, bus_voltage_v)]
-        /// True while the command is beyond the envelope (shaft.torque is the envelope's bound)
         torque_limited: bool = false,
     }
 }
@@ -171,7 +169,7 @@ pub struct OperatingPoint {
 
 impl Rating {
     /// The envelope: ratedTorque up to ratedSpeed, ratedTorque ratedSpeed /
-    /// |w| (constant power) up to maxSpeed, 0 beyond (Jahns 1987; the seed's
+    /// |w| (constant power) up to maxSpeed, 0 beyond (Jahns 1987; the IMPACT summary's
     /// torque scaled by rated torque and speed).
     #[inline]
     pub fn torque_max_n_m(&self, speed_rad_s: f64) -> f64 {
@@ -268,7 +266,13 @@ impl ScalableMap {
     /// The machine at commanded torque `command_n_m`, shaft speed
     /// `speed_rad_s` and bus voltage `bus_voltage_v`. Allocation-free.
     #[inline]
-    pub fn operating_point(&self, rating: Rating, command_n_m: f64, speed_rad_s: f64, bus_voltage_v: f64) -> OperatingPoint {
+    pub fn operating_point(
+        &self,
+        rating: Rating,
+        command_n_m: f64,
+        speed_rad_s: f64,
+        bus_voltage_v: f64,
+    ) -> OperatingPoint {
         if bus_voltage_v <= 0.0 {
             // A dead bus: the inverter has nothing to switch, so no torque
             // and no current (the voltage is >= 0 by its declared range).
@@ -278,7 +282,7 @@ impl ScalableMap {
         let torque_max_n_m = rating.torque_max_n_m(speed_rad_s);
         let torque_n_m = command_n_m.clamp(-torque_max_n_m, torque_max_n_m);
         let torque_limited = command_n_m.abs() > torque_max_n_m;
-        // Normalized coordinates (seed section 3: maps normalized by rated
+        // Normalized coordinates (IMPACT summary section 3: maps normalized by rated
         // torque and speed). y is signed so that y > 0 is motoring, T along
         // w; reverse rotation by symmetry. At standstill a torque of either
         // sign is held against the stall, a motoring point.
@@ -342,7 +346,7 @@ const EQ_ENVELOPE: Equation = Equation {
     text: "torque.max = ratedTorque for |w| <= ratedSpeed; ratedTorque * ratedSpeed / |w| for ratedSpeed < |w| <= \
            maxSpeed; 0 beyond maxSpeed or at bus.voltage = 0. shaft.torque = clamp(torque.command, -torque.max, \
            torque.max); torque.limited = |torque.command| > torque.max",
-    source: "seed section 3 (torque scaled by rated torque and speed); constant torque to base speed, constant power \
+    source: "IMPACT summary section 3 (torque scaled by rated torque and speed); constant torque to base speed, constant power \
              above: T. M. Jahns, IEEE Trans. Ind. Appl. IA-23(4) (1987) 681-689; Krause, Wasynczuk, Sudhoff 2002, \
              section 15.8",
 };
@@ -350,13 +354,13 @@ const EQ_COORDINATES: Equation = Equation {
     text: "x = |w| / ratedSpeed; y = T / ratedTorque for w > 0, -T / ratedTorque for w < 0, |T| / ratedTorque at w = 0 \
            (y > 0 motoring: torque along the rotation; y < 0 generating); eta = efficiency(x, y), i_n = current(x, y), \
            bilinear, clamped at the table's ends",
-    source: "seed section 3 (maps normalized so that the model scales through torque and speed parameters); reverse \
+    source: "IMPACT summary section 3 (maps normalized so that the model scales through torque and speed parameters); reverse \
              rotation by the machine's symmetry; fmu_runtime::table (Simulink 2-D Lookup Table, linear, end values)",
 };
 const EQ_POWER: Equation = Equation {
     text: "power.electric = T w / eta (y > 0, motoring), T w eta (y <= 0, generating); bus.current = power.electric / \
            bus.voltage; power.loss = power.electric - T w >= 0",
-    source: "definition of efficiency in the direction of power flow (the rule of the seed's Controlled Converter, \
+    source: "definition of efficiency in the direction of power flow (the rule of the IMPACT summary's Controlled Converter, \
              section 7); conservation of energy",
 };
 const EQ_STANDSTILL: Equation = Equation {
@@ -367,7 +371,7 @@ const EQ_STANDSTILL: Equation = Equation {
 };
 const EQ_CURRENT: Equation = Equation {
     text: "current.winding = ratedCurrent * i_n(x, y) (rms)",
-    source: "seed section 3 (winding current from the normalized current map)",
+    source: "IMPACT summary section 3 (winding current from the normalized current map)",
 };
 
 /// The default map and ratings, and where their numbers come from.
@@ -407,8 +411,7 @@ pub const LIMITATIONS: &str = "Steady state, one map for one bus voltage: the en
 
 impl Block for PmsmScalable {
     const IDENTIFIER: &'static str = "PmsmScalable";
-    const DESCRIPTION: &'static str =
-        "Scalable PM synchronous machine: normalized efficiency and current maps scaled by rated torque and speed, torque limited by the envelope";
+    const DESCRIPTION: &'static str = "Scalable PM synchronous machine: normalized efficiency and current maps scaled by rated torque and speed, torque limited by the envelope";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Scalable Three-Phase Permanent Magnet Synchronous Machine",
         purpose: "A permanent-magnet traction machine with its inverter, described by system efficiency and winding-current \
@@ -423,7 +426,8 @@ impl Block for PmsmScalable {
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
     const RESOURCES: &'static [Resource] = &[MAP_RESOURCE];
 
     type Tables = ScalableMap;
@@ -463,7 +467,7 @@ impl Block for PmsmScalable {
         self.power_electric_w = p.power_electric_w;
         // Conservation of energy: what the bus gives and the shaft does not receive is lost (>= 0: eta <= 1).
         self.power_loss_w = (p.power_electric_w - p.torque_n_m * self.shaft_speed_rad_s).max(0.0);
-        // current.winding = ratedCurrent * i_n(x, y) (seed section 3); none from a dead bus.
+        // current.winding = ratedCurrent * i_n(x, y) (IMPACT summary section 3); none from a dead bus.
         self.current_winding_a =
             if self.bus_voltage_v > 0.0 { self.rated_current_a * p.current_normalized } else { 0.0 };
     }
@@ -600,8 +604,14 @@ mod tests {
         // The map generator's current is pm.rs's machine driven as
         // PmSfoTorqueFw drives it (ids = 0, then flux weakening on a 600 V
         // bus at modulation 0.95): the same currents, to the map's 4 digits.
-        let m = pm::PmMachine::check(pm::POLES, pm::STATOR_RESISTANCE_OHM, pm::INDUCTANCE_H, pm::INDUCTANCE_H, pm::MAGNET_FLUX_WB)
-            .unwrap();
+        let m = pm::PmMachine::check(
+            pm::POLES,
+            pm::STATOR_RESISTANCE_OHM,
+            pm::INDUCTANCE_H,
+            pm::INDUCTANCE_H,
+            pm::MAGNET_FLUX_WB,
+        )
+        .unwrap();
         let v_limit = 0.95 * BUS_VOLTAGE_V / 3f64.sqrt();
         let c = &shipped().current;
         let mut compared = 0;
@@ -613,7 +623,12 @@ mod tests {
                 let f = m.flux_weakening(y * RATED_TORQUE_N_M, 0.0, m.electrical_speed(x * RATED_SPEED_RAD_S), v_limit);
                 assert!(!f.torque_limited, "({x}, {y})");
                 let rms = f.point.iq_a.hypot(f.point.id_a) / std::f64::consts::SQRT_2;
-                assert!((rms / RATED_CURRENT_A - c.z[i][j]).abs() < 6e-5, "({x}, {y}): {} vs {}", rms / RATED_CURRENT_A, c.z[i][j]);
+                assert!(
+                    (rms / RATED_CURRENT_A - c.z[i][j]).abs() < 6e-5,
+                    "({x}, {y}): {} vs {}",
+                    rms / RATED_CURRENT_A,
+                    c.z[i][j]
+                );
                 compared += 1;
             }
         }
@@ -741,9 +756,11 @@ mod tests {
         assert!(e.contains("/no/such/map.json") && e.contains("cannot be read"), "{e}");
         let e = map_err("pmsm_broken.json", r#"{"efficiency": {"x": [0, 1], "y": [0, 1], "z": [[0, 1]]}"#);
         assert!(e.contains("malformed"), "{e}");
-        let e = map_err("pmsm_no_current.json", r#"{"efficiency": {"x": [0, 3], "y": [-1, 1], "z": [[0, 0], [1, 1]]}}"#);
+        let e =
+            map_err("pmsm_no_current.json", r#"{"efficiency": {"x": [0, 3], "y": [-1, 1], "z": [[0, 0], [1, 1]]}}"#);
         assert!(e.contains("malformed") && e.contains("current"), "{e}");
-        let e = map_err("pmsm_ragged.json", &small_map("[[0, 0, 0], [0.9, 0.9], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
+        let e =
+            map_err("pmsm_ragged.json", &small_map("[[0, 0, 0], [0.9, 0.9], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
         assert!(e.contains("row 1 of \"efficiency.z\""), "{e}");
         // The small map itself is valid.
         let path = temp_file("pmsm_small.json", &small_map(GOOD_E, GOOD_C, "[-1, 0, 1]"));
@@ -762,8 +779,14 @@ mod tests {
         let cases = [
             (small_map(GOOD_E, GOOD_C, "[-1, 0.5, 1]"), "must hold 0"),
             (small_map(GOOD_E, GOOD_C, "[-0.5, 0, 1]"), "must cover -1..1"),
-            (small_map("[[0, 0, 0], [0.9, 0.9, 1.2], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"), "efficiency.z[1][2]\" = 1.2"),
-            (small_map("[[0, 0, 0], [0.9, 0.9, 0.9], [0.9, 0, 0.9]]", GOOD_C, "[-1, 0, 1]"), "efficiency.z[2][1]\" = 0"),
+            (
+                small_map("[[0, 0, 0], [0.9, 0.9, 1.2], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"),
+                "efficiency.z[1][2]\" = 1.2",
+            ),
+            (
+                small_map("[[0, 0, 0], [0.9, 0.9, 0.9], [0.9, 0, 0.9]]", GOOD_C, "[-1, 0, 1]"),
+                "efficiency.z[2][1]\" = 0",
+            ),
             (small_map(GOOD_E, "[[1, 0, 1], [1, 0, -1], [1, 0, 1]]", "[-1, 0, 1]"), "current.z[1][2]\" = -1"),
             (small_map(GOOD_E, "[[1, 0, 1], [1, 0, 2], [1, 0, 1]]", "[-1, 0, 1]"), "(speed 1, torque 1) is 2"),
             (
@@ -784,7 +807,8 @@ mod tests {
             assert!(e.contains(text), "case {k}: {e}");
         }
         // A generating efficiency of 0 is allowed (the bus then receives nothing).
-        let path = temp_file("pmsm_gen0.json", &small_map("[[0, 0, 0], [0, 0.9, 0.9], [0, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
+        let path =
+            temp_file("pmsm_gen0.json", &small_map("[[0, 0, 0], [0, 0.9, 0.9], [0, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
         let mut b = B::init_with(&[
             ("mapFile", Value::String(path.to_str().unwrap())),
             ("torque.command", Value::Real(-RATED_TORQUE_N_M)),
@@ -798,7 +822,10 @@ mod tests {
     #[test]
     fn a_map_with_a_positive_standstill_efficiency_has_no_stall_loss_and_no_nan() {
         // eta(0, y) > 0: P = T w / eta tends to 0 at standstill.
-        let path = temp_file("pmsm_eta0.json", &small_map("[[0.5, 0.5, 0.5], [0.9, 0.9, 0.9], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"));
+        let path = temp_file(
+            "pmsm_eta0.json",
+            &small_map("[[0.5, 0.5, 0.5], [0.9, 0.9, 0.9], [0.9, 0.9, 0.9]]", GOOD_C, "[-1, 0, 1]"),
+        );
         let file = path.to_str().unwrap();
         for w in [0.0, 1e-300, 0.1] {
             let mut b = B::init_with(&[

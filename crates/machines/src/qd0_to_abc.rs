@@ -1,5 +1,5 @@
 //! Inverse Reference Frame Transformation: qd0 to abc (IMPACT Toolbox
-//! v3.00, seed section 3, "Miscellaneous"): the inverse of Park's
+//! v3.00, IMPACT summary section 3, "Miscellaneous"): the inverse of Park's
 //! transformation, from a qd0 frame at a given angle back to the stator's
 //! fixed abc frame. Equations in [`crate::park`].
 
@@ -11,30 +11,30 @@ use crate::park::{self, Qd0};
 block_variables! {
     /// Inverse Park's transformation: qd0 components at a given angle to three phase quantities.
     pub struct Qd0ToAbc {
-        #[input(name = "q", unit = "1")]
         /// q component (any unit: a voltage, a current, a flux linkage; the transformation is linear)
+        #[input(name = "q", unit = "1")]
         q: f64 = 0.0,
-        #[input(name = "d", unit = "1")]
         /// d component, in the unit of q
+        #[input(name = "d", unit = "1")]
         d: f64 = 0.0,
-        #[input(name = "zero", unit = "1")]
         /// Zero-sequence component, in the unit of q
+        #[input(name = "zero", unit = "1")]
         zero: f64 = 0.0,
-        #[input(name = "angle", unit = "rad", display_unit = "deg")]
         /// Angle of the q axis from the phase a axis, any real value
+        #[input(name = "angle", unit = "rad", display_unit = "deg")]
         angle_rad: f64 = 0.0,
 
+        /// Phase a, q cos θ + d sin θ + zero
         #[output(name = "a", unit = "1")]
         #[depends(q, d, zero, angle_rad)]
-        /// Phase a, q cos θ + d sin θ + zero
         a: f64 = 0.0,
+        /// Phase b, q cos(θ - 2π/3) + d sin(θ - 2π/3) + zero
         #[output(name = "b", unit = "1")]
         #[depends(q, d, zero, angle_rad)]
-        /// Phase b, q cos(θ - 2π/3) + d sin(θ - 2π/3) + zero
         b: f64 = 0.0,
+        /// Phase c, q cos(θ + 2π/3) + d sin(θ + 2π/3) + zero
         #[output(name = "c", unit = "1")]
         #[depends(q, d, zero, angle_rad)]
-        /// Phase c, q cos(θ + 2π/3) + d sin(θ + 2π/3) + zero
         c: f64 = 0.0,
     }
 }
@@ -53,7 +53,8 @@ impl Block for Qd0ToAbc {
         default_data: "No parameters: a transformation.",
         limitations: crate::abc_to_qd0::LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

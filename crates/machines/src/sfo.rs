@@ -9,8 +9,8 @@ fmu_runtime::variable_group! {
     /// the held d-axis current.
     pub(crate) group sfo_parameters {
         use crate::pm::pm_constants;
-        #[parameter(name = "idCommand", unit = "A")]
         /// d-axis stator current held below the flux-weakening region (0: "brushless DC" control)
+        #[parameter(name = "idCommand", unit = "A")]
         id_command_a: f64 = 0.0,
     }
     impl {
@@ -27,25 +27,25 @@ fmu_runtime::variable_group! {
     /// The commands for the Controlled Converter and the machine; `inputs`
     /// is the list of inputs they depend on.
     pub(crate) group sfo_commands(inputs) {
+        /// q-axis stator voltage command (peak phase, rotor frame), to the Controlled Converter
         #[output(name = "vqs.command", unit = "V")]
         #[depends $inputs]
-        /// q-axis stator voltage command (peak phase, rotor frame), to the Controlled Converter
         vqs_command_v: f64 = 0.0,
+        /// d-axis stator voltage command
         #[output(name = "vds.command", unit = "V")]
         #[depends $inputs]
-        /// d-axis stator voltage command
         vds_command_v: f64 = 0.0,
+        /// q-axis stator current the voltage commands drive (the torque-producing component)
         #[output(name = "iqs.command", unit = "A")]
         #[depends $inputs]
-        /// q-axis stator current the voltage commands drive (the torque-producing component)
         iqs_command_a: f64 = 0.0,
+        /// d-axis stator current the voltage commands drive (the flux-producing component)
         #[output(name = "ids.command", unit = "A")]
         #[depends $inputs]
-        /// d-axis stator current the voltage commands drive (the flux-producing component)
         ids_command_a: f64 = 0.0,
+        /// Electrical frequency of the commands, poles/2 * shaft.speed
         #[output(name = "omegaE", unit = "rad/s")]
         #[depends(shaft_speed_rad_s)]
-        /// Electrical frequency of the commands, poles/2 * shaft.speed
         omega_e_rad_s: f64 = 0.0,
     }
     impl {
@@ -64,13 +64,13 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The flags of the flux-weakening controllers.
     pub(crate) group flux_weakening_flags(inputs) {
+        /// True while ids is below idCommand to hold |vs| at the voltage limit
         #[output(name = "fluxWeakening")]
         #[depends $inputs]
-        /// True while ids is below idCommand to hold |vs| at the voltage limit
         flux_weakening: bool = false,
+        /// True while the torque asked for is beyond the voltage limit: the largest torque it allows is commanded
         #[output(name = "torque.limited")]
         #[depends $inputs]
-        /// True while the torque asked for is beyond the voltage limit: the largest torque it allows is commanded
         torque_limited: bool = false,
     }
 }
@@ -78,14 +78,14 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The DC-current controllers' command, bus voltage and outputs.
     pub(crate) group dc_current_ports {
-        #[input(name = "busCurrent.command", unit = "A")]
         /// DC current to draw from the bus through the Controlled Converter (negative: feed the bus)
+        #[input(name = "busCurrent.command", unit = "A")]
         bus_current_command_a: f64 = 0.0,
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Measured mechanical shaft speed
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
     }
     impl {
@@ -112,8 +112,8 @@ fmu_runtime::variable_group! {
     /// The converter efficiency the DC-current controllers invert (the same
     /// default as the Controlled Converter's `efficiency`).
     pub(crate) group converter_efficiency {
-        #[parameter(name = "converterEfficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Efficiency of the Controlled Converter between the bus and the machine
+        #[parameter(name = "converterEfficiency", unit = "1", min = 0.0, max = 1.0)]
         converter_efficiency: f64 = loads::electrical::converter::EFFICIENCY,
     }
 }
@@ -121,13 +121,13 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The DC-current controllers' outputs beyond the commands.
     pub(crate) group dc_current_outputs {
+        /// Torque whose controlled point draws the commanded DC current
         #[output(name = "torque.equivalent", unit = "N.m")]
         #[depends(bus_current_command_a, shaft_speed_rad_s, bus_voltage_v)]
-        /// Torque whose controlled point draws the commanded DC current
         torque_equivalent_n_m: f64 = 0.0,
+        /// True while the DC current asked for cannot be drawn at this speed and bus voltage: the nearest that can is
         #[output(name = "current.limited")]
         #[depends(bus_current_command_a, shaft_speed_rad_s, bus_voltage_v)]
-        /// True while the DC current asked for cannot be drawn at this speed and bus voltage: the nearest that can is
         current_limited: bool = false,
     }
 }
@@ -135,8 +135,8 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The voltage limit's modulation (the same default as the Controlled Converter's).
     pub(crate) group modulation_max {
-        #[parameter(name = "modulationMax", unit = "1", min = 0.0, max = 1.0)]
         /// Largest modulation as a fraction of space-vector PWM's linear range: vLimit = modulationMax * bus.voltage / sqrt(3)
+        #[parameter(name = "modulationMax", unit = "1", min = 0.0, max = 1.0)]
         modulation_max: f64 = loads::electrical::converter::MODULATION_MAX,
     }
     impl {

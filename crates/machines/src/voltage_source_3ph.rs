@@ -1,4 +1,4 @@
-//! Three-Phase Voltage Source (IMPACT Toolbox v3.00, seed section 3,
+//! Three-Phase Voltage Source (IMPACT Toolbox v3.00 summary,  section 3,
 //! "Miscellaneous"): a balanced set of abc voltages of a given amplitude
 //! and frequency, for the dynamic induction machine and the inverters.
 //!
@@ -23,39 +23,39 @@ pub const FREQUENCY_HZ: f64 = 50.0;
 block_variables! {
     /// A balanced three-phase voltage set of the amplitude and frequency given.
     pub struct VoltageSource3Ph {
-        #[input(name = "amplitude", unit = "V", min = 0.0)]
         /// Peak phase voltage (line to neutral), held over each communication step; negative or NaN is an error
+        #[input(name = "amplitude", unit = "V", min = 0.0)]
         amplitude_v: f64 = AMPLITUDE_V,
-        #[input(name = "frequency", unit = "Hz", min = 0.0)]
         /// Electrical frequency, held over each communication step; negative or NaN is an error
+        #[input(name = "frequency", unit = "Hz", min = 0.0)]
         frequency_hz: f64 = FREQUENCY_HZ,
 
-        #[parameter(name = "phase", unit = "rad", display_unit = "deg")]
         /// Angle θ at the start (phase a at its peak for 0)
+        #[parameter(name = "phase", unit = "rad", display_unit = "deg")]
         phase_rad: f64 = 0.0,
 
+        /// Phase a voltage, amplitude cos θ
         #[output(name = "va", unit = "V")]
         #[depends(amplitude_v, angle_integrated_rad)]
-        /// Phase a voltage, amplitude cos θ
         va_v: f64 = 0.0,
+        /// Phase b voltage, amplitude cos(θ - 2π/3) (lagging a)
         #[output(name = "vb", unit = "V")]
         #[depends(amplitude_v, angle_integrated_rad)]
-        /// Phase b voltage, amplitude cos(θ - 2π/3) (lagging a)
         vb_v: f64 = 0.0,
+        /// Phase c voltage, amplitude cos(θ + 2π/3) (leading a)
         #[output(name = "vc", unit = "V")]
         #[depends(amplitude_v, angle_integrated_rad)]
-        /// Phase c voltage, amplitude cos(θ + 2π/3) (leading a)
         vc_v: f64 = 0.0,
+        /// θ = ∫ 2π frequency dt + phase, wrapped to [0, 2π)
         #[output(name = "angle", unit = "rad", display_unit = "deg", min = 0.0)]
         #[depends(angle_integrated_rad)]
-        /// θ = ∫ 2π frequency dt + phase, wrapped to [0, 2π)
         angle_rad: f64 = 0.0,
 
-        #[local(name = "angle.integrated", unit = "rad")]
         /// θ integrated over the step from its value wrapped to [0, 2π) at the step's start (the state)
+        #[local(name = "angle.integrated", unit = "rad")]
         angle_integrated_rad: f64 = 0.0,
-        #[local(name = "der(angle.integrated)", unit = "rad/s", derivative_of = "angle.integrated")]
         /// dθ/dt = 2π frequency (the electrical angular frequency)
+        #[local(name = "der(angle.integrated)", unit = "rad/s", derivative_of = "angle.integrated")]
         der_angle_integrated_rad_s: f64 = 0.0,
     }
 }
@@ -93,7 +93,8 @@ impl VoltageSource3Ph {
 
 impl Block for VoltageSource3Ph {
     const IDENTIFIER: &'static str = "VoltageSource3Ph";
-    const DESCRIPTION: &'static str = "Three-phase voltage source: balanced abc voltages of given amplitude and frequency";
+    const DESCRIPTION: &'static str =
+        "Three-phase voltage source: balanced abc voltages of given amplitude and frequency";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Three-Phase Voltage Source",
         purpose: "A balanced three-phase voltage source of the amplitude (peak, line to neutral) and frequency given \
@@ -111,7 +112,8 @@ impl Block for VoltageSource3Ph {
             and the outputs are the voltages at the communication points (a load holds them over its step). A \
             negative or NaN amplitude or frequency is an error naming the input and its value.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-4 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-4 };
 
     fmu_runtime::no_tables!();
 

@@ -1,4 +1,4 @@
-//! IMPACT Missions library (seed section 9): physics only; the FMI binary is
+//! IMPACT Missions library (IMPACT summary section 9): physics only; the FMI binary is
 //! `missions-fmu`. One file per block; what siblings share is declared once
 //! (variable groups and shared modules).
 //!

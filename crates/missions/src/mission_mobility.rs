@@ -1,9 +1,9 @@
-//! Mobility (IMPACT Toolbox v3.00, seed section 9): the reference speed (and
+//! Mobility (IMPACT Toolbox v3.00 summary,  section 9): the reference speed (and
 //! an operating-mode code) as a function of time and of the vehicle's
 //! distance along its path, leg by leg from a mission file, and a weapon
 //! trigger at the start of each leg that carries a weapon event.
 //!
-//! The seed's standard mission format is not public; ours is JSON legs and
+//! The IMPACT summary's standard mission format is not public; ours is JSON legs and
 //! two-column CSV drive cycles, described in `docs/mission-format.md`.
 
 use std::path::{Path, PathBuf};
@@ -163,10 +163,7 @@ pub fn parse_cycle_csv(text: &str) -> Result<Table1D, String> {
             }
             None if !header_seen && time.is_empty() && fields.len() == 2 => header_seen = true,
             _ => {
-                return Err(format!(
-                    "line {}: expected two numbers \"time,speed\" (s, m/s), found \"{line}\"",
-                    k + 1
-                ));
+                return Err(format!("line {}: expected two numbers \"time,speed\" (s, m/s), found \"{line}\"", k + 1));
             }
         }
     }
@@ -295,7 +292,7 @@ const EQ_LEGS: Equation = Equation {
            length; legs are passed at each communication point (on the distance input there) and at each output \
            time (on the distance held from the last communication point: no output but leg.distance feeds \
            through from distance); leg.time = t - t_i, leg.distance = distance - s_i",
-    source: "seed section 9 (reference speed as a function of time and/or vehicle position); the leg logic is \
+    source: "IMPACT summary section 9 (reference speed as a function of time and/or vehicle position); the leg logic is \
              this project's mission format (docs/mission-format.md)",
 };
 const EQ_SPEED: Equation = Equation {
@@ -306,58 +303,58 @@ const EQ_SPEED: Equation = Equation {
 const EQ_TRIGGER: Equation = Equation {
     text: "weapon.trigger = true at the first output time of each leg that carries a weapon event, false at every \
            other: exactly one communication step per weapon leg (also a weapon leg passed within one step)",
-    source: "seed section 9 (trigger a non-mobility event, the weapon, in synchronization with the beginning of a \
+    source: "IMPACT summary section 9 (trigger a non-mobility event, the weapon, in synchronization with the beginning of a \
              mobility event); blocks.md (a trigger lasts exactly one communication step)",
 };
 
 block_variables! {
     /// The reference speed and weapon trigger of each leg of a mission.
     pub struct MissionMobility {
-        #[input(name = "distance", unit = "m", display_unit = "km")]
         /// Distance the vehicle has driven along its path (from the vehicle dynamics), for legs defined by distance
+        #[input(name = "distance", unit = "m", display_unit = "km")]
         distance_m: f64 = 0.0,
 
-        #[parameter(name = "missionFile")]
         /// Mission: legs of duration or distance, each with a speed, trace or drive cycle (JSON, docs/mission-format.md; relative names are in the FMU's resources/)
+        #[parameter(name = "missionFile")]
         mission_file: String = DEFAULT_MISSION_FILE,
 
-        #[output(name = "speed.reference", unit = "m/s", display_unit = "km/h")]
         /// Reference speed of the present leg (to the driver or the hybrid controller)
+        #[output(name = "speed.reference", unit = "m/s", display_unit = "km/h")]
         speed_reference_m_s: f64 = 0.0,
-        #[output(name = "weapon.trigger")]
         /// True for exactly one communication step at the start of each leg that carries a weapon event
+        #[output(name = "weapon.trigger")]
         weapon_trigger: bool = false,
-        #[output(name = "leg")]
         /// Number of the present leg (1-based; the last leg's once finished)
+        #[output(name = "leg")]
         leg: i32 = 1,
-        #[output(name = "mode")]
         /// Operating-mode code of the present leg from the mission file (0 when it gives none, and once finished)
+        #[output(name = "mode")]
         mode: i32 = 0,
-        #[output(name = "finished")]
         /// True once the last leg is over (the reference speed is then 0)
+        #[output(name = "finished")]
         finished: bool = false,
-        #[output(name = "leg.time", unit = "s")]
         /// Time since the present leg began (since the mission finished, once finished)
+        #[output(name = "leg.time", unit = "s")]
         leg_time_s: f64 = 0.0,
+        /// Distance driven since the present leg began (since the mission finished, once finished)
         #[output(name = "leg.distance", unit = "m", display_unit = "km")]
         #[depends(distance_m)]
-        /// Distance driven since the present leg began (since the mission finished, once finished)
         leg_distance_m: f64 = 0.0,
 
-        #[local(name = "legIndex")]
         /// 0-based index of the leg the mission stood in at the last communication point
+        #[local(name = "legIndex")]
         leg_index: i32 = 0,
-        #[local(name = "legStartTime", unit = "s", variability = Some(Variability::Discrete))]
         /// Time at which that leg began
+        #[local(name = "legStartTime", unit = "s", variability = Some(Variability::Discrete))]
         leg_start_time_s: f64 = 0.0,
-        #[local(name = "legStartDistance", unit = "m", variability = Some(Variability::Discrete))]
         /// Distance at which that leg began
+        #[local(name = "legStartDistance", unit = "m", variability = Some(Variability::Discrete))]
         leg_start_distance_m: f64 = 0.0,
-        #[local(name = "legReported")]
         /// 0-based index of the last leg whose start the outputs have shown (-1 before the first output)
+        #[local(name = "legReported")]
         leg_reported: i32 = -1,
-        #[local(name = "distanceHeld", unit = "m", variability = Some(Variability::Discrete))]
         /// The distance input as it was at the last communication point, which the outputs switch the legs on
+        #[local(name = "distanceHeld", unit = "m", variability = Some(Variability::Discrete))]
         distance_held_m: f64 = 0.0,
     }
 }
@@ -382,8 +379,7 @@ impl MissionMobility {
 
 impl Block for MissionMobility {
     const IDENTIFIER: &'static str = "MissionMobility";
-    const DESCRIPTION: &'static str =
-        "Mission mobility: reference speed leg by leg over time and distance from a mission file, weapon trigger at weapon legs";
+    const DESCRIPTION: &'static str = "Mission mobility: reference speed leg by leg over time and distance from a mission file, weapon trigger at weapon legs";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Mobility",
         purpose: "The mission mobility block gives the reference speed (and an operating-mode code) as a function \
@@ -391,7 +387,7 @@ impl Block for MissionMobility {
             weapon in synchronization with the start of each leg that carries a weapon event (weapon.trigger, \
             true for exactly one communication step, to PulsedWeapon trigger). A leg lasts a duration or a \
             distance (the vehicle's distance input), and its speed is a constant, a time-speed trace or a drive \
-            cycle from a two-column CSV file. The format is this project's own (the seed's standard mission format \
+            cycle from a two-column CSV file. The format is this project's own (the IMPACT summary's standard mission format \
             is not public): see docs/mission-format.md. The mission files in resources/ can be replaced.",
         equations: &[EQ_LEGS, EQ_SPEED, EQ_TRIGGER],
         default_data: "mission_combat_notional.json (default; NOTIONAL, made up for this project): a one-hour \
@@ -407,10 +403,11 @@ impl Block for MissionMobility {
             outputs other than leg.distance do not feed through from distance, so every master, whatever order \
             it reads and sets the ports of a communication point in, sees each weapon trigger); a time leg ends \
             on time. Speeds are >= 0 (no \
-            reversing legs). Only the weapon event is triggered (as in the seed); the mode is passed through, not \
+            reversing legs). Only the weapon event is triggered (as in the IMPACT summary); the mode is passed through, not \
             interpreted. After the last leg the reference is 0 and finished is true.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 3600.0, step_size: 1.0 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 3600.0, step_size: 1.0 };
     const RESOURCES: &'static [Resource] = &MISSION_RESOURCES;
 
     type Tables = Mission;
@@ -499,7 +496,7 @@ impl Block for MissionMobility {
             self.speed_reference_m_s = leg.speed_at(time - now.leg_start_time_s);
             self.mode = leg.mode;
         }
-        // Seed section 9: the weapon event at the start of its leg, for one step: any weapon leg begun since
+        // IMPACT summary section 9: the weapon event at the start of its leg, for one step: any weapon leg begun since
         // the last reported output (a leg passed within one step included).
         let first_new = (self.leg_reported + 1) as usize;
         self.weapon_trigger = first_new <= shown && mission.legs[first_new..=shown].iter().any(|l| l.weapon);
@@ -531,7 +528,8 @@ mod tests {
                          {"trace": {"time": [0, 2], "speed": [0, 10]}},
                          {"duration": 0.5, "speed": 1.0, "weapon": true}]}"#,
         );
-        let mut rows = vec![(m.instance.time(), m.get("speed.reference"), m.get_int("leg"), m.get_bool("weapon.trigger"))];
+        let mut rows =
+            vec![(m.instance.time(), m.get("speed.reference"), m.get_int("leg"), m.get_bool("weapon.trigger"))];
         for _ in 0..40 {
             m.step(0.1);
             rows.push((m.instance.time(), m.get("speed.reference"), m.get_int("leg"), m.get_bool("weapon.trigger")));
@@ -573,7 +571,13 @@ mod tests {
             legs.push((7.0 * k as f64, m.get_int("leg")));
         }
         for &(d, leg) in &legs {
-            let expected = if d < 100.0 { 1 } else if d < 150.0 { 2 } else { 3 };
+            let expected = if d < 100.0 {
+                1
+            } else if d < 150.0 {
+                2
+            } else {
+                3
+            };
             // A distance leg ends at the communication point where the distance has reached its end.
             assert_eq!(leg, expected, "distance {d}");
         }
@@ -597,7 +601,10 @@ mod tests {
             legs.push(leg);
             m.set("distance", 7.0 * k as f64);
             // Setting the distance changes nothing a master has read at this point.
-            assert_eq!((m.get_bool("weapon.trigger"), m.get_int("leg"), m.get("speed.reference")), (trigger, leg, reference));
+            assert_eq!(
+                (m.get_bool("weapon.trigger"), m.get_int("leg"), m.get("speed.reference")),
+                (trigger, leg, reference)
+            );
             m.step(0.5);
         }
         assert_eq!(triggers, 2, "legs seen: {legs:?}");

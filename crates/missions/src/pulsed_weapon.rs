@@ -1,4 +1,4 @@
-//! Pulsed Weapon (IMPACT Toolbox v3.00, seed section 9): the command
+//! Pulsed Weapon (IMPACT Toolbox v3.00 summary,  section 9): the command
 //! generator of a pulsed weapon. A trigger (from MissionMobility's
 //! `weapon.trigger`) starts a time-based shot sequence read from a shot
 //! file; each shot asks for its energy during exactly one communication
@@ -15,10 +15,8 @@ use serde::Deserialize;
 /// The file name of the shipped notional shot sequence.
 pub const DEFAULT_SHOT_FILE: &str = "shots_railgun_burst.json";
 
-pub const SHOT_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_SHOT_FILE,
-    contents: include_str!("../resources/shots_railgun_burst.json"),
-};
+pub const SHOT_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_SHOT_FILE, contents: include_str!("../resources/shots_railgun_burst.json") };
 
 /// The shot file's JSON schema: `offset[k]` (s after the trigger) and
 /// `energy[k]` (J) of shot k; other keys (a `description`) are ignored.
@@ -97,77 +95,76 @@ const EQ_SEQUENCE: Equation = Equation {
     text: "a trigger is a rising edge of `trigger` at a communication point t_trig; shot k is due at \
            t_trig + offset[k] and fires in the communication step [t, t + h) that holds its due time: \
            shot.energy = energyScale * energy[k] and shot.fire = true at the end of that step, for that one step",
-    source: "seed section 9 (a time-based shot sequence begins on the weapon trigger; each shot signal lasts one \
+    source: "IMPACT summary section 9 (a time-based shot sequence begins on the weapon trigger; each shot signal lasts one \
              time step; the output is the energy of the current shot); definition of the timing",
 };
 const EQ_RESTART: Equation = Equation {
     text: "a trigger while a sequence runs restarts it: t_trig = t, next shot = shot 0; shotsFired counts every \
            shot fired since the start; active = a sequence runs in the step (from its trigger to its last shot)",
-    source: "seed section 9 (the sequence continues through its last shot unless interrupted by another trigger)",
+    source: "IMPACT summary section 9 (the sequence continues through its last shot unless interrupted by another trigger)",
 };
 
 block_variables! {
     /// The shot sequence of a pulsed weapon, started by a one-step trigger.
     pub struct PulsedWeapon {
-        #[input(name = "energyScale", unit = "1", min = 0.0)]
         /// Multiplier on every shot energy of the shot file (1 = as in the file): a variable-energy weapon's setting
+        #[input(name = "energyScale", unit = "1", min = 0.0)]
         energy_scale: f64 = 1.0,
-        #[input(name = "trigger")]
         /// Weapon trigger (MissionMobility's weapon.trigger): a rising edge starts, or restarts, the shot sequence
+        #[input(name = "trigger")]
         trigger: bool = false,
 
-        #[parameter(name = "shotFile")]
         /// Shot sequence: offsets after the trigger (s) and shot energies (J) (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "shotFile")]
         shot_file: String = DEFAULT_SHOT_FILE,
 
+        /// Energy of the shot fired in the last step (0 in a step without a shot)
         #[output(name = "shot.energy", unit = "J", display_unit = "MJ")]
         #[depends(energy_scale)]
-        /// Energy of the shot fired in the last step (0 in a step without a shot)
         shot_energy_j: f64 = 0.0,
+        /// True during exactly the one communication step in which a shot fires (to PulseFormingNetwork fire)
         #[output(name = "shot.fire")]
         #[depends()]
-        /// True during exactly the one communication step in which a shot fires (to PulseFormingNetwork fire)
         shot_fire: bool = false,
+        /// Shots fired since the start of the simulation
         #[output(name = "shotsFired")]
         #[depends()]
-        /// Shots fired since the start of the simulation
         shots_fired: i32 = 0,
+        /// True while a shot sequence runs (from its trigger through the step of its last shot)
         #[output(name = "active")]
         #[depends()]
-        /// True while a shot sequence runs (from its trigger through the step of its last shot)
         active: bool = false,
 
-        #[local(name = "sequenceStart", unit = "s", variability = Some(Variability::Discrete))]
         /// Communication point of the trigger that started the running sequence
+        #[local(name = "sequenceStart", unit = "s", variability = Some(Variability::Discrete))]
         sequence_start_s: f64 = 0.0,
-        #[local(name = "nextShot")]
         /// Index of the first shot of the running sequence not fired before the present step
+        #[local(name = "nextShot")]
         next_shot: i32 = 0,
-        #[local(name = "shotsDue")]
         /// Number of shots of the running sequence due before the last output time
+        #[local(name = "shotsDue")]
         shots_due: i32 = 0,
-        #[local(name = "shotsFiredBefore")]
         /// Shots fired before the present step
+        #[local(name = "shotsFiredBefore")]
         shots_fired_before: i32 = 0,
-        #[local(name = "triggerPrevious")]
         /// The trigger at the previous communication point (for the rising edge)
+        #[local(name = "triggerPrevious")]
         trigger_previous: bool = false,
-        #[local(name = "running")]
         /// True while a sequence runs
+        #[local(name = "running")]
         running: bool = false,
-        #[local(name = "mergeWarned")]
         /// True once the warning about shots closer than a step has been sent
+        #[local(name = "mergeWarned")]
         merge_warned: bool = false,
-        #[local(name = "lastUpdate", unit = "s", variability = Some(Variability::Discrete))]
         /// Time of the latest communication point or event: a shot due exactly then is asked for from then on
+        #[local(name = "lastUpdate", unit = "s", variability = Some(Variability::Discrete))]
         last_update_s: f64 = 0.0,
     }
 }
 
 impl Block for PulsedWeapon {
     const IDENTIFIER: &'static str = "PulsedWeapon";
-    const DESCRIPTION: &'static str =
-        "Pulsed weapon: on a trigger, a time-based shot sequence, each shot's energy for exactly one communication step";
+    const DESCRIPTION: &'static str = "Pulsed weapon: on a trigger, a time-based shot sequence, each shot's energy for exactly one communication step";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Pulsed Weapon",
         purpose: "The command generator of a pulsed weapon. A rising edge of `trigger` (MissionMobility's \
@@ -189,7 +186,8 @@ impl Block for PulsedWeapon {
             The trigger is edge-triggered: a trigger held true starts one sequence, not one per step. No weapon \
             readiness (a PFN not yet charged still gets its fire command).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 0.1 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 0.1 };
     const RESOURCES: &'static [Resource] = &[SHOT_RESOURCE];
 
     type Tables = ShotSequence;
@@ -235,7 +233,7 @@ impl Block for PulsedWeapon {
                 self.running = false;
             }
         }
-        // Seed section 9: a trigger starts the sequence, and interrupts a running one.
+        // IMPACT summary section 9: a trigger starts the sequence, and interrupts a running one.
         let rising_edge = self.trigger && !self.trigger_previous;
         self.trigger_previous = self.trigger;
         if rising_edge {

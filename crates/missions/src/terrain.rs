@@ -1,4 +1,4 @@
-//! Terrain (IMPACT Toolbox v3.00, seed section 9): the local grade and
+//! Terrain (IMPACT Toolbox v3.00 summary,  section 9): the local grade and
 //! rolling resistance the vehicle dynamics need, by 2-D interpolation in a
 //! terrain map over the vehicle's x and y position in metres.
 
@@ -12,10 +12,8 @@ use serde::Deserialize;
 /// The file name of the shipped notional map.
 pub const DEFAULT_TERRAIN_FILE: &str = "terrain_hill.json";
 
-pub const TERRAIN_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_TERRAIN_FILE,
-    contents: include_str!("../resources/terrain_hill.json"),
-};
+pub const TERRAIN_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_TERRAIN_FILE, contents: include_str!("../resources/terrain_hill.json") };
 
 /// The terrain file's JSON schema: two maps on one grid. `grade[i][j]` and
 /// `rollingResistance[i][j]` are the values at `(x[i], y[j])`; other keys
@@ -86,31 +84,31 @@ const EQ_BILINEAR: Equation = Equation {
     text: "grade = G(x, y), rollingResistance = C(x, y): bilinear interpolation in the grid cell holding (x, y), \
            z = (1-u)(1-v) z00 + u(1-v) z10 + (1-u) v z01 + u v z11 with u, v the position's fractions of the cell; \
            x and y clamped to the grid's edges",
-    source: "seed section 9 (2-D interpolation in a terrain map over the vehicle's X and Y position in metres); \
+    source: "IMPACT summary section 9 (2-D interpolation in a terrain map over the vehicle's X and Y position in metres); \
              bilinear interpolation as Simulink's 2-D Lookup Table with \"Use End Values\"",
 };
 
 block_variables! {
     /// Grade and rolling resistance at the vehicle's position, from a terrain map.
     pub struct Terrain {
-        #[input(name = "position.x", unit = "m", display_unit = "km")]
         /// Vehicle position along x (horizontal, from the vehicle dynamics)
+        #[input(name = "position.x", unit = "m", display_unit = "km")]
         position_x_m: f64 = 0.0,
-        #[input(name = "position.y", unit = "m", display_unit = "km")]
         /// Vehicle position along y (horizontal, 0 for a vehicle that drives along x)
+        #[input(name = "position.y", unit = "m", display_unit = "km")]
         position_y_m: f64 = 0.0,
 
-        #[parameter(name = "terrainFile")]
         /// Grade and rolling-resistance maps over an x-y grid (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "terrainFile")]
         terrain_file: String = DEFAULT_TERRAIN_FILE,
 
+        /// Slope angle along the direction of travel (+x), positive uphill
         #[output(name = "grade", unit = "rad", display_unit = "deg")]
         #[depends(position_x_m, position_y_m)]
-        /// Slope angle along the direction of travel (+x), positive uphill
         grade_rad: f64 = 0.0,
+        /// Rolling-resistance coefficient of the ground
         #[output(name = "rollingResistance", unit = "1")]
         #[depends(position_x_m, position_y_m)]
-        /// Rolling-resistance coefficient of the ground
         rolling_resistance: f64 = 0.0,
     }
 }
@@ -138,7 +136,8 @@ impl Block for Terrain {
             Outside the grid the edge values hold (no extrapolation). No elevation output, no soil model beyond the \
             coefficient.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
     const RESOURCES: &'static [Resource] = &[TERRAIN_RESOURCE];
 
     type Tables = TerrainMaps;
@@ -148,7 +147,7 @@ impl Block for Terrain {
     }
 
     fn outputs(&mut self, _time: f64, maps: &TerrainMaps) {
-        // Seed section 9: 2-D interpolation in the terrain map (bilinear, clamped at the edges).
+        // IMPACT summary section 9: 2-D interpolation in the terrain map (bilinear, clamped at the edges).
         self.grade_rad = maps.grade_rad.eval(self.position_x_m, self.position_y_m);
         self.rolling_resistance = maps.rolling_resistance.eval(self.position_x_m, self.position_y_m);
     }
@@ -211,11 +210,23 @@ mod tests {
             let p = temp_file(name, text);
             T::init_err_with(&[("terrainFile", Value::String(p.to_str().unwrap()))])
         };
-        let e = init_err("t_ragged.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0]], "rollingResistance": [[0, 0], [0, 0]]}"#);
-        assert!(e.contains("t_ragged.json") && e.contains("row 1 of \"grade\" has 1 values for 2 points of \"y\""), "{e}");
-        let e = init_err("t_degrees.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 5], [0, 0]], "rollingResistance": [[0, 0], [0, 0]]}"#);
+        let e = init_err(
+            "t_ragged.json",
+            r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0]], "rollingResistance": [[0, 0], [0, 0]]}"#,
+        );
+        assert!(
+            e.contains("t_ragged.json") && e.contains("row 1 of \"grade\" has 1 values for 2 points of \"y\""),
+            "{e}"
+        );
+        let e = init_err(
+            "t_degrees.json",
+            r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 5], [0, 0]], "rollingResistance": [[0, 0], [0, 0]]}"#,
+        );
         assert!(e.contains("t_degrees.json") && e.contains("\"grade[0][1]\" = 5 rad"), "{e}");
-        let e = init_err("t_neg.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 0]], "rollingResistance": [[0, 0], [-0.1, 0]]}"#);
+        let e = init_err(
+            "t_neg.json",
+            r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 0]], "rollingResistance": [[0, 0], [-0.1, 0]]}"#,
+        );
         assert!(e.contains("\"rollingResistance[1][0]\" = -0.1 is negative"), "{e}");
         let e = init_err("t_missing_key.json", r#"{"x": [0, 1], "y": [0, 1], "grade": [[0, 0], [0, 0]]}"#);
         assert!(e.contains("t_missing_key.json") && e.contains("rollingResistance"), "{e}");

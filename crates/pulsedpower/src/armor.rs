@@ -1,4 +1,4 @@
-//! What the two electromagnetic-armor blocks share (seed section 8): the
+//! What the two electromagnetic-armor blocks share (IMPACT summary section 8): the
 //! capacitor that drives the armor, discharged on a hit with a latent
 //! negative voltage left by the inductive current late in the discharge,
 //! reused by the next charge in the polarity the discharge left; the dump
@@ -10,7 +10,7 @@
 //! (the stored energy, or the voltage magnitude); the equations over the
 //! common variables are the groups' methods, written once here.
 //!
-//! Sources: seed section 8 ("Electromagnetic Armor with DC Bus-Based
+//! Sources: IMPACT summary section 8 ("Electromagnetic Armor with DC Bus-Based
 //! Charger": a capacitor discharged when the armor is triggered, a latent
 //! negative voltage from inductive current flow reused by reversing the
 //! charger's polarity, a discharge circuit insensitive to polarity, a dump
@@ -33,7 +33,7 @@ pub const LATENT_FRACTION: f64 = 0.2;
 pub const DUMP_RESISTANCE_OHM: f64 = 100.0;
 
 /// The energy a hit delivers out of `energy_j` and the factor on the
-/// voltage magnitude it leaves, latentFraction (seed section 8): the
+/// voltage magnitude it leaves, latentFraction (IMPACT summary section 8): the
 /// capacitor is left at -latentFraction times its voltage, so with
 /// W = C v^2 / 2 it keeps latentFraction^2 of its energy.
 #[inline]
@@ -44,20 +44,20 @@ pub fn hit_delivered_j(energy_j: f64, latent_fraction: f64) -> f64 {
 pub const EQ_HIT: Equation = Equation {
     text: "at a communication point with hit = true: v' = -latentFraction * v (polarity reversed), energy' = \
            latentFraction^2 * energy, energy delivered to the armor = (1 - latentFraction^2) * energy",
-    source: "seed section 8 (the capacitor discharged when the armor is triggered, a latent negative voltage left \
+    source: "IMPACT summary section 8 (the capacitor discharged when the armor is triggered, a latent negative voltage left \
              by inductive current flow late in the discharge); W = C v^2 / 2 (Hayt, Kemmerly, Durbin 2012, \
              section 7.1)",
 };
 pub const EQ_RECHARGE: Equation = Equation {
     text: "the charge raises |v| in the polarity the last hit left (the latent energy reused); voltage = polarity * \
            |v|; ready = energy >= capacitance * voltageRated^2 / 2",
-    source: "seed section 8 (the latent voltage reused by reversing the polarity of the charging circuit, the \
+    source: "IMPACT summary section 8 (the latent voltage reused by reversing the polarity of the charging circuit, the \
              discharge circuit insensitive to polarity)",
 };
 pub const EQ_DUMP: Equation = Equation {
     text: "while dump: power.dump = v^2 / dumpResistance = 2 energy / (dumpResistance * capacitance), taken from \
            the stored energy (C dv/dt = -v / R)",
-    source: "seed section 8 (a dump resistor to dump the stored energy at any time); the RC discharge (Hayt, \
+    source: "IMPACT summary section 8 (a dump resistor to dump the stored energy at any time); the RC discharge (Hayt, \
              Kemmerly, Durbin 2012, section 8.1)",
 };
 pub const LIMITATIONS: &str = "The hit is instantaneous: applied at the communication point where `hit` is true, \
@@ -69,11 +69,11 @@ pub const LIMITATIONS: &str = "The hit is instantaneous: applied at the communic
 variable_group! {
     /// The hit trigger and the dump switch.
     pub(crate) group armor_switches {
-        #[input(name = "hit")]
         /// Trigger: at a communication point where it is true, the capacitor discharges into the armor within that step
+        #[input(name = "hit")]
         hit: bool = false,
-        #[input(name = "dump")]
         /// While true, the capacitor discharges through the dump resistor
+        #[input(name = "dump")]
         dump: bool = false,
     }
 }
@@ -83,24 +83,24 @@ variable_group! {
     /// integrator; `charger` is the block's own charger parameters (spliced
     /// after voltageRated).
     pub(crate) group armor_parameters(charger) {
-        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         /// Capacitance of the armor's capacitor
+        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         capacitance_f: f64 = crate::armor::CAPACITANCE_F,
-        #[parameter(name = "voltageRated", unit = "V", display_unit = "kV", min = 0.0)]
         /// Rated capacitor voltage magnitude (ready when reached)
+        #[parameter(name = "voltageRated", unit = "V", display_unit = "kV", min = 0.0)]
         voltage_rated_v: f64 = crate::armor::VOLTAGE_RATED_V,
         $charger
-        #[parameter(name = "latentFraction", unit = "1", min = 0.0, max = 1.0)]
         /// Fraction of the voltage left, reversed, after a discharge (0 <= latentFraction < 1)
+        #[parameter(name = "latentFraction", unit = "1", min = 0.0, max = 1.0)]
         latent_fraction: f64 = crate::armor::LATENT_FRACTION,
-        #[parameter(name = "dumpResistance", unit = "Ohm", min = 0.0)]
         /// Resistance of the dump resistor
+        #[parameter(name = "dumpResistance", unit = "Ohm", min = 0.0)]
         dump_resistance_ohm: f64 = crate::armor::DUMP_RESISTANCE_OHM,
-        #[parameter(name = "voltageInitial", unit = "V", display_unit = "kV")]
         /// Capacitor voltage at the start (signed: negative for a latent voltage)
+        #[parameter(name = "voltageInitial", unit = "V", display_unit = "kV")]
         voltage_initial_v: f64 = 0.0,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 0.01,
     }
     impl {
@@ -150,22 +150,22 @@ variable_group! {
     /// dump power depends on, `charger_output` the block's own outputs
     /// (spliced before power.dump).
     pub(crate) group armor_outputs(state, dump_depends, charger_output) {
+        /// Capacitor voltage, signed: negative after a discharge from a positive one (the latent voltage)
         #[output(name = "voltage", unit = "V", display_unit = "kV")]
         #[depends $state]
-        /// Capacitor voltage, signed: negative after a discharge from a positive one (the latent voltage)
         voltage_v: f64 = 0.0,
+        /// Stored energy, capacitance * voltage^2 / 2
         #[output(name = "energy", unit = "J", display_unit = "kJ", min = 0.0)]
         #[depends $state]
-        /// Stored energy, capacitance * voltage^2 / 2
         energy_j: f64 = 0.0,
+        /// True once |voltage| has reached voltageRated
         #[output(name = "ready")]
         #[depends $state]
-        /// True once |voltage| has reached voltageRated
         ready: bool = false,
         $charger_output
+        /// Power dissipated in the dump resistor, voltage^2 / dumpResistance while dump is true
         #[output(name = "power.dump", unit = "W", display_unit = "kW")]
         #[depends $dump_depends]
-        /// Power dissipated in the dump resistor, voltage^2 / dumpResistance while dump is true
         power_dump_w: f64 = 0.0,
     }
 }
@@ -174,18 +174,18 @@ variable_group! {
     /// The polarity and the energy bookkeeping, with the equations the two
     /// blocks share.
     pub(crate) group armor_bookkeeping {
-        #[local(name = "polarity", unit = "1", variability = Some(fmu_runtime::variables::Variability::Discrete))]
         /// Sign of the voltage the charge raises: reversed by every discharge of a charged capacitor
+        #[local(name = "polarity", unit = "1", variability = Some(fmu_runtime::variables::Variability::Discrete))]
         polarity: f64 = 1.0,
-        #[local(name = "energy.dumped", unit = "J", display_unit = "kJ")]
         /// Energy dissipated in the dump resistor since the start (a continuous state)
+        #[local(name = "energy.dumped", unit = "J", display_unit = "kJ")]
         energy_dumped_j: f64 = 0.0,
-        #[local(name = "der(energy.dumped)", unit = "W", derivative_of = "energy.dumped")]
         /// Dump power, power.dump
+        #[local(name = "der(energy.dumped)", unit = "W", derivative_of = "energy.dumped")]
         der_energy_dumped_w: f64 = 0.0,
+        /// Sum of the energy delivered to the armor by every hit so far
         #[local(name = "energy.delivered", unit = "J", display_unit = "kJ",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Sum of the energy delivered to the armor by every hit so far
         energy_delivered_j: f64 = 0.0,
     }
     impl {
@@ -199,7 +199,7 @@ variable_group! {
             self.voltage_initial_v.abs()
         }
 
-        /// At a communication point where `hit` is true (seed section 8):
+        /// At a communication point where `hit` is true (IMPACT summary section 8):
         /// the capacitor holding `energy_j` discharges into the armor,
         /// leaving latentFraction of its voltage reversed. Returns the
         /// factor on the voltage magnitude (1 without a hit), for the block

@@ -1,4 +1,4 @@
-//! Electromagnetic Armor (IMPACT Toolbox v3.00, seed section 8): the
+//! Electromagnetic Armor (IMPACT Toolbox v3.00 summary,  section 8): the
 //! armor's capacitor of [`crate::armor`] (the hit, the latent voltage, the
 //! dump resistor) without a DC-DC converter: the charging current is pulled
 //! from another block and comes in as an input, its magnitude applied in
@@ -17,8 +17,8 @@ use crate::storage;
 block_variables! {
     /// Capacitor-driven EM armor charged by a current from another block.
     pub struct EmArmor {
-        #[input(name = "charge.current", unit = "A", min = 0.0)]
         /// Magnitude of the charging current supplied by another block, applied in the polarity the last discharge left (negative is taken as 0)
+        #[input(name = "charge.current", unit = "A", min = 0.0)]
         charge_current_a: f64 = 0.0,
         // hit, dump
         use crate::armor::armor_switches;
@@ -34,17 +34,17 @@ block_variables! {
             charger_output: {},
         };
 
-        #[local(name = "charge.magnitude", unit = "C", min = 0.0)]
         /// Magnitude of the capacitor's charge, capacitance * |voltage| (the continuous state)
+        #[local(name = "charge.magnitude", unit = "C", min = 0.0)]
         charge_magnitude_c: f64 = 0.0,
-        #[local(name = "der(charge.magnitude)", unit = "A", derivative_of = "charge.magnitude")]
         /// Its rate of change, charge.current - |voltage| / dumpResistance while dump
+        #[local(name = "der(charge.magnitude)", unit = "A", derivative_of = "charge.magnitude")]
         der_charge_magnitude_a: f64 = 0.0,
-        #[local(name = "energy.charged", unit = "J", display_unit = "kJ")]
         /// Energy supplied by the charging current since the start (a continuous state)
+        #[local(name = "energy.charged", unit = "J", display_unit = "kJ")]
         energy_charged_j: f64 = 0.0,
-        #[local(name = "der(energy.charged)", unit = "W", derivative_of = "energy.charged")]
         /// Charging power, |voltage| * charge.current
+        #[local(name = "der(energy.charged)", unit = "W", derivative_of = "energy.charged")]
         der_energy_charged_w: f64 = 0.0,
         // polarity, energy.dumped, der(energy.dumped), energy.delivered
         use crate::armor::armor_bookkeeping;
@@ -54,7 +54,7 @@ block_variables! {
 const EQ_CHARGE: Equation = Equation {
     text: "d|q|/dt = max(charge.current, 0) - (|v| / dumpResistance while dump), |v| = |q| / capacitance; energy = \
            capacitance * |v|^2 / 2; power in = |v| * charge.current",
-    source: "seed section 8 (the charge current pulled from another model); C dv/dt = i (Hayt, Kemmerly, Durbin \
+    source: "IMPACT summary section 8 (the charge current pulled from another model); C dv/dt = i (Hayt, Kemmerly, Durbin \
              2012, section 7.1)",
 };
 const EQ_BALANCE: Equation = Equation {
@@ -79,8 +79,7 @@ impl EmArmor {
 
 impl Block for EmArmor {
     const IDENTIFIER: &'static str = "EmArmor";
-    const DESCRIPTION: &'static str =
-        "Electromagnetic armor: capacitor charged by a current from another block, discharged on a hit, latent voltage reused, dump resistor";
+    const DESCRIPTION: &'static str = "Electromagnetic armor: capacitor charged by a current from another block, discharged on a hit, latent voltage reused, dump resistor";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Electromagnetic Armor",
         purpose: "The capacitor of a capacitor-driven electromagnetic armor, as in EmArmorDcCharger but without its \
@@ -98,7 +97,8 @@ impl Block for EmArmor {
             = 1 s. Made up for this project, not measured data.",
         limitations: armor::LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -113,7 +113,7 @@ impl Block for EmArmor {
     }
 
     fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
-        // The hit within this step (seed section 8): |v| -> latentFraction |v|, reversed.
+        // The hit within this step (IMPACT summary section 8): |v| -> latentFraction |v|, reversed.
         let magnitude_v = self.charge_magnitude_c.max(0.0) / self.capacitance_f;
         let factor = self.hit_when_triggered(storage::capacitor_energy_j(self.capacitance_f, magnitude_v), time, log);
         self.charge_magnitude_c *= factor;

@@ -1,5 +1,5 @@
-//! Electromagnetic Armor with DC Bus-Based Charger (IMPACT Toolbox v3.00,
-//! seed section 8): the armor's capacitor ([`crate::armor`]: the hit, the
+//! Electromagnetic Armor with DC Bus-Based Charger (IMPACT Toolbox v3.00 summary,
+//!  section 8): the armor's capacitor ([`crate::armor`]: the hit, the
 //! latent voltage, the dump resistor) charged from the DC bus through a
 //! DC-DC converter that delivers a constant power until the voltage
 //! magnitude reaches its rating.
@@ -23,11 +23,11 @@ pub const CHARGER_EFFICIENCY: f64 = 0.95;
 block_variables! {
     /// Capacitor-driven EM armor charged at constant power from the DC bus.
     pub struct EmArmorDcCharger {
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
-        #[input(name = "charge")]
         /// While true, the charger charges the capacitor until |voltage| reaches voltageRated
+        #[input(name = "charge")]
         charge: bool = false,
         // hit, dump
         use crate::armor::armor_switches;
@@ -36,11 +36,11 @@ block_variables! {
         // latentFraction, dumpResistance, voltageInitial, integrator.maxStep
         use crate::armor::armor_parameters {
             charger: {
-                #[parameter(name = "chargerPower", unit = "W", display_unit = "kW", min = 0.0)]
                 /// Power the DC-DC charger draws from the bus while charging
+                #[parameter(name = "chargerPower", unit = "W", display_unit = "kW", min = 0.0)]
                 charger_power_w: f64 = CHARGER_POWER_W,
-                #[parameter(name = "chargerEfficiency", unit = "1", min = 0.0, max = 1.0)]
                 /// Efficiency of the DC-DC charger, bus to capacitor
+                #[parameter(name = "chargerEfficiency", unit = "1", min = 0.0, max = 1.0)]
                 charger_efficiency: f64 = CHARGER_EFFICIENCY,
             },
         };
@@ -50,25 +50,25 @@ block_variables! {
             state: (energy_j),
             dump_depends: (dump, energy_j),
             charger_output: {
+                /// Current drawn from the bus by the DC-DC charger from this communication point on
                 #[output(name = "bus.current", unit = "A")]
                 #[depends(bus_voltage_v, charge, hit, energy_j)]
-                /// Current drawn from the bus by the DC-DC charger from this communication point on
                 bus_current_a: f64 = 0.0,
             },
         };
 
-        #[local(name = "der(energy)", unit = "W", derivative_of = "energy")]
         /// Rate of change of the stored energy, chargerEfficiency * power.held - power.dump
+        #[local(name = "der(energy)", unit = "W", derivative_of = "energy")]
         der_energy_w: f64 = 0.0,
+        /// Power the charger draws from the bus over the present step, fixed at its communication point
         #[local(name = "power.held", unit = "W", display_unit = "kW",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Power the charger draws from the bus over the present step, fixed at its communication point
         power_held_w: f64 = 0.0,
-        #[local(name = "energy.fromBus", unit = "J", display_unit = "kJ")]
         /// Energy drawn from the bus since the start (a continuous state)
+        #[local(name = "energy.fromBus", unit = "J", display_unit = "kJ")]
         energy_from_bus_j: f64 = 0.0,
-        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         /// Power drawn from the bus, power.held
+        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         der_energy_from_bus_w: f64 = 0.0,
         // polarity, energy.dumped, der(energy.dumped), energy.delivered
         use crate::armor::armor_bookkeeping;
@@ -79,8 +79,8 @@ const EQ_CHARGER: Equation = Equation {
     text: "P = chargerPower while charge and energy < capacitance * voltageRated^2 / 2, else 0; P_held = P at each \
            communication point, for the step that follows; d(energy)/dt = chargerEfficiency * P_held - power.dump; \
            bus.current = P / bus.voltage",
-    source: "seed section 8 (a DC-DC converter charging the armor from the bus); a constant-power charger with its \
-             efficiency in the direction of power flow (seed section 7, converters)",
+    source: "IMPACT summary section 8 (a DC-DC converter charging the armor from the bus); a constant-power charger with its \
+             efficiency in the direction of power flow (IMPACT summary section 7, converters)",
 };
 const EQ_BALANCE: Equation = Equation {
     text: "chargerEfficiency * energy.fromBus = (energy - energy(0)) + energy.delivered + energy.dumped",
@@ -100,7 +100,7 @@ impl EmArmorDcCharger {
     }
 
     /// The stored energy from this communication point on: after the hit
-    /// when `hit` is true (seed section 8, latentFraction^2 of it left).
+    /// when `hit` is true (IMPACT summary section 8, latentFraction^2 of it left).
     #[inline]
     fn energy_from_now_j(&self) -> f64 {
         if self.hit { self.energy_j * self.latent_fraction * self.latent_fraction } else { self.energy_j }
@@ -118,8 +118,7 @@ impl EmArmorDcCharger {
 
 impl Block for EmArmorDcCharger {
     const IDENTIFIER: &'static str = "EmArmorDcCharger";
-    const DESCRIPTION: &'static str =
-        "Electromagnetic armor with a DC-DC charger: capacitor charged at constant power from the bus, discharged on a hit, latent voltage reused, dump resistor";
+    const DESCRIPTION: &'static str = "Electromagnetic armor with a DC-DC charger: capacitor charged at constant power from the bus, discharged on a hit, latent voltage reused, dump resistor";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Electromagnetic Armor with DC Bus-Based Charger",
         purpose: "The power draw of a capacitor-driven electromagnetic armor (an inductive launcher or a capacitor \
@@ -147,7 +146,8 @@ impl Block for EmArmorDcCharger {
             capacitor without leakage; the dump resistor is switched in for whole steps. Charging from a bus at \
             0 V is an error (fmi2Error, naming bus.voltage).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -168,7 +168,7 @@ impl Block for EmArmorDcCharger {
         // The charge from this point needs a bus (checked before the hit changes anything).
         let power_w = self.charger_power_at(self.energy_from_now_j());
         storage::check_bus_voltage(power_w > 0.0, self.bus_voltage_v)?;
-        // The hit within this step (seed section 8), then the charge from the energy left.
+        // The hit within this step (IMPACT summary section 8), then the charge from the energy left.
         let factor = self.hit_when_triggered(self.energy_j, time, log);
         self.energy_j *= factor * factor;
         self.power_held_w = power_w;
@@ -182,7 +182,8 @@ impl Block for EmArmorDcCharger {
     fn outputs(&mut self, _time: f64, _: &()) {
         self.evaluate();
         // What the charger draws over the step from here, after a hit triggered here.
-        self.bus_current_a = storage::bus_current_a(self.charger_power_at(self.energy_from_now_j()), self.bus_voltage_v);
+        self.bus_current_a =
+            storage::bus_current_a(self.charger_power_at(self.energy_from_now_j()), self.bus_voltage_v);
     }
 }
 

@@ -1,4 +1,4 @@
-//! High Powered Microwave (IMPACT Toolbox v3.00, seed section 8): the power
+//! High Powered Microwave (IMPACT Toolbox v3.00 summary,  section 8): the power
 //! supply draw of an HPM weapon on a high-voltage DC source. While
 //! triggered, and only while the source voltage is inside its band, it draws
 //! the current that keeps its peak pulsed power over a duty cycle of onTime
@@ -19,11 +19,11 @@ use crate::storage;
 
 /// Default peak power drawn while radiating: a notional 1 MW HPM (10 A from 100 kV).
 pub const PEAK_POWER_W: f64 = 1.0e6;
-/// The seed's duty cycle: 0.5 s at peak power...
+/// The IMPACT summary's duty cycle: 0.5 s at peak power...
 pub const ON_TIME_S: f64 = 0.5;
 /// ... then 1 s at zero power, repeated.
 pub const OFF_TIME_S: f64 = 1.0;
-/// The seed's source voltage band: 80 kV ...
+/// The IMPACT summary's source voltage band: 80 kV ...
 pub const VOLTAGE_MIN_V: f64 = 80.0e3;
 /// ... to 113 kV.
 pub const VOLTAGE_MAX_V: f64 = 113.0e3;
@@ -49,61 +49,61 @@ pub fn in_on_window(phase_s: f64, on_time_s: f64, tolerance_s: f64) -> bool {
 block_variables! {
     /// A pulsed load on a high-voltage source: peak power on a duty cycle while triggered and inside the band.
     pub struct HighPowerMicrowave {
-        #[input(name = "bus.voltage", unit = "V", display_unit = "kV", min = 0.0, max = 150.0e3)]
         /// Voltage of the high-voltage DC source (the range a source for the 80 to 113 kV band spans)
+        #[input(name = "bus.voltage", unit = "V", display_unit = "kV", min = 0.0, max = 150.0e3)]
         bus_voltage_v: f64 = 100.0e3,
-        #[input(name = "trigger")]
         /// Operate: while true the duty cycle runs, starting when it rises
+        #[input(name = "trigger")]
         trigger: bool = false,
 
-        #[parameter(name = "peakPower", unit = "W", display_unit = "kW", min = 0.0)]
         /// Power drawn while radiating
+        #[parameter(name = "peakPower", unit = "W", display_unit = "kW", min = 0.0)]
         peak_power_w: f64 = PEAK_POWER_W,
-        #[parameter(name = "onTime", unit = "s", min = 0.0)]
         /// Time at peak power in each cycle
+        #[parameter(name = "onTime", unit = "s", min = 0.0)]
         on_time_s: f64 = ON_TIME_S,
-        #[parameter(name = "offTime", unit = "s", min = 0.0)]
         /// Time at zero power in each cycle, after the on time
+        #[parameter(name = "offTime", unit = "s", min = 0.0)]
         off_time_s: f64 = OFF_TIME_S,
-        #[parameter(name = "voltageMin", unit = "V", display_unit = "kV", min = 0.0)]
         /// Lowest source voltage at which the HPM draws current
+        #[parameter(name = "voltageMin", unit = "V", display_unit = "kV", min = 0.0)]
         voltage_min_v: f64 = VOLTAGE_MIN_V,
-        #[parameter(name = "voltageMax", unit = "V", display_unit = "kV", min = 0.0)]
         /// Highest source voltage at which the HPM draws current
+        #[parameter(name = "voltageMax", unit = "V", display_unit = "kV", min = 0.0)]
         voltage_max_v: f64 = VOLTAGE_MAX_V,
 
+        /// Current drawn from the source, power / bus.voltage
         #[output(name = "bus.current", unit = "A")]
         #[depends(bus_voltage_v, trigger)]
-        /// Current drawn from the source, power / bus.voltage
         bus_current_a: f64 = 0.0,
+        /// Power drawn from the source: peakPower while radiating, else 0
         #[output(name = "power", unit = "W", display_unit = "kW")]
         #[depends(bus_voltage_v, trigger)]
-        /// Power drawn from the source: peakPower while radiating, else 0
         power_w: f64 = 0.0,
+        /// True while triggered, in the on part of the cycle and inside the voltage band
         #[output(name = "radiating")]
         #[depends(bus_voltage_v, trigger)]
-        /// True while triggered, in the on part of the cycle and inside the voltage band
         radiating: bool = false,
 
-        #[local(name = "trigger.previous")]
         /// The trigger at the last communication point (its rise starts a cycle)
+        #[local(name = "trigger.previous")]
         trigger_previous: bool = false,
+        /// Time at which the trigger last rose
         #[local(name = "cycle.start", unit = "s",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Time at which the trigger last rose
         cycle_start_s: f64 = 0.0,
-        #[local(name = "cycle.phase", unit = "s")]
         /// Time into the present cycle (0 while not triggered)
+        #[local(name = "cycle.phase", unit = "s")]
         cycle_phase_s: f64 = 0.0,
+        /// Power drawn over the present step, fixed at its communication point
         #[local(name = "power.held", unit = "W", display_unit = "kW",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Power drawn over the present step, fixed at its communication point
         power_held_w: f64 = 0.0,
-        #[local(name = "energy.fromBus", unit = "J", display_unit = "MJ")]
         /// Energy drawn from the source since the start (a continuous state)
+        #[local(name = "energy.fromBus", unit = "J", display_unit = "MJ")]
         energy_from_bus_j: f64 = 0.0,
-        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         /// Power drawn, power.held
+        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         der_energy_from_bus_w: f64 = 0.0,
     }
 }
@@ -111,13 +111,13 @@ block_variables! {
 const EQ_CYCLE: Equation = Equation {
     text: "phase = (t - t_rise) mod (onTime + offTime), t_rise the communication point where trigger rose; on = \
            trigger and phase < onTime (instants within 1e-9 * max(1, |t|) of a switching instant taken as it)",
-    source: "seed section 8 (HPM: 0.5 s at peak power, then 1 s at zero power, repeated, while the trigger signals \
+    source: "IMPACT summary section 8 (HPM: 0.5 s at peak power, then 1 s at zero power, repeated, while the trigger signals \
              operation)",
 };
 const EQ_BAND: Equation = Equation {
     text: "radiating = on and voltageMin <= bus.voltage <= voltageMax; power = peakPower if radiating else 0; \
            bus.current = power / bus.voltage",
-    source: "seed section 8 (current drawn only inside the 80 to 113 kV band, at the level of the peak pulsed \
+    source: "IMPACT summary section 8 (current drawn only inside the 80 to 113 kV band, at the level of the peak pulsed \
              power); P = V I",
 };
 
@@ -136,7 +136,7 @@ impl HighPowerMicrowave {
         (phase_s, in_on_window(phase_s, self.on_time_s, tolerance_s))
     }
 
-    /// Every output at `time` (seed section 8: peak power while on and inside the band).
+    /// Every output at `time` (IMPACT summary section 8: peak power while on and inside the band).
     #[inline]
     fn evaluate(&mut self, time: f64) {
         let (phase_s, on) = self.cycle_at(time);
@@ -150,22 +150,21 @@ impl HighPowerMicrowave {
 
 impl Block for HighPowerMicrowave {
     const IDENTIFIER: &'static str = "HighPowerMicrowave";
-    const DESCRIPTION: &'static str =
-        "High powered microwave: peak power drawn from a high-voltage source on a 0.5 s on, 1 s off duty cycle inside 80..113 kV";
+    const DESCRIPTION: &'static str = "High powered microwave: peak power drawn from a high-voltage source on a 0.5 s on, 1 s off duty cycle inside 80..113 kV";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "High Powered Microwave",
         purpose: "The power supply draw of a high powered microwave weapon, driven from a high-voltage DC source on \
             which it imposes pulsed current loads. While `trigger` is true it runs a duty cycle that starts when \
             the trigger rises: peakPower for onTime, nothing for offTime, repeated; it draws the current \
             peakPower / bus.voltage that keeps the peak pulsed power, and only while the source voltage is inside \
-            [voltageMin, voltageMax] (80 to 113 kV in the seed); outside the band it draws nothing (the cycle's \
+            [voltageMin, voltageMax] (80 to 113 kV in the IMPACT summary); outside the band it draws nothing (the cycle's \
             timing runs on). It is the user's responsibility that the source can deliver these pulses and hold its \
             voltage. The draw is sampled at communication points: the power at a point is the one drawn over the \
             step that follows, and the phase is computed from the time since the rise with a tolerance, so that \
             switching instants on communication points are exact and the duty cycle over many periods has no \
             drift.",
         equations: &[EQ_CYCLE, EQ_BAND],
-        default_data: "The seed's duty cycle (onTime 0.5 s, offTime 1 s) and voltage band (80 to 113 kV); a notional \
+        default_data: "The IMPACT summary's duty cycle (onTime 0.5 s, offTime 1 s) and voltage band (80 to 113 kV); a notional \
             1 MW peak power (10 A at 100 kV, 0.33 MW on average over the cycle) on its own high-voltage supply of the \
             ~20 t hybrid-electric tracked vehicle. Made up for this project, not measured data.",
         limitations: "The supply draw only: no microwave output, no pulse shape within the on time (the peak power \
@@ -174,7 +173,8 @@ impl Block for HighPowerMicrowave {
             after each switching instant (in Model Exchange each switching instant is a time event, exact). A trigger that falls stops the draw at once; a new rise starts a new \
             cycle.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 5.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 5.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -1,4 +1,4 @@
-//! IMPACT Pulsed Power library (seed section 8): physics only; the FMI binary is
+//! IMPACT Pulsed Power library (IMPACT summary section 8): physics only; the FMI binary is
 //! `pulsedpower-fmu`. One file per block; what siblings share is declared once:
 //! [`storage`] (a capacitor's energy, the bus current, a discharge, the
 //! checks) for every block, [`armor`] (the variables and equations of the two

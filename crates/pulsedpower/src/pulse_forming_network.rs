@@ -1,4 +1,4 @@
-//! Pulse Forming Network (IMPACT Toolbox v3.00, seed section 8): the
+//! Pulse Forming Network (IMPACT Toolbox v3.00 summary,  section 8): the
 //! capacitor of a PFN and its charging electronics. The commanded capacitor
 //! current, bounded by currentMax, charges a linear capacitor; the charger
 //! transforms the voltage with an efficiency and draws the equivalent
@@ -31,76 +31,76 @@ const OVERCHARGE_TOLERANCE: f64 = 1e-12;
 block_variables! {
     /// A capacitor charged from the bus by a bounded current and emptied by a shot.
     pub struct PulseFormingNetwork {
-        #[input(name = "charge.current", unit = "A", min = 0.0)]
         /// Commanded capacitor charging current, bounded to 0..currentMax
+        #[input(name = "charge.current", unit = "A", min = 0.0)]
         charge_current_a: f64 = 0.0,
-        #[input(name = "fire")]
         /// Trigger: at a communication point where it is true, the capacitor is emptied within that step
+        #[input(name = "fire")]
         fire: bool = false,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
 
-        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         /// Capacitance of the pulse forming network
+        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         capacitance_f: f64 = CAPACITANCE_F,
-        #[parameter(name = "voltageRated", unit = "V", display_unit = "kV", min = 0.0)]
         /// Rated capacitor voltage (soc = 1)
+        #[parameter(name = "voltageRated", unit = "V", display_unit = "kV", min = 0.0)]
         voltage_rated_v: f64 = VOLTAGE_RATED_V,
-        #[parameter(name = "currentMax", unit = "A", min = 0.0)]
         /// Largest charging current, whatever the command
+        #[parameter(name = "currentMax", unit = "A", min = 0.0)]
         current_max_a: f64 = CURRENT_MAX_A,
-        #[parameter(name = "chargeEfficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Efficiency of the charging electronics, bus to capacitor
+        #[parameter(name = "chargeEfficiency", unit = "1", min = 0.0, max = 1.0)]
         charge_efficiency: f64 = CHARGE_EFFICIENCY,
-        #[parameter(name = "voltageInitial", unit = "V", display_unit = "kV", min = 0.0)]
         /// Capacitor voltage at the start
+        #[parameter(name = "voltageInitial", unit = "V", display_unit = "kV", min = 0.0)]
         voltage_initial_v: f64 = 0.0,
 
+        /// Capacitor voltage, charge / capacitance (0 after a shot)
         #[output(name = "voltage", unit = "V", display_unit = "kV", min = 0.0)]
         #[depends(charge_c)]
-        /// Capacitor voltage, charge / capacitance (0 after a shot)
         voltage_v: f64 = 0.0,
+        /// State of charge, energy / (capacitance * voltageRated^2 / 2)
         #[output(name = "soc", unit = "1")]
         #[depends(charge_c)]
-        /// State of charge, energy / (capacitance * voltageRated^2 / 2)
         soc: f64 = 0.0,
+        /// Stored energy, capacitance * voltage^2 / 2
         #[output(name = "energy", unit = "J", display_unit = "MJ")]
         #[depends(charge_c)]
-        /// Stored energy, capacitance * voltage^2 / 2
         energy_j: f64 = 0.0,
+        /// Current drawn from the bus, voltage * current / (chargeEfficiency * bus.voltage), at the voltage from this point on (0 when a shot is fired here)
         #[output(name = "bus.current", unit = "A")]
         #[depends(charge_current_a, fire, bus_voltage_v, charge_c)]
-        /// Current drawn from the bus, voltage * current / (chargeEfficiency * bus.voltage), at the voltage from this point on (0 when a shot is fired here)
         bus_current_a: f64 = 0.0,
+        /// Energy released by the shot fired at the last communication point (for that one step), else 0
         #[output(name = "shot.energy", unit = "J", display_unit = "MJ",
                  variability = Some(fmu_runtime::variables::Variability::Discrete))]
         #[depends()]
-        /// Energy released by the shot fired at the last communication point (for that one step), else 0
         shot_energy_j: f64 = 0.0,
+        /// True while soc > 1 (the block does not stop charging there; the controller must)
         #[output(name = "overcharged")]
         #[depends(charge_c)]
-        /// True while soc > 1 (the block does not stop charging there; the controller must)
         overcharged: bool = false,
 
-        #[local(name = "charge", unit = "C", min = 0.0)]
         /// Charge held by the capacitor, capacitance * voltage (the continuous state)
+        #[local(name = "charge", unit = "C", min = 0.0)]
         charge_c: f64 = 0.0,
-        #[local(name = "der(charge)", unit = "A", derivative_of = "charge")]
         /// Capacitor charging current applied: charge.current bounded to 0..currentMax
+        #[local(name = "der(charge)", unit = "A", derivative_of = "charge")]
         current_a: f64 = 0.0,
-        #[local(name = "power.bus", unit = "W", display_unit = "kW")]
         /// Power drawn from the bus, voltage * current / chargeEfficiency (0 at a point where a shot is fired)
+        #[local(name = "power.bus", unit = "W", display_unit = "kW")]
         power_bus_w: f64 = 0.0,
-        #[local(name = "energy.fromBus", unit = "J", display_unit = "MJ")]
         /// Energy drawn from the bus since the start (a continuous state)
+        #[local(name = "energy.fromBus", unit = "J", display_unit = "MJ")]
         energy_from_bus_j: f64 = 0.0,
-        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         /// Power drawn from the bus, power.bus
+        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         der_energy_from_bus_w: f64 = 0.0,
+        /// Sum of the energy of every shot so far
         #[local(name = "energy.shots", unit = "J", display_unit = "MJ",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Sum of the energy of every shot so far
         energy_shots_j: f64 = 0.0,
     }
 }
@@ -108,18 +108,18 @@ block_variables! {
 const EQ_CHARGE: Equation = Equation {
     text: "i = clamp(charge.current, 0, currentMax); d(charge)/dt = i, voltage = charge / capacitance; energy = \
            capacitance * voltage^2 / 2; soc = energy / (capacitance * voltageRated^2 / 2); overcharged = soc > 1 + 1e-12 (rounding at the rated voltage is not an overcharge)",
-    source: "seed section 8 (a linear capacitance law, a bounding current on the charge); Hayt, Kemmerly, Durbin, \
+    source: "IMPACT summary section 8 (a linear capacitance law, a bounding current on the charge); Hayt, Kemmerly, Durbin, \
              Engineering Circuit Analysis, 8th ed. (2012), section 7.1",
 };
 const EQ_BUS: Equation = Equation {
     text: "P_bus = voltage * i / chargeEfficiency; bus.current = P_bus / bus.voltage",
-    source: "seed section 8 (the charger transforms the voltage with some efficiency loss and draws the equivalent \
+    source: "IMPACT summary section 8 (the charger transforms the voltage with some efficiency loss and draws the equivalent \
              current from the bus, conserving energy); P = V I",
 };
 const EQ_SHOT: Equation = Equation {
     text: "at a communication point with fire = true: shot.energy = energy, voltage = 0 (discharged completely), \
            then the charge goes on over the step; shot.energy = 0 at every other step",
-    source: "seed section 8 (the discharge a step change at a fraction of a time step; the capacitor discharged \
+    source: "IMPACT summary section 8 (the discharge a step change at a fraction of a time step; the capacitor discharged \
              completely for each shot, its state set to zero)",
 };
 const EQ_BALANCE: Equation = Equation {
@@ -130,7 +130,7 @@ const EQ_BALANCE: Equation = Equation {
 
 impl PulseFormingNetwork {
     /// The capacitor current the charger applies: the command within
-    /// 0..currentMax (seed section 8, the bounding current).
+    /// 0..currentMax (IMPACT summary section 8, the bounding current).
     #[inline]
     fn applied_current_a(&self) -> f64 {
         self.charge_current_a.clamp(0.0, self.current_max_a)
@@ -144,7 +144,7 @@ impl PulseFormingNetwork {
         let v = self.charge_c.max(0.0) / self.capacitance_f;
         self.voltage_v = v;
         self.current_a = self.applied_current_a();
-        // The charger draws v i / eta from the bus (seed section 8).
+        // The charger draws v i / eta from the bus (IMPACT summary section 8).
         self.power_bus_w = v * self.current_a / self.charge_efficiency;
         self.der_energy_from_bus_w = self.power_bus_w;
         self.energy_j = storage::capacitor_energy_j(self.capacitance_f, v);
@@ -158,8 +158,7 @@ impl PulseFormingNetwork {
 
 impl Block for PulseFormingNetwork {
     const IDENTIFIER: &'static str = "PulseFormingNetwork";
-    const DESCRIPTION: &'static str =
-        "Pulse forming network: a capacitor charged from the DC bus by a bounded current, discharged completely on a shot";
+    const DESCRIPTION: &'static str = "Pulse forming network: a capacitor charged from the DC bus by a bounded current, discharged completely on a shot";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Pulse Forming Network",
         purpose: "The capacitive element of a pulse forming network and its charging electronics: the desired \
@@ -169,27 +168,32 @@ impl Block for PulseFormingNetwork {
             communication point where `fire` is true the capacitor is discharged completely within that step and \
             shot.energy reports the energy released for that one step. The state of charge and the voltage are \
             outputs for the controller and the weapon's triggers. The block does not stop charging at full charge \
-            (the seed leaves that to the controller); soc > 1 is flagged by `overcharged`. Bus convention: \
+            (the IMPACT summary leaves that to the controller); soc > 1 is flagged by `overcharged`. Bus convention: \
             bus.voltage in, bus.current out, positive drawing.",
         equations: &[EQ_CHARGE, EQ_BUS, EQ_SHOT, EQ_BALANCE, storage::EQ_BUS],
         default_data: "Notional PFN of the pulsed weapon of a ~20 t hybrid-electric tracked vehicle: 40 mF rated \
             10 kV (2 MJ per shot), charged at up to 100 A (a full charge in C V / I = 4 s, 1 MW at the end of it) \
             with an efficiency of 0.95 from the 600 V bus (1.75 kA at the end of a full charge); empty at the \
             start. Made up for this project, not measured data.",
-        limitations: "A linear capacitor (nonlinear capacitors are not modelled, as in the seed); no leakage; the \
+        limitations: "A linear capacitor (nonlinear capacitors are not modelled, as in the IMPACT summary); no leakage; the \
             charging electronics are an ideal current source with a constant efficiency, charging only (a \
             negative command is taken as 0). The shot is instantaneous and complete: applied at the \
             communication point where `fire` is true, before the step is integrated, so charging goes on over \
             that step from 0 V; a trigger held true for several steps fires once per step. Charging from a bus \
             at 0 V is an error (fmi2Error, naming bus.voltage).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         storage::check_positive("capacitance", self.capacitance_f, "must be > 0 (C dv/dt = i)")?;
-        storage::check_positive("voltageRated", self.voltage_rated_v, "must be > 0 (soc is the energy over the rated energy)")?;
+        storage::check_positive(
+            "voltageRated",
+            self.voltage_rated_v,
+            "must be > 0 (soc is the energy over the rated energy)",
+        )?;
         storage::check_efficiency("chargeEfficiency", self.charge_efficiency)
     }
 
@@ -205,7 +209,7 @@ impl Block for PulseFormingNetwork {
         // The charge needs a bus to draw from, from the start of the step.
         storage::check_bus_voltage(self.applied_current_a() > 0.0, self.bus_voltage_v)?;
         if self.fire {
-            // Discharged completely within this step (seed section 8).
+            // Discharged completely within this step (IMPACT summary section 8).
             let voltage_v = self.charge_c.max(0.0) / self.capacitance_f;
             self.shot_energy_j = storage::capacitor_energy_j(self.capacitance_f, voltage_v);
             self.energy_shots_j += self.shot_energy_j;

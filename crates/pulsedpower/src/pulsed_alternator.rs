@@ -1,4 +1,4 @@
-//! Pulsed Alternator (IMPACT Toolbox v3.00, seed section 8): the kinetic
+//! Pulsed Alternator (IMPACT Toolbox v3.00 summary,  section 8): the kinetic
 //! energy of a flywheel, spun up by a permanent-magnet charging motor from
 //! the DC bus with a net charging efficiency and given up in discharges,
 //! each a step in speed within the communication step it is triggered in.
@@ -41,83 +41,83 @@ pub const DISCHARGE_ENERGY_J: f64 = 2.0e6;
 block_variables! {
     /// A flywheel charged from the bus by a PM motor and discharged in shots.
     pub struct PulsedAlternator {
-        #[input(name = "charge.command", unit = "1", min = 0.0, max = 1.0)]
         /// Charge command, 0..1 of chargerPower (values outside are taken at the nearer end)
+        #[input(name = "charge.command", unit = "1", min = 0.0, max = 1.0)]
         charge_command: f64 = 0.0,
-        #[input(name = "discharge")]
         /// Trigger: at a communication point where it is true, discharge.energy leaves within that step
+        #[input(name = "discharge")]
         discharge: bool = false,
-        #[input(name = "discharge.energy", unit = "J", display_unit = "MJ", min = 0.0)]
         /// Energy taken out by one discharge (more than is stored is an error)
+        #[input(name = "discharge.energy", unit = "J", display_unit = "MJ", min = 0.0)]
         discharge_energy_j: f64 = DISCHARGE_ENERGY_J,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
 
-        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         /// Rotating inertia of the flywheel and the charging machine's rotor
+        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         inertia_kg_m2: f64 = INERTIA_KG_M2,
-        #[parameter(name = "chargerPower", unit = "W", display_unit = "kW", min = 0.0)]
         /// Power drawn from the bus at charge.command = 1
+        #[parameter(name = "chargerPower", unit = "W", display_unit = "kW", min = 0.0)]
         charger_power_w: f64 = CHARGER_POWER_W,
-        #[parameter(name = "chargeEfficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Net charging efficiency of the PM machine: the flywheel gains this share of the bus power
+        #[parameter(name = "chargeEfficiency", unit = "1", min = 0.0, max = 1.0)]
         charge_efficiency: f64 = CHARGE_EFFICIENCY,
-        #[parameter(name = "speedMax", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Speed at which charging stops (the charger then only makes up the drag)
+        #[parameter(name = "speedMax", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         speed_max_rad_s: f64 = SPEED_MAX_RAD_S,
-        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Shaft speed at the start
+        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         speed_initial_rad_s: f64 = SPEED_MAX_RAD_S,
-        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         /// Internal viscous drag coefficient (drag torque per unit speed)
+        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         viscous_drag_n_m_s_rad: f64 = VISCOUS_DRAG_N_M_S_RAD,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 0.01,
 
+        /// Flywheel speed, sqrt(2 energy / inertia) (stepped down by a discharge)
         #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         #[depends(energy_j)]
-        /// Flywheel speed, sqrt(2 energy / inertia) (stepped down by a discharge)
         shaft_speed_rad_s: f64 = 0.0,
+        /// Stored kinetic energy, inertia * speed^2 / 2 (the continuous state)
         #[output(name = "energy", unit = "J", display_unit = "MJ", min = 0.0)]
         #[depends(energy_j)]
-        /// Stored kinetic energy, inertia * speed^2 / 2 (the continuous state)
         energy_j: f64 = 0.0,
+        /// Current drawn from the bus by the charger, power.charge / bus.voltage
         #[output(name = "bus.current", unit = "A")]
         #[depends(charge_command, discharge, discharge_energy_j, bus_voltage_v, energy_j)]
-        /// Current drawn from the bus by the charger, power.charge / bus.voltage
         bus_current_a: f64 = 0.0,
+        /// Power the charger draws from the bus from this communication point on (after a discharge triggered here)
         #[output(name = "power.charge", unit = "W", display_unit = "kW")]
         #[depends(charge_command, discharge, discharge_energy_j, energy_j)]
-        /// Power the charger draws from the bus from this communication point on (after a discharge triggered here)
         power_charge_w: f64 = 0.0,
 
-        #[local(name = "der(energy)", unit = "W", derivative_of = "energy")]
         /// Rate of change of the stored energy, chargeEfficiency * power.held - power.drag
+        #[local(name = "der(energy)", unit = "W", derivative_of = "energy")]
         der_energy_w: f64 = 0.0,
+        /// Charging power drawn from the bus over the present step, fixed at its communication point
         #[local(name = "power.held", unit = "W", display_unit = "kW",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Charging power drawn from the bus over the present step, fixed at its communication point
         power_held_w: f64 = 0.0,
-        #[local(name = "power.drag", unit = "W", display_unit = "kW")]
         /// Power lost to the viscous drag, viscousDrag * speed^2
+        #[local(name = "power.drag", unit = "W", display_unit = "kW")]
         power_drag_w: f64 = 0.0,
-        #[local(name = "energy.fromBus", unit = "J", display_unit = "MJ")]
         /// Energy drawn from the bus since the start (a continuous state)
+        #[local(name = "energy.fromBus", unit = "J", display_unit = "MJ")]
         energy_from_bus_j: f64 = 0.0,
-        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         /// Power drawn from the bus, power.held
+        #[local(name = "der(energy.fromBus)", unit = "W", derivative_of = "energy.fromBus")]
         der_energy_from_bus_w: f64 = 0.0,
-        #[local(name = "energy.drag", unit = "J", display_unit = "MJ")]
         /// Energy lost to the viscous drag since the start (a continuous state)
+        #[local(name = "energy.drag", unit = "J", display_unit = "MJ")]
         energy_drag_j: f64 = 0.0,
-        #[local(name = "der(energy.drag)", unit = "W", derivative_of = "energy.drag")]
         /// Drag power, power.drag
+        #[local(name = "der(energy.drag)", unit = "W", derivative_of = "energy.drag")]
         der_energy_drag_w: f64 = 0.0,
+        /// Sum of the energy of every discharge so far
         #[local(name = "energy.discharged", unit = "J", display_unit = "MJ",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Sum of the energy of every discharge so far
         energy_discharged_j: f64 = 0.0,
     }
 }
@@ -125,21 +125,21 @@ block_variables! {
 const EQ_ENERGY: Equation = Equation {
     text: "energy = inertia * shaft.speed^2 / 2; d(energy)/dt = chargeEfficiency * P_held - viscousDrag * shaft.speed^2",
     source: "kinetic energy of a rigid rotor and Newton's second law for rotation times the speed, J w dw/dt = \
-             T_motor w - b w^2 (Meriam & Kraige, Engineering Mechanics: Dynamics, ch. 6); seed section 8 (a net \
+             T_motor w - b w^2 (Meriam & Kraige, Engineering Mechanics: Dynamics, ch. 6); IMPACT summary section 8 (a net \
              charging efficiency applied to the PM machine)",
 };
 const EQ_CHARGE: Equation = Equation {
     text: "P = clamp(charge.command, 0, 1) * chargerPower while energy < inertia * speedMax^2 / 2, else \
            min(that, viscousDrag * shaft.speed^2 / chargeEfficiency) (the speed held at speedMax); P_held = P at \
            each communication point, for the step that follows; bus.current = P / bus.voltage",
-    source: "seed section 8 (the charge command 0..1 scaled by the charger rating); the efficiency in the direction \
-             of power flow (seed section 7, converters)",
+    source: "IMPACT summary section 8 (the charge command 0..1 scaled by the charger rating); the efficiency in the direction \
+             of power flow (IMPACT summary section 7, converters)",
 };
 const EQ_DISCHARGE: Equation = Equation {
     text: "at a communication point with discharge = true: energy' = energy - discharge.energy (more than stored is \
            an error), shaft.speed = sqrt(2 energy' / inertia); the integration continues from there",
-    source: "seed section 8 (the discharge a step change of the speed, correlated with the energy of the shot); the \
-             Loads library's flywheel reset (seed section 7)",
+    source: "IMPACT summary section 8 (the discharge a step change of the speed, correlated with the energy of the shot); the \
+             Loads library's flywheel reset (IMPACT summary section 7)",
 };
 const EQ_BALANCE: Equation = Equation {
     text: "chargeEfficiency * energy.fromBus = (energy - energy(0)) + energy.discharged + energy.drag",
@@ -161,7 +161,7 @@ impl PulsedAlternator {
     }
 
     /// The power the charger draws from the bus at the stored energy
-    /// `energy_j` (seed section 8): the command times the rating, and at
+    /// `energy_j` (IMPACT summary section 8): the command times the rating, and at
     /// speedMax no more than holds the speed against the drag.
     #[inline]
     fn charging_power_w(&self, energy_j: f64) -> f64 {
@@ -174,7 +174,7 @@ impl PulsedAlternator {
     }
 
     /// The stored energy from this communication point on: after the
-    /// discharge of discharge.energy when `discharge` is true (seed section
+    /// discharge of discharge.energy when `discharge` is true (IMPACT summary section
     /// 8), or the error of a request for more than is stored.
     #[inline]
     fn energy_from_now(&self) -> Result<f64, BlockError> {
@@ -218,7 +218,8 @@ impl Block for PulsedAlternator {
             negative discharge.energy, one asking for more than is stored, or charging from a bus at 0 V is an \
             error (fmi2Error, with the variable and value in the log).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -244,7 +245,7 @@ impl Block for PulsedAlternator {
     }
 
     fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
-        // The discharge first, within this step (seed section 8); then the
+        // The discharge first, within this step (IMPACT summary section 8); then the
         // charging power for the rest of it, from the energy left.
         let energy_j = self.energy_from_now()?;
         let power_w = self.charging_power_w(energy_j);

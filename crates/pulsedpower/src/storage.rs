@@ -7,7 +7,7 @@
 //! Circuit Analysis", 8th ed., McGraw-Hill 2012, section 7.1); the power a
 //! two-terminal load takes from a DC source P = V I (ibid., section 1.3);
 //! conservation of energy across a lossy converter, the efficiency applied in
-//! the direction the power flows (seed section 7, `loads::electrical::converter`);
+//! the direction the power flows (IMPACT summary section 7, `loads::electrical::converter`);
 //! the kinetic energy of a rotor E = J w^2 / 2 (`loads::mechanical::rotor`).
 
 use fmu_runtime::{BlockError, Equation};
@@ -68,11 +68,7 @@ fn bus_voltage_error(bus_voltage_v: f64) -> BlockError {
 /// tolerance) or for a negative energy is an error naming `variable`,
 /// never a negative energy.
 #[inline]
-pub fn energy_after_discharge_j(
-    variable: &'static str,
-    stored_j: f64,
-    requested_j: f64,
-) -> Result<f64, BlockError> {
+pub fn energy_after_discharge_j(variable: &'static str, stored_j: f64, requested_j: f64) -> Result<f64, BlockError> {
     if requested_j < 0.0 {
         return Err(BlockError::Physics {
             variable,

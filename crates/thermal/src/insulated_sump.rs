@@ -1,4 +1,4 @@
-//! Insulated Sump (IMPACT Toolbox v3.00, seed section 6): a perfectly mixed,
+//! Insulated Sump (IMPACT Toolbox v3.00 summary,  section 6): a perfectly mixed,
 //! insulated control volume of fluid fed and drained by two cooling loops;
 //! its volume changes with the mass flows in and out, and the fluid leaves
 //! at the sump's temperature. Vertical walls: the level is the volume over
@@ -77,107 +77,107 @@ pub fn sump_after(mass0_kg: f64, temperature0_k: f64, f: &SumpFlows, elapsed_s: 
 const EQ_MASS: Equation = Equation {
     text: "d(mass)/dt = loop1.massFlowIn + loop2.massFlowIn - loop1.massFlowOut - loop2.massFlowOut; mass >= 0: \
            an empty sump is held at empty, its outflows limited to its inflows (and said through the logger)",
-    source: "conservation of mass of a control volume (seed section 6: volume changing with user-defined mass \
+    source: "conservation of mass of a control volume (IMPACT summary section 6: volume changing with user-defined mass \
              flows)",
 };
 const EQ_ENERGY: Equation = Equation {
     text: "d(mass T)/dt = sum(massFlowIn_i inletTemperature_i) - (sum massFlowOut_i) T, so mass dT/dt = \
            in (T_mix - T); for the flows held over a step: mass = m0 + (in - out) t, T = T_mix - (T_mix - T0) \
            (mass / m0)^(-in / (in - out)) (exp(-in t / m0) when in = out); the outlets at T",
-    source: "energy balance of a perfectly mixed, insulated control volume with constant specific heat (seed \
+    source: "energy balance of a perfectly mixed, insulated control volume with constant specific heat (IMPACT summary \
              section 6: perfect mixing, outlet temperature equal to sump temperature, a weighted average of the \
              temperatures); its exact solution for constant flows",
 };
 const EQ_LEVEL: Equation = Equation {
     text: "level = mass / (density * area); energy = mass * specificHeat * temperature (from 0 K)",
-    source: "definition (vertical walls: constant free-surface area, zero volume when empty; seed section 6)",
+    source: "definition (vertical walls: constant free-surface area, zero volume when empty; IMPACT summary section 6)",
 };
 
 block_variables! {
     /// A perfectly mixed insulated sump fed and drained by two cooling loops.
     pub struct InsulatedSump {
-        #[input(name = "loop1.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of loop 1's fluid entering the sump
+        #[input(name = "loop1.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         loop1_inlet_temperature_k: f64 = 353.15,
-        #[input(name = "loop1.massFlowIn", unit = "kg/s", min = 0.0)]
         /// Mass flow entering the sump from loop 1 (>= 0)
+        #[input(name = "loop1.massFlowIn", unit = "kg/s", min = 0.0)]
         loop1_mass_flow_in_kg_s: f64 = 0.5,
-        #[input(name = "loop1.massFlowOut", unit = "kg/s", min = 0.0)]
         /// Mass flow leaving the sump into loop 1 (>= 0; at the sump's temperature)
+        #[input(name = "loop1.massFlowOut", unit = "kg/s", min = 0.0)]
         loop1_mass_flow_out_kg_s: f64 = 0.5,
-        #[input(name = "loop2.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of loop 2's fluid entering the sump
+        #[input(name = "loop2.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         loop2_inlet_temperature_k: f64 = 323.15,
-        #[input(name = "loop2.massFlowIn", unit = "kg/s", min = 0.0)]
         /// Mass flow entering the sump from loop 2 (>= 0)
+        #[input(name = "loop2.massFlowIn", unit = "kg/s", min = 0.0)]
         loop2_mass_flow_in_kg_s: f64 = 0.3,
-        #[input(name = "loop2.massFlowOut", unit = "kg/s", min = 0.0)]
         /// Mass flow leaving the sump into loop 2 (>= 0; at the sump's temperature)
+        #[input(name = "loop2.massFlowOut", unit = "kg/s", min = 0.0)]
         loop2_mass_flow_out_kg_s: f64 = 0.3,
 
-        #[parameter(name = "massInitial", unit = "kg", min = 0.0)]
         /// Mass of fluid in the sump at the start (>= 0)
+        #[parameter(name = "massInitial", unit = "kg", min = 0.0)]
         mass_initial_kg: f64 = 40.0,
-        #[parameter(name = "temperatureInitial", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of the sump at the start (absolute)
+        #[parameter(name = "temperatureInitial", unit = "K", display_unit = "degC", min = 0.0)]
         temperature_initial_k: f64 = 333.15,
-        #[parameter(name = "specificHeat", unit = "J/(kg.K)", min = 0.0)]
         /// Specific heat of the fluid (constant, > 0)
+        #[parameter(name = "specificHeat", unit = "J/(kg.K)", min = 0.0)]
         specific_heat_j_kg_k: f64 = 4180.0,
-        #[parameter(name = "density", unit = "kg/m3", min = 0.0)]
         /// Density of the fluid (constant, > 0)
+        #[parameter(name = "density", unit = "kg/m3", min = 0.0)]
         density_kg_m3: f64 = 1000.0,
-        #[parameter(name = "area", unit = "m2", min = 0.0)]
         /// Free-surface area of the sump (vertical walls, > 0)
+        #[parameter(name = "area", unit = "m2", min = 0.0)]
         area_m2: f64 = 0.2,
 
+        /// Temperature of the sump, and of the fluid leaving it into both loops
         #[output(name = "temperature", unit = "K", display_unit = "degC")]
         #[depends()]
-        /// Temperature of the sump, and of the fluid leaving it into both loops
         temperature_k: f64 = 0.0,
+        /// Mass of fluid in the sump (never negative)
         #[output(name = "mass", unit = "kg")]
         #[depends()]
-        /// Mass of fluid in the sump (never negative)
         mass_kg: f64 = 0.0,
+        /// Fluid level above the sump's floor
         #[output(name = "level", unit = "m")]
         #[depends()]
-        /// Fluid level above the sump's floor
         level_m: f64 = 0.0,
+        /// Heat content of the fluid, mass * specificHeat * temperature (from 0 K)
         #[output(name = "energy", unit = "J", display_unit = "MJ")]
         #[depends()]
-        /// Heat content of the fluid, mass * specificHeat * temperature (from 0 K)
         energy_j: f64 = 0.0,
+        /// True while the sump is empty and more is asked out than comes in (the outflows are then limited to the inflows)
         #[output(name = "dry")]
         #[depends()]
-        /// True while the sump is empty and more is asked out than comes in (the outflows are then limited to the inflows)
         dry: bool = false,
 
-        #[local(name = "stepStartTime", unit = "s", variability = Some(Variability::Discrete))]
         /// Communication point at which the present step began
+        #[local(name = "stepStartTime", unit = "s", variability = Some(Variability::Discrete))]
         step_start_time_s: f64 = 0.0,
-        #[local(name = "stepStartMass", unit = "kg", variability = Some(Variability::Discrete))]
         /// Mass at that point
+        #[local(name = "stepStartMass", unit = "kg", variability = Some(Variability::Discrete))]
         step_start_mass_kg: f64 = 0.0,
-        #[local(name = "stepStartTemperature", unit = "K", variability = Some(Variability::Discrete))]
         /// Temperature at that point
+        #[local(name = "stepStartTemperature", unit = "K", variability = Some(Variability::Discrete))]
         step_start_temperature_k: f64 = 0.0,
-        #[local(name = "held.loop1.massFlowIn", unit = "kg/s", variability = Some(Variability::Discrete))]
         /// loop1.massFlowIn held over the present step
+        #[local(name = "held.loop1.massFlowIn", unit = "kg/s", variability = Some(Variability::Discrete))]
         held_in1_kg_s: f64 = 0.0,
-        #[local(name = "held.loop1.inletTemperature", unit = "K", variability = Some(Variability::Discrete))]
         /// loop1.inletTemperature held over the present step
+        #[local(name = "held.loop1.inletTemperature", unit = "K", variability = Some(Variability::Discrete))]
         held_temperature1_k: f64 = 0.0,
-        #[local(name = "held.loop2.massFlowIn", unit = "kg/s", variability = Some(Variability::Discrete))]
         /// loop2.massFlowIn held over the present step
+        #[local(name = "held.loop2.massFlowIn", unit = "kg/s", variability = Some(Variability::Discrete))]
         held_in2_kg_s: f64 = 0.0,
-        #[local(name = "held.loop2.inletTemperature", unit = "K", variability = Some(Variability::Discrete))]
         /// loop2.inletTemperature held over the present step
+        #[local(name = "held.loop2.inletTemperature", unit = "K", variability = Some(Variability::Discrete))]
         held_temperature2_k: f64 = 0.0,
-        #[local(name = "held.massFlowOut", unit = "kg/s", variability = Some(Variability::Discrete))]
         /// Both outflows together, held over the present step
+        #[local(name = "held.massFlowOut", unit = "kg/s", variability = Some(Variability::Discrete))]
         held_out_kg_s: f64 = 0.0,
-        #[local(name = "dryWarned")]
         /// True once the present dry spell has been said through the logger
+        #[local(name = "dryWarned")]
         dry_warned: bool = false,
     }
 }
@@ -215,12 +215,13 @@ impl Block for InsulatedSump {
             deep); loop 1 (engine) returns 0.5 kg/s at 80 degC, loop 2 (motors and electronics) 0.3 kg/s at \
             50 degC, each drawing as much as it returns, so the level holds and the sump settles at the mixed \
             68.75 degC (341.9 K) with a time constant of 50 s.",
-        limitations: "Perfect mixing (no stratification); an insulated sump (no heat through its walls; the seed \
+        limitations: "Perfect mixing (no stratification); an insulated sump (no heat through its walls; the IMPACT summary \
             reserves that for the next generation of the model); constant specific heat and density; outlets \
             at the sump's temperature; no overflow (the level is not bounded above). The flows are taken as \
             constant over each communication step.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
 
     fmu_runtime::no_tables!();
 
@@ -351,7 +352,11 @@ mod tests {
         assert!(s.get_bool("dry"));
         assert_close(s.get("temperature"), (0.5 * 353.15 + 0.3 * 323.15) / 0.8, 1e-12);
         assert_eq!(log.warnings, 1, "{:?}", log.messages);
-        assert!(log.messages[0].contains("ran dry at t = 10 s (outflows 1.8 kg/s, inflows 0.8 kg/s)"), "{}", log.messages[0]);
+        assert!(
+            log.messages[0].contains("ran dry at t = 10 s (outflows 1.8 kg/s, inflows 0.8 kg/s)"),
+            "{}",
+            log.messages[0]
+        );
         // Refilled, it mixes from the inflow's temperature; a second dry spell is said again.
         s.set("loop1.massFlowOut", 0.0);
         s.step_logged(5.0, &mut log);

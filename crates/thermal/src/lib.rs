@@ -1,4 +1,4 @@
-//! IMPACT Thermal library (seed section 6): physics only; the FMI binary is
+//! IMPACT Thermal library (IMPACT summary section 6): physics only; the FMI binary is
 //! `thermal-fmu`. One file per block; what siblings share is declared once
 //! (variable groups and shared modules).
 //!

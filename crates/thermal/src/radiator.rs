@@ -1,4 +1,4 @@
-//! Liquid to Gas Heat Exchanger: Radiator (IMPACT Toolbox v3.00, seed
+//! Liquid to Gas Heat Exchanger: Radiator (IMPACT Toolbox v3.00 summary, 
 //! section 6): a cross-flow radiator with a single coolant loop, cooled by
 //! forced air; the coolant's loss is the air's gain. The air (and coolant)
 //! mass flows are passed on, so radiators stack: one's air outlet feeds the
@@ -57,14 +57,16 @@ pub fn cross_flow(
     let c_max = coolant_capacity_w_k.max(air_capacity_w_k);
     let inlet_difference_k = coolant_inlet_k - air_inlet_k;
     if c_max <= 0.0 || ha_w_k <= 0.0 {
-        return CrossFlow { heat_w: 0.0, coolant_outlet_k: coolant_inlet_k, air_outlet_k: air_inlet_k, effectiveness: 0.0 };
+        return CrossFlow {
+            heat_w: 0.0,
+            coolant_outlet_k: coolant_inlet_k,
+            air_outlet_k: air_inlet_k,
+            effectiveness: 0.0,
+        };
     }
     let capacity_ratio = c_min / c_max;
-    let effectiveness = if c_min > 0.0 {
-        cross_flow_unmixed_effectiveness(ha_w_k / c_min, capacity_ratio)
-    } else {
-        1.0
-    };
+    let effectiveness =
+        if c_min > 0.0 { cross_flow_unmixed_effectiveness(ha_w_k / c_min, capacity_ratio) } else { 1.0 };
     let min_stream_change_k = effectiveness * inlet_difference_k;
     let max_stream_change_k = effectiveness * capacity_ratio * inlet_difference_k;
     let (coolant_change_k, air_change_k) = if coolant_capacity_w_k <= air_capacity_w_k {
@@ -103,52 +105,52 @@ const EQ_HEAT: Equation = Equation {
 block_variables! {
     /// A cross-flow radiator: coolant cooled by forced air, epsilon-NTU.
     pub struct Radiator {
-        #[input(name = "coolant.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of the coolant entering the radiator
+        #[input(name = "coolant.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         coolant_inlet_temperature_k: f64 = 368.15,
-        #[input(name = "coolant.massFlow", unit = "kg/s", min = 0.0)]
         /// Coolant mass flow through the radiator (>= 0)
+        #[input(name = "coolant.massFlow", unit = "kg/s", min = 0.0)]
         coolant_mass_flow_kg_s: f64 = 3.0,
-        #[input(name = "air.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of the air entering the radiator (ambient, or the air outlet of an upstream radiator)
+        #[input(name = "air.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         air_inlet_temperature_k: f64 = 308.15,
-        #[input(name = "air.massFlow", unit = "kg/s", min = 0.0)]
         /// Air mass flow through the radiator (>= 0; the fan's or the upstream radiator's)
+        #[input(name = "air.massFlow", unit = "kg/s", min = 0.0)]
         air_mass_flow_kg_s: f64 = 8.0,
 
-        #[parameter(name = "hA", unit = "W/K", min = 0.0)]
         /// Heat transfer coefficient times area between radiator and air (from tests)
+        #[parameter(name = "hA", unit = "W/K", min = 0.0)]
         ha_w_k: f64 = 6000.0,
-        #[parameter(name = "coolant.specificHeat", unit = "J/(kg.K)", min = 0.0)]
         /// Specific heat of the coolant (constant)
+        #[parameter(name = "coolant.specificHeat", unit = "J/(kg.K)", min = 0.0)]
         coolant_specific_heat_j_kg_k: f64 = 4180.0,
-        #[parameter(name = "air.specificHeat", unit = "J/(kg.K)", min = 0.0)]
         /// Specific heat of the air (constant)
+        #[parameter(name = "air.specificHeat", unit = "J/(kg.K)", min = 0.0)]
         air_specific_heat_j_kg_k: f64 = 1007.0,
 
+        /// Temperature of the coolant leaving the radiator
         #[output(name = "coolant.outletTemperature", unit = "K", display_unit = "degC")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, air_inlet_temperature_k, air_mass_flow_kg_s)]
-        /// Temperature of the coolant leaving the radiator
         coolant_outlet_temperature_k: f64 = 0.0,
+        /// Temperature of the air leaving the radiator (to the next radiator's air inlet)
         #[output(name = "air.outletTemperature", unit = "K", display_unit = "degC")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, air_inlet_temperature_k, air_mass_flow_kg_s)]
-        /// Temperature of the air leaving the radiator (to the next radiator's air inlet)
         air_outlet_temperature_k: f64 = 0.0,
+        /// Heat from the coolant to the air (negative when the air is the hotter)
         #[output(name = "heat", unit = "W", display_unit = "kW")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, air_inlet_temperature_k, air_mass_flow_kg_s)]
-        /// Heat from the coolant to the air (negative when the air is the hotter)
         heat_w: f64 = 0.0,
+        /// Coolant mass flow leaving the radiator (the inlet flow, passed on)
         #[output(name = "coolant.massFlowOut", unit = "kg/s")]
         #[depends(coolant_mass_flow_kg_s)]
-        /// Coolant mass flow leaving the radiator (the inlet flow, passed on)
         coolant_mass_flow_out_kg_s: f64 = 0.0,
+        /// Air mass flow leaving the radiator (the inlet flow, passed on to the next radiator)
         #[output(name = "air.massFlowOut", unit = "kg/s")]
         #[depends(air_mass_flow_kg_s)]
-        /// Air mass flow leaving the radiator (the inlet flow, passed on to the next radiator)
         air_mass_flow_out_kg_s: f64 = 0.0,
+        /// Heat-exchanger effectiveness, heat / (Cmin (T_coolant,in - T_air,in))
         #[output(name = "effectiveness", unit = "1")]
         #[depends(coolant_mass_flow_kg_s, air_mass_flow_kg_s)]
-        /// Heat-exchanger effectiveness, heat / (Cmin (T_coolant,in - T_air,in))
         effectiveness: f64 = 0.0,
     }
 }
@@ -201,8 +203,7 @@ pub(crate) fn check_temperature(variable: &'static str, value: f64) -> Result<()
 
 impl Block for Radiator {
     const IDENTIFIER: &'static str = "Radiator";
-    const DESCRIPTION: &'static str =
-        "Radiator: cross-flow liquid-to-air heat exchanger (epsilon-NTU), outlet temperatures and heat, flows passed on";
+    const DESCRIPTION: &'static str = "Radiator: cross-flow liquid-to-air heat exchanger (epsilon-NTU), outlet temperatures and heat, flows passed on";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Liquid to Gas Heat Exchanger: Radiator",
         purpose: "A cross-flow radiator with a single coolant loop: heat carried by a forced coolant is given to \
@@ -217,11 +218,12 @@ impl Block for Radiator {
             this project): hA = 6 kW/K; coolant water, 4180 J/(kg.K), 3 kg/s at 95 degC; air 1007 J/(kg.K), \
             8 kg/s from the fan at 35 degC; at these defaults NTU 0.74, Cr 0.64, effectiveness 0.44 and about 214 kW rejected.",
         limitations: "Steady state (no thermal mass of the core or of the fluids in it); constant specific heats; \
-            one hA at every flow (a test-derived constant, as in the seed); no pressure drop on either side, so an \
+            one hA at every flow (a test-derived constant, as in the IMPACT summary); no pressure drop on either side, so an \
             air pressure is passed on unchanged by wiring it past the block; one flow direction (a negative mass \
             flow is an error).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.1 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.1 };
 
     fmu_runtime::no_tables!();
 
@@ -305,7 +307,10 @@ mod tests {
         assert!(r.get("heat").abs() < 1e-3);
         r.set("air.massFlow", 0.0);
         r.set("coolant.massFlow", 0.0);
-        assert_eq!((r.get("heat"), r.get("coolant.outletTemperature"), r.get("air.outletTemperature")), (0.0, 368.15, 308.15));
+        assert_eq!(
+            (r.get("heat"), r.get("coolant.outletTemperature"), r.get("air.outletTemperature")),
+            (0.0, 368.15, 308.15)
+        );
         r.step(0.1);
         assert!(r.get("heat") == 0.0);
     }

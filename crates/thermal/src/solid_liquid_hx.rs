@@ -1,4 +1,4 @@
-//! Solid to Liquid Heat Exchanger (IMPACT Toolbox v3.00, seed section 6):
+//! Solid to Liquid Heat Exchanger (IMPACT Toolbox v3.00 summary,  section 6):
 //! a homogeneous lumped thermal mass, heated by a heat flow (a machine's
 //! losses) and cooled by a forced, turbulent liquid. The convection is
 //! calibrated at one known operating point and scaled from it with the
@@ -17,10 +17,8 @@ use crate::radiator::{check_flow, check_temperature};
 /// The file name of the shipped coolant viscosity table.
 pub const DEFAULT_VISCOSITY_FILE: &str = "viscosity_water.json";
 
-pub const VISCOSITY_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_VISCOSITY_FILE,
-    contents: include_str!("../resources/viscosity_water.json"),
-};
+pub const VISCOSITY_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_VISCOSITY_FILE, contents: include_str!("../resources/viscosity_water.json") };
 
 /// RK4's stability limit on the real axis is |λ h| < 2.785; the block asks
 /// for a margin below it.
@@ -51,7 +49,9 @@ impl CoolantViscosity {
 
     fn check(&self) -> Result<(), String> {
         // Table1D names its columns x and y; here they are the file's temperature and viscosity.
-        self.table.check("viscosity").map_err(|e| e.replace("viscosity.x", "temperature").replace("viscosity.y", "viscosity"))?;
+        self.table
+            .check("viscosity")
+            .map_err(|e| e.replace("viscosity.x", "temperature").replace("viscosity.y", "viscosity"))?;
         if let Some(k) = self.table.x.iter().position(|t| *t <= 0.0) {
             return Err(format!("\"temperature[{k}]\" = {} is not an absolute temperature (K, > 0)", self.table.x[k]));
         }
@@ -82,7 +82,7 @@ const EQ_SOLID: Equation = Equation {
     text: "solid.heatCapacity * d(solid.temperature)/dt = heat - heat.toCoolant (the state is the solid's energy \
            E = solid.heatCapacity * solid.temperature, dE/dt = heat - heat.toCoolant)",
     source: "energy balance of a lumped capacitance (Incropera, Fundamentals of Heat and Mass Transfer, 6th ed., \
-             section 5.3); seed section 6 (single lumped thermal mass, conduction much faster than convection)",
+             section 5.3); IMPACT summary section 6 (single lumped thermal mass, conduction much faster than convection)",
 };
 const EQ_DITTUS_BOELTER: Equation = Equation {
     text: "hA = hA.reference * (m / massFlow.reference)^0.8 * (mu(T_m) / mu(temperature.reference))^-0.4, with \
@@ -110,74 +110,74 @@ const EQ_PRESSURE: Equation = Equation {
 block_variables! {
     /// A lumped solid with heat in, cooled by a forced turbulent liquid, calibrated at a known point.
     pub struct SolidLiquidHx {
-        #[input(name = "heat", unit = "W", display_unit = "kW")]
         /// Heat flow into the solid (a machine's power.loss)
+        #[input(name = "heat", unit = "W", display_unit = "kW")]
         heat_w: f64 = 5000.0,
-        #[input(name = "coolant.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of the coolant entering the exchanger
+        #[input(name = "coolant.inletTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         coolant_inlet_temperature_k: f64 = 333.15,
-        #[input(name = "coolant.massFlow", unit = "kg/s", min = 0.0)]
         /// Coolant mass flow (>= 0)
+        #[input(name = "coolant.massFlow", unit = "kg/s", min = 0.0)]
         coolant_mass_flow_kg_s: f64 = 0.5,
 
-        #[parameter(name = "solid.heatCapacity", unit = "J/K", min = 0.0)]
         /// Heat capacity of the solid (mass times specific heat, > 0)
+        #[parameter(name = "solid.heatCapacity", unit = "J/K", min = 0.0)]
         solid_heat_capacity_j_k: f64 = 75000.0,
-        #[parameter(name = "solid.temperatureInitial", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of the solid at the start
+        #[parameter(name = "solid.temperatureInitial", unit = "K", display_unit = "degC", min = 0.0)]
         solid_temperature_initial_k: f64 = 333.15,
-        #[parameter(name = "coolant.specificHeat", unit = "J/(kg.K)", min = 0.0)]
         /// Specific heat of the coolant (constant, > 0)
+        #[parameter(name = "coolant.specificHeat", unit = "J/(kg.K)", min = 0.0)]
         coolant_specific_heat_j_kg_k: f64 = 4180.0,
-        #[parameter(name = "hA.reference", unit = "W/K", min = 0.0)]
         /// Convective heat transfer coefficient times area at the calibration point
+        #[parameter(name = "hA.reference", unit = "W/K", min = 0.0)]
         ha_reference_w_k: f64 = 1500.0,
-        #[parameter(name = "massFlow.reference", unit = "kg/s", min = 0.0)]
         /// Coolant mass flow at the calibration point (> 0)
+        #[parameter(name = "massFlow.reference", unit = "kg/s", min = 0.0)]
         mass_flow_reference_kg_s: f64 = 0.5,
-        #[parameter(name = "temperature.reference", unit = "K", display_unit = "degC", min = 0.0)]
         /// Coolant (bulk mean) temperature at the calibration point
+        #[parameter(name = "temperature.reference", unit = "K", display_unit = "degC", min = 0.0)]
         temperature_reference_k: f64 = 333.15,
-        #[parameter(name = "pressureDrop.reference", unit = "Pa", display_unit = "kPa", min = 0.0)]
         /// Coolant pressure drop at the calibration point
+        #[parameter(name = "pressureDrop.reference", unit = "Pa", display_unit = "kPa", min = 0.0)]
         pressure_drop_reference_pa: f64 = 30000.0,
-        #[parameter(name = "viscosityFile")]
         /// Coolant dynamic viscosity over temperature (JSON: temperature K, viscosity Pa.s; relative names are in the FMU's resources/)
+        #[parameter(name = "viscosityFile")]
         viscosity_file: String = DEFAULT_VISCOSITY_FILE,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 1.0,
 
+        /// Temperature of the solid (the lumped mass, taken as the wall temperature)
         #[output(name = "solid.temperature", unit = "K", display_unit = "degC")]
         #[depends(solid_energy_j)]
-        /// Temperature of the solid (the lumped mass, taken as the wall temperature)
         solid_temperature_k: f64 = 0.0,
+        /// Temperature of the coolant leaving the exchanger
         #[output(name = "coolant.outletTemperature", unit = "K", display_unit = "degC")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, solid_energy_j)]
-        /// Temperature of the coolant leaving the exchanger
         coolant_outlet_temperature_k: f64 = 0.0,
+        /// Pressure drop of the coolant through the exchanger
         #[output(name = "coolant.pressureDrop", unit = "Pa", display_unit = "kPa")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, solid_energy_j)]
-        /// Pressure drop of the coolant through the exchanger
         coolant_pressure_drop_pa: f64 = 0.0,
+        /// Heat flow from the solid to the coolant
         #[output(name = "heat.toCoolant", unit = "W", display_unit = "kW")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, solid_energy_j)]
-        /// Heat flow from the solid to the coolant
         heat_to_coolant_w: f64 = 0.0,
+        /// Convective heat transfer coefficient times area at the present flow and viscosity
         #[output(name = "hA", unit = "W/K")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, solid_energy_j)]
-        /// Convective heat transfer coefficient times area at the present flow and viscosity
         ha_w_k: f64 = 0.0,
+        /// Coolant viscosity at its bulk mean temperature
         #[output(name = "coolant.viscosity", unit = "Pa.s")]
         #[depends(coolant_inlet_temperature_k, coolant_mass_flow_kg_s, solid_energy_j)]
-        /// Coolant viscosity at its bulk mean temperature
         coolant_viscosity_pa_s: f64 = 0.0,
 
-        #[local(name = "solid.energy", unit = "J", display_unit = "MJ")]
         /// Energy of the solid, solid.heatCapacity * solid.temperature (the continuous state)
+        #[local(name = "solid.energy", unit = "J", display_unit = "MJ")]
         solid_energy_j: f64 = 0.0,
-        #[local(name = "der(solid.energy)", unit = "W", derivative_of = "solid.energy")]
         /// Net heat flow into the solid
+        #[local(name = "der(solid.energy)", unit = "W", derivative_of = "solid.energy")]
         der_solid_energy_w: f64 = 0.0,
     }
 }
@@ -239,8 +239,7 @@ impl SolidLiquidHx {
 
 impl Block for SolidLiquidHx {
     const IDENTIFIER: &'static str = "SolidLiquidHx";
-    const DESCRIPTION: &'static str =
-        "Solid to liquid heat exchanger: lumped solid with heat in, forced turbulent coolant scaled from a calibration point";
+    const DESCRIPTION: &'static str = "Solid to liquid heat exchanger: lumped solid with heat in, forced turbulent coolant scaled from a calibration point";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Solid to Liquid Heat Exchanger",
         purpose: "The temperature dynamics of a homogeneous thermal mass (a machine, a power module, or a sump \
@@ -260,13 +259,14 @@ impl Block for SolidLiquidHx {
             (Al-Shemmeri, Engineering Fluid Mechanics, 2012), 0 to 120 degC. At the defaults the solid settles \
             4.7 K above the coolant inlet, with a time constant of about 70 s.",
         limitations: "One lumped temperature (no hot spots; valid when conduction in the solid is much faster \
-            than convection to the coolant, as the seed says); turbulent flow throughout (Dittus-Boelter holds for \
+            than convection to the coolant, as the IMPACT summary says); turbulent flow throughout (Dittus-Boelter holds for \
             Re > 10 000; at low flow the real h levels off at its laminar value, while this model lets it go to \
             zero with the flow); constant specific heats; viscosity from the table, clamped at its ends; no \
             thermal mass of the coolant in the exchanger; one flow direction (a negative flow is an error). RK4 \
             needs integrator.maxStep * hA / solid.heatCapacity <= 2: checked at the start and at every step.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 600.0, step_size: 1.0 };
     const RESOURCES: &'static [Resource] = &[VISCOSITY_RESOURCE];
 
     type Tables = CoolantViscosity;

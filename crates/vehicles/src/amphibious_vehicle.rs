@@ -1,4 +1,4 @@
-//! Amphibious Vehicle Dynamics (IMPACT Toolbox v3.00, seed section 5): on
+//! Amphibious Vehicle Dynamics (IMPACT Toolbox v3.00 summary,  section 5): on
 //! land the point mass of Vehicle2Dof driven at its sprockets; afloat,
 //! driven by a pumpjet whose thrust and shaft speed come from a table over
 //! the pump torque (and the speed through the water), against the hull drag
@@ -19,10 +19,8 @@ use crate::road_load::{self, PathForces};
 pub const DEFAULT_PUMP_FILE: &str = "pumpjet_notional.json";
 
 /// The shipped pumpjet table, copied into the FMU's `resources/`.
-pub const PUMP_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_PUMP_FILE,
-    contents: include_str!("../resources/pumpjet_notional.json"),
-};
+pub const PUMP_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_PUMP_FILE, contents: include_str!("../resources/pumpjet_notional.json") };
 
 /// Default water density, kg/m3 (fresh water).
 pub const WATER_DENSITY_KG_M3: f64 = 1000.0;
@@ -80,14 +78,14 @@ impl Pumpjet {
 block_variables! {
     /// A point-mass amphibious vehicle: sprockets on land, a pumpjet afloat.
     pub struct AmphibiousVehicle {
-        #[input(name = "drive.torque", unit = "N.m", display_unit = "kN.m")]
         /// Torque at the sprocket(s), the sum of the drive motors (drives the vehicle on land only)
+        #[input(name = "drive.torque", unit = "N.m", display_unit = "kN.m")]
         drive_torque_n_m: f64 = 0.0,
-        #[input(name = "pump.torque", unit = "N.m", display_unit = "kN.m")]
         /// Torque on the pumpjet shaft (drives the vehicle afloat only; negative is taken as 0)
+        #[input(name = "pump.torque", unit = "N.m", display_unit = "kN.m")]
         pump_torque_n_m: f64 = 0.0,
-        #[input(name = "water")]
         /// True afloat (pumpjet propulsion, hull drag), false on land (sprockets, road loads)
+        #[input(name = "water")]
         water: bool = false,
         // brake.command
         use crate::road_load::brake_command;
@@ -97,17 +95,17 @@ block_variables! {
         // massEmpty, sprocketRadius, dragCoefficient, frontalArea, airDensity, brakeForceMax, gravity,
         // speedInitial, integrator.maxStep
         use crate::road_load::vehicle_parameters;
-        #[parameter(name = "waterDensity", unit = "kg/m3", min = 0.0)]
         /// Density of the water
+        #[parameter(name = "waterDensity", unit = "kg/m3", min = 0.0)]
         water_density_kg_m3: f64 = WATER_DENSITY_KG_M3,
-        #[parameter(name = "hullDragCoefficient", unit = "1", min = 0.0)]
         /// Drag coefficient of the floating vehicle, referred to hullArea (covers all its resistance afloat)
+        #[parameter(name = "hullDragCoefficient", unit = "1", min = 0.0)]
         hull_drag_coefficient: f64 = HULL_DRAG_COEFFICIENT,
-        #[parameter(name = "hullArea", unit = "m2", min = 0.0)]
         /// Reference area of the hull drag (submerged frontal area)
+        #[parameter(name = "hullArea", unit = "m2", min = 0.0)]
         hull_area_m2: f64 = HULL_AREA_M2,
-        #[parameter(name = "pumpFile")]
         /// Pumpjet table: shaft speed over torque, thrust over torque and speed (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "pumpFile")]
         pump_file: String = DEFAULT_PUMP_FILE,
 
         // acceleration, speed, distance, position.x
@@ -115,17 +113,17 @@ block_variables! {
             inputs: (drive_torque_n_m, pump_torque_n_m, water, brake_command, grade_rad, rolling_resistance,
                      fuel_mass_kg, speed_magnitude_m_s),
         };
+        /// Sprocket speed: speed / sprocketRadius on land, 0 afloat (the track drive disengaged)
         #[output(name = "sprocket.speed", unit = "rad/s", display_unit = "rpm")]
         #[depends(water, speed_magnitude_m_s)]
-        /// Sprocket speed: speed / sprocketRadius on land, 0 afloat (the track drive disengaged)
         sprocket_speed_rad_s: f64 = 0.0,
+        /// Pumpjet shaft speed from the table afloat, 0 on land (the pump out of the water, disengaged)
         #[output(name = "pump.speed", unit = "rad/s", display_unit = "rpm")]
         #[depends(water, pump_torque_n_m)]
-        /// Pumpjet shaft speed from the table afloat, 0 on land (the pump out of the water, disengaged)
         pump_speed_rad_s: f64 = 0.0,
+        /// True while the vehicle moves on land, so the brake has something to stop
         #[output(name = "brake.available")]
         #[depends(water, speed_magnitude_m_s)]
-        /// True while the vehicle moves on land, so the brake has something to stop
         brake_available: bool = false,
         // energy.drag, energy.rollingResistance, energy.brake
         use crate::road_load::road_load_energies;
@@ -134,11 +132,11 @@ block_variables! {
         use crate::motion::longitudinal_state;
         // der(energy.drag), der(energy.rollingResistance), der(energy.brake)
         use crate::road_load::road_load_powers;
-        #[local(name = "thrust", unit = "N", display_unit = "kN")]
         /// Pumpjet thrust (0 on land)
+        #[local(name = "thrust", unit = "N", display_unit = "kN")]
         thrust_n: f64 = 0.0,
-        #[local(name = "hullDrag", unit = "N", display_unit = "kN")]
         /// Hull drag afloat, 1/2 waterDensity hullDragCoefficient hullArea speed^2 (0 on land)
+        #[local(name = "hullDrag", unit = "N", display_unit = "kN")]
         hull_drag_n: f64 = 0.0,
     }
 }
@@ -195,7 +193,7 @@ pub const EQ_AFLOAT: Equation = Equation {
     text: "water = true: m d(speed)/dt = F_jet(pump.torque, speed) - sign(speed) 1/2 waterDensity \
            hullDragCoefficient hullArea speed^2; pump.speed = w_pump(pump.torque) from the table; sprocket.speed = \
            0; d(position.x)/dt = speed; no rolling resistance, grade or brake",
-    source: "seed section 5 (pumpjet thrust from the shaft torque, a table); quadratic drag of a bluff body \
+    source: "IMPACT summary section 5 (pumpjet thrust from the shaft torque, a table); quadratic drag of a bluff body \
              (Gillespie, Fundamentals of Vehicle Dynamics, ch. 4, in water); the shipped table by the momentum \
              theory of waterjet propulsion (resources/make_pumpjet.py)",
 };
@@ -217,7 +215,14 @@ impl Block for AmphibiousVehicle {
             its speed from the table (normal causality), the thrust comes from the table over the pump torque \
             and the speed through the water, and the hull drag 1/2 rho_w Cd_w A_w v^2 resists. The propulsor \
             not in use is disengaged (its shaft speed 0), and the brake is available only on land.",
-        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, EQ_LAND, EQ_AFLOAT, road_load::EQ_ENERGIES],
+        equations: &[
+            road_load::EQ_NEWTON,
+            road_load::EQ_DRIVE,
+            road_load::EQ_STICTION,
+            EQ_LAND,
+            EQ_AFLOAT,
+            road_load::EQ_ENERGIES,
+        ],
         default_data: "The notional ~20 t tracked vehicle of Vehicle2Dof; afloat fresh water 1000 kg/m3, hull drag \
             coefficient 0.5 on a hull area of 4 m2 (about 3 m by 1.3 m of draught). NOTIONAL pumpjet \
             pumpjet_notional.json (made up for this project, resources/make_pumpjet.py): pump torque k_q w^2 \
@@ -232,7 +237,8 @@ impl Block for AmphibiousVehicle {
             the thrust table is read at the forward speed through the water (reversing afloat, at 0). The \
             change between land and water is instantaneous. On land, as Vehicle2Dof (without elevation output).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
     const RESOURCES: &'static [Resource] = &[PUMP_RESOURCE];
 
     type Tables = Pumpjet;
@@ -250,7 +256,12 @@ impl Block for AmphibiousVehicle {
         self.evaluate(pumpjet);
     }
 
-    fn discrete_update(&mut self, _time: f64, pumpjet: &Pumpjet, _log: &mut dyn fmu_runtime::Log) -> Result<(), BlockError> {
+    fn discrete_update(
+        &mut self,
+        _time: f64,
+        pumpjet: &Pumpjet,
+        _log: &mut dyn fmu_runtime::Log,
+    ) -> Result<(), BlockError> {
         // The direction of motion over the step: kept while moving, breakaway
         // or rest decided at rest (Karnopp 1985, crate::motion).
         let forces = self.path_forces(pumpjet);
@@ -355,10 +366,16 @@ mod tests {
     fn a_missing_or_malformed_pump_file_is_refused_naming_it() {
         let e = A::init_err_with(&[("pumpFile", Value::String("no_pump.json"))]);
         assert!(e.contains("no_pump.json") && e.contains("cannot be read"), "{e}");
-        let bad = temp_file("bad_pump.json", r#"{"speed": {"x": [0, 1], "y": [0, -1]}, "thrust": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [1, 1]]}}"#);
+        let bad = temp_file(
+            "bad_pump.json",
+            r#"{"speed": {"x": [0, 1], "y": [0, -1]}, "thrust": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [1, 1]]}}"#,
+        );
         let e = A::init_err_with(&[("pumpFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("bad_pump.json") && e.contains("\"speed.y[1]\" = -1 is negative"), "{e}");
-        let ragged = temp_file("ragged_pump.json", r#"{"speed": {"x": [0, 1], "y": [0, 1]}, "thrust": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [1]]}}"#);
+        let ragged = temp_file(
+            "ragged_pump.json",
+            r#"{"speed": {"x": [0, 1], "y": [0, 1]}, "thrust": {"x": [0, 1], "y": [0, 1], "z": [[0, 0], [1]]}}"#,
+        );
         let e = A::init_err_with(&[("pumpFile", Value::String(ragged.to_str().unwrap()))]);
         assert!(e.contains("ragged_pump.json") && e.contains("row 1 of \"thrust.z\""), "{e}");
         let broken = temp_file("broken_pump.json", "{\"speed\": ");

@@ -1,4 +1,4 @@
-//! IMPACT Vehicle Dynamics library (seed section 5): physics only; the FMI binary is
+//! IMPACT Vehicle Dynamics library (IMPACT summary section 5): physics only; the FMI binary is
 //! `vehicles-fmu`. One file per block; what siblings share is declared once:
 //!
 //! - [`road_load`]: the road-load forces (drive, aerodynamic drag, rolling

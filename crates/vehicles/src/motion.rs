@@ -69,21 +69,21 @@ variable_group! {
     /// distance and position along x. `inputs` lists what the acceleration
     /// depends on (every input and the speed state).
     pub(crate) group path_outputs(inputs) {
+        /// Acceleration along the path (positive forward)
         #[output(name = "acceleration", unit = "m/s2")]
         #[depends $inputs]
-        /// Acceleration along the path (positive forward)
         acceleration_m_s2: f64 = 0.0,
+        /// Speed along the path (positive forward, negative reversing)
         #[output(name = "speed", unit = "m/s", display_unit = "km/h")]
         #[depends(speed_magnitude_m_s)]
-        /// Speed along the path (positive forward, negative reversing)
         speed_m_s: f64 = 0.0,
+        /// Path length travelled, forward or backward (a continuous state)
         #[output(name = "distance", unit = "m", display_unit = "km")]
         #[depends(distance_m)]
-        /// Path length travelled, forward or backward (a continuous state)
         distance_m: f64 = 0.0,
+        /// Horizontal position along x (a continuous state)
         #[output(name = "position.x", unit = "m", display_unit = "km")]
         #[depends(position_x_m)]
-        /// Horizontal position along x (a continuous state)
         position_x_m: f64 = 0.0,
     }
 }
@@ -92,20 +92,20 @@ variable_group! {
     /// The longitudinal state: the speed's magnitude and direction, and the
     /// derivatives of the speed magnitude, the distance and position.x.
     pub(crate) group longitudinal_state {
-        #[local(name = "speed.magnitude", unit = "m/s", display_unit = "km/h", min = 0.0)]
         /// |speed| (a continuous state, limited at 0)
+        #[local(name = "speed.magnitude", unit = "m/s", display_unit = "km/h", min = 0.0)]
         speed_magnitude_m_s: f64 = 0.0,
-        #[local(name = "der(speed.magnitude)", unit = "m/s2", derivative_of = "speed.magnitude")]
         /// Rate of change of |speed|
+        #[local(name = "der(speed.magnitude)", unit = "m/s2", derivative_of = "speed.magnitude")]
         der_speed_magnitude_m_s2: f64 = 0.0,
-        #[local(name = "speed.direction")]
         /// Direction of motion over the present step: 1 forward, -1 reversing, 0 at rest
+        #[local(name = "speed.direction")]
         speed_direction: i32 = 0,
-        #[local(name = "der(distance)", unit = "m/s", derivative_of = "distance")]
         /// Rate of change of the distance, |speed|
+        #[local(name = "der(distance)", unit = "m/s", derivative_of = "distance")]
         der_distance_m_s: f64 = 0.0,
-        #[local(name = "der(position.x)", unit = "m/s", derivative_of = "position.x")]
         /// Rate of change of position.x
+        #[local(name = "der(position.x)", unit = "m/s", derivative_of = "position.x")]
         der_position_x_m_s: f64 = 0.0,
     }
     impl {

@@ -162,8 +162,8 @@ pub const LIMITATIONS: &str = "A point mass: no pitch, roll, suspension, load tr
 variable_group! {
     /// The proportional brake command.
     pub(crate) group brake_command {
-        #[input(name = "brake.command", unit = "1", min = 0.0, max = 1.0)]
         /// Proportional brake command, 0..1 of brakeForceMax (values outside are clamped)
+        #[input(name = "brake.command", unit = "1", min = 0.0, max = 1.0)]
         brake_command: f64 = 0.0,
     }
 }
@@ -171,15 +171,15 @@ variable_group! {
 variable_group! {
     /// The ground under the vehicle and the fuel on board.
     pub(crate) group road_inputs {
+        /// Slope angle along the vehicle's +x (forward) direction, positive uphill (from the Terrain block)
         #[input(name = "grade", unit = "rad", display_unit = "deg",
                 min = -std::f64::consts::FRAC_PI_2, max = std::f64::consts::FRAC_PI_2)]
-        /// Slope angle along the vehicle's +x (forward) direction, positive uphill (from the Terrain block)
         grade_rad: f64 = 0.0,
-        #[input(name = "rollingResistance", unit = "1", min = 0.0)]
         /// Rolling-resistance coefficient of the ground (from the Terrain block)
+        #[input(name = "rollingResistance", unit = "1", min = 0.0)]
         rolling_resistance: f64 = crate::road_load::ROLLING_RESISTANCE,
-        #[input(name = "fuel.mass", unit = "kg", min = 0.0)]
         /// Fuel on board (from the engine); the vehicle's mass is massEmpty + fuel.mass
+        #[input(name = "fuel.mass", unit = "kg", min = 0.0)]
         fuel_mass_kg: f64 = crate::road_load::FUEL_MASS_KG,
     }
     impl {
@@ -201,32 +201,32 @@ variable_group! {
     /// The vehicle's mass, sprocket, aerodynamics, brake, gravity and
     /// initial speed, and the integrator's step.
     pub(crate) group vehicle_parameters {
-        #[parameter(name = "massEmpty", unit = "kg", min = 0.0)]
         /// Mass of the vehicle without fuel
+        #[parameter(name = "massEmpty", unit = "kg", min = 0.0)]
         mass_empty_kg: f64 = crate::road_load::MASS_EMPTY_KG,
-        #[parameter(name = "sprocketRadius", unit = "m", min = 0.0)]
         /// Pitch radius of the drive sprocket (or rolling radius of a wheel)
+        #[parameter(name = "sprocketRadius", unit = "m", min = 0.0)]
         sprocket_radius_m: f64 = crate::road_load::SPROCKET_RADIUS_M,
-        #[parameter(name = "dragCoefficient", unit = "1", min = 0.0)]
         /// Aerodynamic drag coefficient
+        #[parameter(name = "dragCoefficient", unit = "1", min = 0.0)]
         drag_coefficient: f64 = crate::road_load::DRAG_COEFFICIENT,
-        #[parameter(name = "frontalArea", unit = "m2", min = 0.0)]
         /// Frontal area for the aerodynamic drag
+        #[parameter(name = "frontalArea", unit = "m2", min = 0.0)]
         frontal_area_m2: f64 = crate::road_load::FRONTAL_AREA_M2,
-        #[parameter(name = "airDensity", unit = "kg/m3", min = 0.0)]
         /// Density of the air
+        #[parameter(name = "airDensity", unit = "kg/m3", min = 0.0)]
         air_density_kg_m3: f64 = crate::road_load::AIR_DENSITY_KG_M3,
-        #[parameter(name = "brakeForceMax", unit = "N", display_unit = "kN", min = 0.0)]
         /// Brake force at brake.command = 1
+        #[parameter(name = "brakeForceMax", unit = "N", display_unit = "kN", min = 0.0)]
         brake_force_max_n: f64 = crate::road_load::BRAKE_FORCE_MAX_N,
-        #[parameter(name = "gravity", unit = "m/s2", min = 0.0)]
         /// Acceleration of gravity
+        #[parameter(name = "gravity", unit = "m/s2", min = 0.0)]
         gravity_m_s2: f64 = crate::road_load::STANDARD_GRAVITY_M_S2,
-        #[parameter(name = "speedInitial", unit = "m/s", display_unit = "km/h")]
         /// Speed at the start (negative: reversing)
+        #[parameter(name = "speedInitial", unit = "m/s", display_unit = "km/h")]
         speed_initial_m_s: f64 = 0.0,
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 0.01,
     }
     impl {
@@ -270,17 +270,17 @@ variable_group! {
     /// drive-cycle energy balance needs (Gillespie ch. 4: the power a road
     /// load takes is the force times the speed).
     pub(crate) group road_load_energies {
+        /// Work against the aerodynamic drag (afloat: the hull drag), the integral of drag |speed| (a state)
         #[output(name = "energy.drag", unit = "J", display_unit = "kWh")]
         #[depends(energy_drag_j)]
-        /// Work against the aerodynamic drag (afloat: the hull drag), the integral of drag |speed| (a state)
         energy_drag_j: f64 = 0.0,
+        /// Work against the rolling resistance, the integral of its force times |speed| (a state)
         #[output(name = "energy.rollingResistance", unit = "J", display_unit = "kWh")]
         #[depends(energy_rolling_resistance_j)]
-        /// Work against the rolling resistance, the integral of its force times |speed| (a state)
         energy_rolling_resistance_j: f64 = 0.0,
+        /// Work done by the brake, the integral of the brake force times |speed| (a state)
         #[output(name = "energy.brake", unit = "J", display_unit = "kWh")]
         #[depends(energy_brake_j)]
-        /// Work done by the brake, the integral of the brake force times |speed| (a state)
         energy_brake_j: f64 = 0.0,
     }
 }
@@ -288,15 +288,15 @@ variable_group! {
 variable_group! {
     /// The powers the road loads take, the derivatives of their energies.
     pub(crate) group road_load_powers {
-        #[local(name = "der(energy.drag)", unit = "W", display_unit = "kW", derivative_of = "energy.drag")]
         /// Power taken by the drag, drag |speed|
+        #[local(name = "der(energy.drag)", unit = "W", display_unit = "kW", derivative_of = "energy.drag")]
         der_energy_drag_w: f64 = 0.0,
+        /// Power taken by the rolling resistance, its force times |speed|
         #[local(name = "der(energy.rollingResistance)", unit = "W", display_unit = "kW",
                 derivative_of = "energy.rollingResistance")]
-        /// Power taken by the rolling resistance, its force times |speed|
         der_energy_rolling_resistance_w: f64 = 0.0,
-        #[local(name = "der(energy.brake)", unit = "W", display_unit = "kW", derivative_of = "energy.brake")]
         /// Power taken by the brake, its force times |speed|
+        #[local(name = "der(energy.brake)", unit = "W", display_unit = "kW", derivative_of = "energy.brake")]
         der_energy_brake_w: f64 = 0.0,
     }
     impl {

@@ -1,4 +1,4 @@
-//! Turning Tracked Vehicle Dynamics (IMPACT Toolbox v3.00, seed section 5):
+//! Turning Tracked Vehicle Dynamics (IMPACT Toolbox v3.00 summary,  section 5):
 //! a skid-steered tracked vehicle driven by its left and right sprocket
 //! torques, with the longitudinal road loads of every vehicle
 //! ([`crate::road_load`]) and a yaw equation after Wong's kinetics of skid
@@ -36,11 +36,11 @@ pub const LATERAL_RESISTANCE: f64 = 0.5;
 block_variables! {
     /// A skid-steered tracked vehicle: longitudinal and yaw dynamics.
     pub struct TrackedVehicleTurning {
-        #[input(name = "left.torque", unit = "N.m", display_unit = "kN.m")]
         /// Torque at the left sprocket (from its drive's load.torque; positive drives forward)
+        #[input(name = "left.torque", unit = "N.m", display_unit = "kN.m")]
         left_torque_n_m: f64 = 0.0,
-        #[input(name = "right.torque", unit = "N.m", display_unit = "kN.m")]
         /// Torque at the right sprocket (from its drive's load.torque; positive drives forward)
+        #[input(name = "right.torque", unit = "N.m", display_unit = "kN.m")]
         right_torque_n_m: f64 = 0.0,
         // brake.command
         use crate::road_load::brake_command;
@@ -50,17 +50,17 @@ block_variables! {
         // massEmpty, sprocketRadius, dragCoefficient, frontalArea, airDensity, brakeForceMax, gravity,
         // speedInitial, integrator.maxStep
         use crate::road_load::vehicle_parameters;
-        #[parameter(name = "yawInertia", unit = "kg.m2", min = 0.0)]
         /// Moment of inertia of the vehicle about its vertical axis
+        #[parameter(name = "yawInertia", unit = "kg.m2", min = 0.0)]
         yaw_inertia_kg_m2: f64 = YAW_INERTIA_KG_M2,
-        #[parameter(name = "tread", unit = "m", min = 0.0)]
         /// Tread B: distance between the centre lines of the two tracks
+        #[parameter(name = "tread", unit = "m", min = 0.0)]
         tread_m: f64 = TREAD_M,
-        #[parameter(name = "trackLength", unit = "m", min = 0.0)]
         /// Contact length L of each track on the ground
+        #[parameter(name = "trackLength", unit = "m", min = 0.0)]
         track_length_m: f64 = TRACK_LENGTH_M,
-        #[parameter(name = "lateralResistance", unit = "1", min = 0.0)]
         /// Coefficient of lateral resistance mu_t (Wong), taken constant
+        #[parameter(name = "lateralResistance", unit = "1", min = 0.0)]
         lateral_resistance: f64 = LATERAL_RESISTANCE,
 
         // acceleration, speed, distance, position.x
@@ -68,37 +68,37 @@ block_variables! {
             inputs: (left_torque_n_m, right_torque_n_m, brake_command, grade_rad, rolling_resistance, fuel_mass_kg,
                      speed_magnitude_m_s),
         };
+        /// Horizontal position along y (a continuous state)
         #[output(name = "position.y", unit = "m", display_unit = "km")]
         #[depends(position_y_m)]
-        /// Horizontal position along y (a continuous state)
         position_y_m: f64 = 0.0,
+        /// Yaw (angular) acceleration, positive counter-clockwise seen from above (turning left)
         #[output(name = "yawAcceleration", unit = "rad/s2")]
         #[depends(left_torque_n_m, right_torque_n_m, grade_rad, fuel_mass_kg, yaw_rate_magnitude_rad_s)]
-        /// Yaw (angular) acceleration, positive counter-clockwise seen from above (turning left)
         yaw_acceleration_rad_s2: f64 = 0.0,
+        /// Yaw rate, positive counter-clockwise seen from above (turning left)
         #[output(name = "yawRate", unit = "rad/s")]
         #[depends(yaw_rate_magnitude_rad_s)]
-        /// Yaw rate, positive counter-clockwise seen from above (turning left)
         yaw_rate_rad_s: f64 = 0.0,
+        /// Heading: total angle turned from +x, counter-clockwise positive (a continuous state)
         #[output(name = "heading", unit = "rad", display_unit = "deg")]
         #[depends(heading_rad)]
-        /// Heading: total angle turned from +x, counter-clockwise positive (a continuous state)
         heading_rad: f64 = 0.0,
+        /// Left sprocket speed, (speed - yawRate tread / 2) / sprocketRadius (to its drive's load.speed)
         #[output(name = "left.sprocketSpeed", unit = "rad/s", display_unit = "rpm")]
         #[depends(speed_magnitude_m_s, yaw_rate_magnitude_rad_s)]
-        /// Left sprocket speed, (speed - yawRate tread / 2) / sprocketRadius (to its drive's load.speed)
         left_sprocket_speed_rad_s: f64 = 0.0,
+        /// Right sprocket speed, (speed + yawRate tread / 2) / sprocketRadius (to its drive's load.speed)
         #[output(name = "right.sprocketSpeed", unit = "rad/s", display_unit = "rpm")]
         #[depends(speed_magnitude_m_s, yaw_rate_magnitude_rad_s)]
-        /// Right sprocket speed, (speed + yawRate tread / 2) / sprocketRadius (to its drive's load.speed)
         right_sprocket_speed_rad_s: f64 = 0.0,
+        /// False while the turn asks for more lateral acceleration than the tracks' lateral resistance holds
         #[output(name = "stable")]
         #[depends(speed_magnitude_m_s, yaw_rate_magnitude_rad_s, grade_rad)]
-        /// False while the turn asks for more lateral acceleration than the tracks' lateral resistance holds
         stable: bool = true,
+        /// True while the vehicle moves, so the brake has something to stop
         #[output(name = "brake.available")]
         #[depends(speed_magnitude_m_s)]
-        /// True while the vehicle moves, so the brake has something to stop
         brake_available: bool = false,
         // energy.drag, energy.rollingResistance, energy.brake
         use crate::road_load::road_load_energies;
@@ -107,32 +107,32 @@ block_variables! {
         use crate::motion::longitudinal_state;
         // der(energy.drag), der(energy.rollingResistance), der(energy.brake)
         use crate::road_load::road_load_powers;
-        #[local(name = "der(position.y)", unit = "m/s", derivative_of = "position.y")]
         /// Rate of change of position.y
+        #[local(name = "der(position.y)", unit = "m/s", derivative_of = "position.y")]
         der_position_y_m_s: f64 = 0.0,
-        #[local(name = "yawRate.magnitude", unit = "rad/s", min = 0.0)]
         /// |yawRate| (a continuous state, limited at 0)
+        #[local(name = "yawRate.magnitude", unit = "rad/s", min = 0.0)]
         yaw_rate_magnitude_rad_s: f64 = 0.0,
-        #[local(name = "der(yawRate.magnitude)", unit = "rad/s2", derivative_of = "yawRate.magnitude")]
         /// Rate of change of |yawRate|
+        #[local(name = "der(yawRate.magnitude)", unit = "rad/s2", derivative_of = "yawRate.magnitude")]
         der_yaw_rate_magnitude_rad_s2: f64 = 0.0,
-        #[local(name = "yawRate.direction")]
         /// Direction of the turn over the present step: 1 left (counter-clockwise), -1 right, 0 straight
+        #[local(name = "yawRate.direction")]
         yaw_direction: i32 = 0,
-        #[local(name = "der(heading)", unit = "rad/s", derivative_of = "heading")]
         /// Rate of change of the heading, yawRate
+        #[local(name = "der(heading)", unit = "rad/s", derivative_of = "heading")]
         der_heading_rad_s: f64 = 0.0,
-        #[local(name = "steeringMoment", unit = "N.m", display_unit = "kN.m")]
         /// Yaw moment of the track thrusts, (F_right - F_left) tread / 2
+        #[local(name = "steeringMoment", unit = "N.m", display_unit = "kN.m")]
         steering_moment_n_m: f64 = 0.0,
-        #[local(name = "turningResistanceMoment", unit = "N.m", display_unit = "kN.m")]
         /// Moment of turning resistance mu_t W L / 4 (Wong)
+        #[local(name = "turningResistanceMoment", unit = "N.m", display_unit = "kN.m")]
         turning_resistance_moment_n_m: f64 = 0.0,
-        #[local(name = "lateralAcceleration", unit = "m/s2")]
         /// Centripetal acceleration of the turn, speed * yawRate
+        #[local(name = "lateralAcceleration", unit = "m/s2")]
         lateral_acceleration_m_s2: f64 = 0.0,
-        #[local(name = "stable.warned")]
         /// True once the unstable turn has been reported
+        #[local(name = "stable.warned")]
         stable_warned: bool = false,
     }
 }
@@ -169,7 +169,12 @@ pub fn yaw_moments(
 /// lateral resistance of the whole contact length; at high speed the
 /// centrifugal force must be balanced by it, beyond it the vehicle slides).
 #[inline]
-pub fn turn_is_held(lateral_acceleration_m_s2: f64, lateral_resistance: f64, gravity_m_s2: f64, grade_rad: f64) -> bool {
+pub fn turn_is_held(
+    lateral_acceleration_m_s2: f64,
+    lateral_resistance: f64,
+    gravity_m_s2: f64,
+    grade_rad: f64,
+) -> bool {
     lateral_acceleration_m_s2.abs() <= lateral_resistance * gravity_m_s2 * grade_rad.cos()
 }
 
@@ -189,7 +194,8 @@ impl TrackedVehicleTurning {
         let (left_n, right_n) = self.track_forces_n();
         let path = self.land_path_forces(left_n + right_n, self.speed_magnitude_effective_m_s());
         let normal_load_n = self.mass_kg() * self.gravity_m_s2 * self.grade_clamped_rad().cos();
-        let yaw = yaw_moments(left_n, right_n, self.tread_m, self.lateral_resistance, normal_load_n, self.track_length_m);
+        let yaw =
+            yaw_moments(left_n, right_n, self.tread_m, self.lateral_resistance, normal_load_n, self.track_length_m);
         (path, yaw)
     }
 
@@ -229,11 +235,12 @@ impl TrackedVehicleTurning {
         self.right_sprocket_speed_rad_s = (speed_m_s + half_tread_speed_m_s) / self.sprocket_radius_m;
         // Centripetal acceleration v r, within mu_t g cos(grade) (Wong, skid-steering at high speeds).
         self.lateral_acceleration_m_s2 = speed_m_s * self.yaw_rate_rad_s;
-        self.stable = turn_is_held(self.lateral_acceleration_m_s2, self.lateral_resistance, self.gravity_m_s2, grade_rad);
+        self.stable =
+            turn_is_held(self.lateral_acceleration_m_s2, self.lateral_resistance, self.gravity_m_s2, grade_rad);
         self.brake_available = road_load::brake_available(self.speed_magnitude_m_s);
     }
 
-    /// The seed warns that a large torque difference at high speed makes the
+    /// The IMPACT summary warns that a large torque difference at high speed makes the
     /// yaw rate grow without bound. Say so once, the first time the turn
     /// leaves what the tracks can hold.
     fn warn_once_when_unstable(&mut self, time: f64, log: &mut dyn Log) {
@@ -282,7 +289,7 @@ pub const EQ_KINEMATICS: Equation = Equation {
 pub const EQ_STABLE: Equation = Equation {
     text: "lateralAcceleration = speed yawRate; stable = |lateralAcceleration| <= lateralResistance gravity \
            cos(grade); the first time stable turns false a warning is logged",
-    source: "seed section 5 (a torque difference too high at high speed makes the rotation unstable); Wong, \
+    source: "IMPACT summary section 5 (a torque difference too high at high speed makes the rotation unstable); Wong, \
              skid-steering at high speeds (the centrifugal force must be balanced by the tracks' lateral \
              resistance, at most mu_t W)",
 };
@@ -298,10 +305,18 @@ impl Block for TrackedVehicleTurning {
             thrusts drives the vehicle against the road loads of Vehicle2Dof, their difference turns it against \
             the moment of turning resistance of the tracks skidding sideways (Wong). Outputs: acceleration, speed \
             and path length; yaw acceleration, yaw rate and heading; the position in the horizontal plane. The \
-            seed warns that a torque difference too high at high speed makes the rotation unstable, the turning \
+            IMPACT summary warns that a torque difference too high at high speed makes the rotation unstable, the turning \
             rate growing without bound: when the turn asks for more centripetal acceleration than the tracks' \
             lateral resistance can give, `stable` turns false and the logger says so once.",
-        equations: &[road_load::EQ_NEWTON, EQ_TRACKS, EQ_YAW, road_load::EQ_STICTION, EQ_KINEMATICS, EQ_STABLE, road_load::EQ_ENERGIES],
+        equations: &[
+            road_load::EQ_NEWTON,
+            EQ_TRACKS,
+            EQ_YAW,
+            road_load::EQ_STICTION,
+            EQ_KINEMATICS,
+            EQ_STABLE,
+            road_load::EQ_ENERGIES,
+        ],
         default_data: "The notional ~20 t tracked vehicle of Vehicle2Dof (mass, sprocket, drag, brake), with a \
             yaw inertia of 90 000 kg.m2 (about m (l^2 + w^2) / 12 for a 6.5 m by 3.2 m hull), a tread of 2.6 m, \
             a track contact length of 3.6 m (L / B = 1.38) and a coefficient of lateral resistance of 0.5 (the \
@@ -309,13 +324,14 @@ impl Block for TrackedVehicleTurning {
             88 kN.m, broken by a sprocket torque difference of about 20 kN.m. Made up for this project.",
         limitations: "The coefficient of lateral resistance is a constant: Wong's dependence of mu_t on the turn \
             radius (it grows as the radius shrinks) is not modelled, so a steering moment above the turning \
-            resistance makes the yaw rate grow without bound (the seed's instability), which `stable` flags \
+            resistance makes the yaw rate grow without bound (the IMPACT summary's instability), which `stable` flags \
             once the centripetal acceleration exceeds what the tracks hold. No track slip (the sprocket speeds \
             are the kinematic ones), no shift of the turning centres under centrifugal force, no side slip, no \
             lateral dynamics; the brake acts on the vehicle as in Vehicle2Dof and makes no yaw moment. The grade \
             acts along the heading whatever the heading. Otherwise as Vehicle2Dof.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
 
     fmu_runtime::no_tables!();
 
@@ -393,8 +409,15 @@ mod tests {
         let info = fmu_runtime::describe::<TrackedVehicleTurning>().unwrap();
         let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
         let expected = [
-            "speed.magnitude", "distance", "position.x", "energy.drag", "energy.rollingResistance", "energy.brake",
-            "position.y", "yawRate.magnitude", "heading",
+            "speed.magnitude",
+            "distance",
+            "position.x",
+            "energy.drag",
+            "energy.rollingResistance",
+            "energy.brake",
+            "position.y",
+            "yawRate.magnitude",
+            "heading",
         ];
         assert_eq!(names, expected);
     }

@@ -1,4 +1,4 @@
-//! Vehicle Dynamics (2 DOF) (IMPACT Toolbox v3.00, seed section 5): a point
+//! Vehicle Dynamics (2 DOF) (IMPACT Toolbox v3.00 summary,  section 5): a point
 //! mass driven by the sum of the drive motors' torque at the sprocket and a
 //! proportional brake, against aerodynamic drag, rolling resistance and
 //! grade; its horizontal and vertical translation integrated from the speed.
@@ -13,8 +13,8 @@ use crate::road_load;
 block_variables! {
     /// A point-mass vehicle on a slope, driven at its sprockets.
     pub struct Vehicle2Dof {
-        #[input(name = "drive.torque", unit = "N.m", display_unit = "kN.m")]
         /// Torque at the sprocket(s), the sum of the drive motors through their reducers (positive drives forward)
+        #[input(name = "drive.torque", unit = "N.m", display_unit = "kN.m")]
         drive_torque_n_m: f64 = 0.0,
         // brake.command
         use crate::road_load::brake_command;
@@ -29,17 +29,17 @@ block_variables! {
         use crate::motion::path_outputs {
             inputs: (drive_torque_n_m, brake_command, grade_rad, rolling_resistance, fuel_mass_kg, speed_magnitude_m_s),
         };
+        /// Elevation gained since the start (a continuous state)
         #[output(name = "position.z", unit = "m")]
         #[depends(position_z_m)]
-        /// Elevation gained since the start (a continuous state)
         position_z_m: f64 = 0.0,
+        /// Sprocket speed, speed / sprocketRadius (to the drive's load.speed)
         #[output(name = "sprocket.speed", unit = "rad/s", display_unit = "rpm")]
         #[depends(speed_magnitude_m_s)]
-        /// Sprocket speed, speed / sprocketRadius (to the drive's load.speed)
         sprocket_speed_rad_s: f64 = 0.0,
+        /// True while the vehicle moves, so the brake has something to stop
         #[output(name = "brake.available")]
         #[depends(speed_magnitude_m_s)]
-        /// True while the vehicle moves, so the brake has something to stop
         brake_available: bool = false,
         // energy.drag, energy.rollingResistance, energy.brake
         use crate::road_load::road_load_energies;
@@ -48,8 +48,8 @@ block_variables! {
         use crate::motion::longitudinal_state;
         // der(energy.drag), der(energy.rollingResistance), der(energy.brake)
         use crate::road_load::road_load_powers;
-        #[local(name = "der(position.z)", unit = "m/s", derivative_of = "position.z")]
         /// Rate of change of the elevation, speed sin(grade)
+        #[local(name = "der(position.z)", unit = "m/s", derivative_of = "position.z")]
         der_position_z_m_s: f64 = 0.0,
     }
 }
@@ -87,7 +87,7 @@ pub const DEFAULT_DATA: &str = "A notional ~20 t hybrid-electric tracked vehicle
 
 pub const EQ_BRAKE_AVAILABLE: Equation = Equation {
     text: "brake.available = (|speed| > 0)",
-    source: "seed section 5 (a braking-availability signal for vehicle controllers)",
+    source: "IMPACT summary section 5 (a braking-availability signal for vehicle controllers)",
 };
 
 impl Block for Vehicle2Dof {
@@ -104,11 +104,19 @@ impl Block for Vehicle2Dof {
             so a traction motor and a SpeedReducer wire to it without glue. Tracked or wheeled vehicles differ \
             by their rolling resistance and drag coefficient. No control is done here: a driver model closes the \
             loop.",
-        equations: &[road_load::EQ_NEWTON, road_load::EQ_DRIVE, road_load::EQ_STICTION, road_load::EQ_PATH, EQ_BRAKE_AVAILABLE, road_load::EQ_ENERGIES],
+        equations: &[
+            road_load::EQ_NEWTON,
+            road_load::EQ_DRIVE,
+            road_load::EQ_STICTION,
+            road_load::EQ_PATH,
+            EQ_BRAKE_AVAILABLE,
+            road_load::EQ_ENERGIES,
+        ],
         default_data: DEFAULT_DATA,
         limitations: road_load::LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 60.0, step_size: 0.1 };
 
     fmu_runtime::no_tables!();
 
@@ -150,7 +158,8 @@ mod tests {
 
     /// A vehicle of mass `m` (no fuel) without drag and rolling resistance, with `more` set.
     fn bare(m: f64, more: &[(&str, f64)]) -> V {
-        let mut setup = vec![("massEmpty", m), ("fuel.mass", 0.0), ("dragCoefficient", 0.0), ("rollingResistance", 0.0)];
+        let mut setup =
+            vec![("massEmpty", m), ("fuel.mass", 0.0), ("dragCoefficient", 0.0), ("rollingResistance", 0.0)];
         setup.extend_from_slice(more);
         V::init(&setup)
     }
@@ -161,7 +170,15 @@ mod tests {
         let names: Vec<_> = info.states.iter().map(|&(s, _)| info.variables[s as usize].spec.name).collect();
         assert_eq!(
             names,
-            ["speed.magnitude", "distance", "position.x", "energy.drag", "energy.rollingResistance", "energy.brake", "position.z"]
+            [
+                "speed.magnitude",
+                "distance",
+                "position.x",
+                "energy.drag",
+                "energy.rollingResistance",
+                "energy.brake",
+                "position.z"
+            ]
         );
         let first_input = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first_input.unwrap().spec.name, "drive.torque");

@@ -365,10 +365,15 @@ mod tests {
     fn a_job_runs_the_steps_in_runs_of_the_default_experiment() {
         let plan = Plan::parse_line("A\t/a.so\t/a\t{g}\t0.0\t1.0\t0.1\t-\t-\t3").unwrap();
         let mut runs = Vec::new();
-        let mut job = Job::new(&plan, "test", None, Box::new(|n| {
-            runs.push(n);
-            Ok(n as f64 * 1e6) // 1 ms per step
-        }));
+        let mut job = Job::new(
+            &plan,
+            "test",
+            None,
+            Box::new(|n| {
+                runs.push(n);
+                Ok(n as f64 * 1e6) // 1 ms per step
+            }),
+        );
         job.prepare(25.0);
         job.repeat();
         let m = job.result().unwrap();

@@ -35,11 +35,7 @@ pub struct PhysicsEntry {
 }
 
 pub const fn physics<B: Block>() -> PhysicsEntry {
-    PhysicsEntry {
-        identifier: B::IDENTIFIER,
-        run: physics_run::<B>,
-        runtime: runtime_run::<B>,
-    }
+    PhysicsEntry { identifier: B::IDENTIFIER, run: physics_run::<B>, runtime: runtime_run::<B> }
 }
 
 fn runtime_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {

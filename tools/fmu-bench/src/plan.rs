@@ -50,9 +50,8 @@ fn parse_list<T: std::str::FromStr>(text: &str, what: &str) -> Result<Vec<T>, St
 impl Plan {
     /// The plan of a block from its declaration, with the DefaultExperiment.
     pub fn from_info(info: &ModelInfo, so_path: &Path, fmu_dir: &Path) -> Plan {
-        let real = |c: Causality| {
-            info.variables.iter().filter(move |v| v.var_type == VarType::Real && v.spec.causality == c)
-        };
+        let real =
+            |c: Causality| info.variables.iter().filter(move |v| v.var_type == VarType::Real && v.spec.causality == c);
         let d = info.default_experiment;
         Plan {
             identifier: info.identifier.to_string(),
@@ -114,8 +113,12 @@ impl Plan {
             output_vrs: parse_list(f[9], "output value reference")?,
         };
         if plan.input_vrs.len() != plan.input_values.len() {
-            return Err(format!("{}: {} input references, {} values", plan.identifier, plan.input_vrs.len(),
-                plan.input_values.len()));
+            return Err(format!(
+                "{}: {} input references, {} values",
+                plan.identifier,
+                plan.input_vrs.len(),
+                plan.input_values.len()
+            ));
         }
         if !(plan.step > 0.0 && plan.stop > plan.start) {
             return Err(format!("{}: no usable DefaultExperiment", plan.identifier));

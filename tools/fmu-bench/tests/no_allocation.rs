@@ -162,7 +162,8 @@ fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block
         let mut model = (entry.instantiate_for)(plan.resources_dir(), Interface::ModelExchange).unwrap();
         let m = model.as_mut();
         fmu_bench::initialize_model_exchange(m, &plan).unwrap_or_else(|e| panic!("{}: {e}", info.identifier));
-        let (mut x, mut dx, mut z) = (vec![0.0; info.states.len()], vec![0.0; info.states.len()], vec![0.0; info.event_indicators]);
+        let (mut x, mut dx, mut z) =
+            (vec![0.0; info.states.len()], vec![0.0; info.states.len()], vec![0.0; info.event_indicators]);
         // Explicit Euler steps far below any block's time constant: the
         // values do not matter here, only that each call is made.
         let h = plan.step * 1e-3;

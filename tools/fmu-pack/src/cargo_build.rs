@@ -161,7 +161,10 @@ mod tests {
 
     #[test]
     fn toml_strings_are_escaped() {
-        assert_eq!(toml_string(r#"--remap-path-prefix=/a "b"\c=/cargo"#), r#""--remap-path-prefix=/a \"b\"\\c=/cargo""#);
+        assert_eq!(
+            toml_string(r#"--remap-path-prefix=/a "b"\c=/cargo"#),
+            r#""--remap-path-prefix=/a \"b\"\\c=/cargo""#
+        );
     }
 
     #[test]

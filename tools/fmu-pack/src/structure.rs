@@ -92,9 +92,12 @@ pub fn measure(entry: &BlockEntry, info: &ModelInfo) -> Result<Measured, String>
 
     let knowns: Vec<Known> = (0..info.states.len())
         .map(Known::State)
-        .chain(info.variables.iter().filter(|v| v.spec.causality == Causality::Input).filter_map(|v| {
-            (v.var_type != VarType::String).then_some(Known::Input(v.value_reference, v.var_type))
-        }))
+        .chain(
+            info.variables
+                .iter()
+                .filter(|v| v.spec.causality == Causality::Input)
+                .filter_map(|v| (v.var_type != VarType::String).then_some(Known::Input(v.value_reference, v.var_type))),
+        )
         .collect();
     let known_vr = |k: Known| match k {
         Known::State(i) => info.states[i].0,
@@ -179,7 +182,11 @@ fn read(model: &mut dyn Model, vr: u32, ty: VarType) -> Result<f64, FmiError> {
         return Ok(x[0]);
     }
     let mut x = [0];
-    if ty == VarType::Integer { model.get_integer(&[vr], &mut x)? } else { model.get_boolean(&[vr], &mut x)? }
+    if ty == VarType::Integer {
+        model.get_integer(&[vr], &mut x)?
+    } else {
+        model.get_boolean(&[vr], &mut x)?
+    }
     Ok(x[0] as f64)
 }
 

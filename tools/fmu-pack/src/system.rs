@@ -965,7 +965,7 @@ mod tests {
         std::fs::read_to_string(crate::workspace_root().join("tools/systems/DemoVehicle.json")).unwrap()
     }
 
-    /// An engine loaded by windage: the shaft pair of the seed's normal causality.
+    /// An engine loaded by windage: the shaft pair of the IMPACT summary's normal causality.
     const SMALL: &str = r#"{
       "name": "Small", "description": "engine and windage",
       "experiment": {"startTime": 0.0, "stopTime": 1.0, "stepSize": 0.01},

@@ -13,43 +13,43 @@ use crate::libraries::Library;
 
 block_variables! {
     pub struct TwoLags {
-        #[input(name = "u", unit = "1")]
         /// Input <signal> & "drive"
+        #[input(name = "u", unit = "1")]
         u: f64 = 0.5,
-        #[input(name = "enable")]
         /// Enables the lags
+        #[input(name = "enable")]
         enable: bool = true,
-        #[parameter(name = "timeConstant", unit = "s", min = 1e-9, max = 1e3)]
         /// Time constant
+        #[parameter(name = "timeConstant", unit = "s", min = 1e-9, max = 1e3)]
         time_constant_s: f64 = 0.25,
-        #[parameter(name = "order", min = 1.0, max = 2.0)]
         /// Number of lags used
+        #[parameter(name = "order", min = 1.0, max = 2.0)]
         order: i32 = 2,
-        #[parameter(name = "tableFile")]
         /// Data file
+        #[parameter(name = "tableFile")]
         table_file: String = "map's.csv",
-        #[calculated_parameter(name = "rate", unit = "1/s")]
         /// Inverse time constant
+        #[calculated_parameter(name = "rate", unit = "1/s")]
         rate: f64 = 4.0,
+        /// First lag
         #[output(name = "y1", unit = "rad/s", display_unit = "rpm")]
         #[depends(y1)]
-        /// First lag
         y1: f64 = 0.0,
-        #[local(name = "der(y1)", unit = "rad/s2", derivative_of = "y1")]
         /// Derivative of y1
+        #[local(name = "der(y1)", unit = "rad/s2", derivative_of = "y1")]
         der_y1: f64 = 0.0,
+        /// Second lag, guessed
         #[output(name = "y2", unit = "rad/s", initial = Some(Initial::Approx))]
         #[depends(y2, u)]
-        /// Second lag, guessed
         y2: f64 = 1.0,
-        #[local(name = "der(y2)", unit = "rad/s2", derivative_of = "y2")]
         /// Derivative of y2
+        #[local(name = "der(y2)", unit = "rad/s2", derivative_of = "y2")]
         der_y2: f64 = 0.0,
-        #[output(name = "count", variability = Some(Variability::Discrete))]
         /// Steps taken
+        #[output(name = "count", variability = Some(Variability::Discrete))]
         count: i32 = 0,
-        #[output(name = "lag.state", unit = "rad", initial = Some(Initial::Exact))]
         /// Stays at its start (exact output, not an initial unknown)
+        #[output(name = "lag.state", unit = "rad", initial = Some(Initial::Exact))]
         angle: f64 = 1e-7,
     }
 }

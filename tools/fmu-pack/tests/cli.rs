@@ -38,10 +38,8 @@ fn list_names_every_block_with_its_guid() {
     for block in all_blocks(LIBRARIES) {
         let info = fmu_pack::describe(&block).unwrap();
         // The identifier is the first column (EmArmor's line is not EmArmorDcCharger's).
-        let line = stdout
-            .lines()
-            .find(|l| l.split_whitespace().next() == Some(block.identifier()))
-            .expect("a line per block");
+        let line =
+            stdout.lines().find(|l| l.split_whitespace().next() == Some(block.identifier())).expect("a line per block");
         assert!(line.contains(block.library.name) && line.contains(&info.guid), "{line}");
     }
 }

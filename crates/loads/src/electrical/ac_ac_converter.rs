@@ -1,4 +1,4 @@
-//! AC to AC Converter (IMPACT Toolbox v3.00, seed section 7): a solid-state
+//! AC to AC Converter (IMPACT Toolbox v3.00 summary,  section 7): a solid-state
 //! converter or iron transformer changing the voltage between two balanced
 //! three-phase AC buses, modelled as a power transformer with an efficiency
 //! that accounts for the direction of power flow, both buses at unity power
@@ -42,7 +42,7 @@ const EQ_CURRENTS: Equation = Equation {
            (rms line currents, each drawn from its bus)",
     source: "P = sqrt(3) V_LL I_L cos(phi) for a balanced three-phase load, V_LL rms line-to-line, I_L rms line \
              current, cos(phi) = 1 (J. Grainger, W. Stevenson, Power System Analysis, McGraw-Hill 1994, section \
-             2.9); seed section 7 (AC to AC Converter: both buses at a power factor of 1)",
+             2.9); IMPACT summary section 7 (AC to AC Converter: both buses at a power factor of 1)",
 };
 
 impl Block for AcAcConverter {
@@ -68,7 +68,8 @@ impl Block for AcAcConverter {
             While a bus is at or below 0 V a nonzero command moves no power (both currents 0, `blocked` true, a \
             warning through the logger once).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     // No tables; the checks, the dead-bus warning and the transfer of the two-bus group.
     converter::two_bus_steps!(converter::THREE_PHASE_WATTS_PER_VOLT_AMPERE);

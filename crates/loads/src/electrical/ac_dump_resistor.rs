@@ -1,4 +1,4 @@
-//! Three-Phase AC Dump Resistor (IMPACT Toolbox v3.00, seed section 7,
+//! Three-Phase AC Dump Resistor (IMPACT Toolbox v3.00 summary,  section 7,
 //! electrical loads): a power sink on a three-phase AC bus for regenerative
 //! braking, three equal resistors in wye behind AC switches. The requested
 //! rms current is achieved up to the largest the resistors pass with the
@@ -22,35 +22,35 @@ const SQRT_3: f64 = 1.732_050_807_568_877_2;
 block_variables! {
     /// Three wye resistors drawing a requested rms current from a three-phase AC bus.
     pub struct AcDumpResistor {
-        #[input(name = "current.command", unit = "A")]
         /// Requested rms line current to dump from the bus (0 or less: none)
+        #[input(name = "current.command", unit = "A")]
         current_command_a: f64 = 0.0,
-        #[input(name = "voltage", unit = "V", min = 0.0)]
         /// Rms line-to-line voltage of the AC bus, from the block that holds it
+        #[input(name = "voltage", unit = "V", min = 0.0)]
         voltage_v: f64 = VOLTAGE_V,
 
-        #[parameter(name = "resistance", unit = "Ohm", min = 0.0)]
         /// Resistance of each of the three resistors (per phase, wye connected)
+        #[parameter(name = "resistance", unit = "Ohm", min = 0.0)]
         resistance_ohm: f64 = RESISTANCE_OHM,
 
+        /// Rms line current drawn: the request, up to voltage / (sqrt(3) resistance) (>= 0)
         #[output(name = "current", unit = "A")]
         #[depends(current_command_a, voltage_v)]
-        /// Rms line current drawn: the request, up to voltage / (sqrt(3) resistance) (>= 0)
         current_a: f64 = 0.0,
+        /// Power dissipated in the three resistors, 3 current^2 resistance
         #[output(name = "power", unit = "W", display_unit = "kW")]
         #[depends(current_command_a, voltage_v)]
-        /// Power dissipated in the three resistors, 3 current^2 resistance
         power_w: f64 = 0.0,
 
-        #[local(name = "current.limit", unit = "A")]
         /// Largest rms line current, with the switches fully on: voltage / (sqrt(3) resistance)
+        #[local(name = "current.limit", unit = "A")]
         current_limit_a: f64 = 0.0,
     }
 }
 
 const EQ_LIMIT: Equation = Equation {
     text: "current.limit = max(voltage, 0) / (sqrt(3) resistance); current = min(max(current.command, 0), current.limit)",
-    source: "seed section 7 (Three-Phase AC Dump Resistor: the requested rms current is achieved except above the \
+    source: "IMPACT summary section 7 (Three-Phase AC Dump Resistor: the requested rms current is achieved except above the \
              limit from the line-to-line rms voltage and the resistance); Ohm's law on each wye phase at the phase \
              voltage V_LL / sqrt(3) of a balanced system (J. Grainger, W. Stevenson, Power System Analysis, \
              McGraw-Hill 1994, section 2.9)",
@@ -80,7 +80,8 @@ impl Block for AcDumpResistor {
             change with temperature, no thermal model or rating. A resistor only draws: a negative request draws \
             nothing, and so does a bus at or below 0 V.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -1,4 +1,4 @@
-//! Controlled Converter (IMPACT Toolbox v3.00, seed section 7): the
+//! Controlled Converter (IMPACT Toolbox v3.00 summary,  section 7): the
 //! full-bridge inverter/rectifier between the DC bus and a machine's dq
 //! terminals, with a constant efficiency. It applies the controller's dq
 //! voltage commands up to what the bus voltage allows and draws from the
@@ -14,55 +14,55 @@ use super::converter;
 block_variables! {
     /// dq voltage commands limited by the bus, and the bus current of the machine's power.
     pub struct ControlledConverter {
-        #[input(name = "vqs.command", unit = "V")]
         /// q-axis stator voltage command (peak phase, Krause's qd0 with the 2/3 factor)
+        #[input(name = "vqs.command", unit = "V")]
         vqs_command_v: f64 = 0.0,
-        #[input(name = "vds.command", unit = "V")]
         /// d-axis stator voltage command
+        #[input(name = "vds.command", unit = "V")]
         vds_command_v: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
-        #[input(name = "iqs", unit = "A")]
         /// q-axis stator current of the machine
+        #[input(name = "iqs", unit = "A")]
         iqs_a: f64 = 0.0,
-        #[input(name = "ids", unit = "A")]
         /// d-axis stator current of the machine
+        #[input(name = "ids", unit = "A")]
         ids_a: f64 = 0.0,
 
-        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Constant efficiency, applied in the direction of power flow
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         efficiency: f64 = converter::EFFICIENCY,
-        #[parameter(name = "modulationMax", unit = "1", min = 0.0, max = 1.0)]
         /// Largest modulation as a fraction of space-vector PWM's linear range bus.voltage / sqrt(3)
+        #[parameter(name = "modulationMax", unit = "1", min = 0.0, max = 1.0)]
         modulation_max: f64 = converter::MODULATION_MAX,
 
+        /// q-axis voltage applied to the machine
         #[output(name = "vqs", unit = "V")]
         #[depends(vqs_command_v, vds_command_v, bus_voltage_v)]
-        /// q-axis voltage applied to the machine
         vqs_v: f64 = 0.0,
+        /// d-axis voltage applied to the machine
         #[output(name = "vds", unit = "V")]
         #[depends(vqs_command_v, vds_command_v, bus_voltage_v)]
-        /// d-axis voltage applied to the machine
         vds_v: f64 = 0.0,
+        /// True while the command's magnitude exceeds vLimit and is scaled down to it
         #[output(name = "saturated")]
         #[depends(vqs_command_v, vds_command_v, bus_voltage_v)]
-        /// True while the command's magnitude exceeds vLimit and is scaled down to it
         saturated: bool = false,
+        /// Current drawn from the DC bus (negative while the machine feeds the bus)
         #[output(name = "bus.current", unit = "A")]
         #[depends(vqs_command_v, vds_command_v, bus_voltage_v, iqs_a, ids_a)]
-        /// Current drawn from the DC bus (negative while the machine feeds the bus)
         bus_current_a: f64 = 0.0,
+        /// Power lost in the converter (>= 0 in both directions)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(vqs_command_v, vds_command_v, bus_voltage_v, iqs_a, ids_a)]
-        /// Power lost in the converter (>= 0 in both directions)
         power_loss_w: f64 = 0.0,
 
-        #[local(name = "power.machine", unit = "W", display_unit = "kW")]
         /// Power into the machine, 3/2 (vqs iqs + vds ids)
+        #[local(name = "power.machine", unit = "W", display_unit = "kW")]
         machine_power_w: f64 = 0.0,
-        #[local(name = "voltage.limit", unit = "V")]
         /// Largest peak phase voltage, modulationMax * bus.voltage / sqrt(3)
+        #[local(name = "voltage.limit", unit = "V")]
         voltage_limit_v: f64 = 0.0,
     }
 }
@@ -70,7 +70,7 @@ block_variables! {
 const EQ_LIMIT: Equation = Equation {
     text: "|v*| = sqrt(vqs.command^2 + vds.command^2); (vqs, vds) = (vqs.command, vds.command) * min(1, vLimit / |v*|); \
            saturated = |v*| > vLimit",
-    source: "seed section 7 (Controlled Converter); the command scaled along its own direction, so the voltage \
+    source: "IMPACT summary section 7 (Controlled Converter); the command scaled along its own direction, so the voltage \
              angle is kept (Krause, Wasynczuk, Sudhoff 2002, section 12.9: the output voltage bounded by the DC link)",
 };
 const EQ_POWER: Equation = Equation {
@@ -81,8 +81,7 @@ const EQ_POWER: Equation = Equation {
 
 impl Block for ControlledConverter {
     const IDENTIFIER: &'static str = "ControlledConverter";
-    const DESCRIPTION: &'static str =
-        "Controlled converter: dq voltage commands limited by the DC bus, bus current from the machine power and a constant efficiency";
+    const DESCRIPTION: &'static str = "Controlled converter: dq voltage commands limited by the DC bus, bus current from the machine power and a constant efficiency";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Controlled Converter",
         purpose: "The full-bridge inverter/rectifier hardware between the DC bus and a machine given in dq \
@@ -99,7 +98,8 @@ impl Block for ControlledConverter {
             harmonics); the machine's currents are inputs, so the machine closes the loop. At bus.voltage = 0 no \
             voltage is applied and no current drawn.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

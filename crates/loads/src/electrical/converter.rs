@@ -2,7 +2,7 @@
 //! the Controlled Converter and by every DC-current machine controller
 //! (which must invert exactly the balance the converter applies).
 //!
-//! Sources: seed section 7 ("Controlled Converter": full-bridge
+//! Sources: IMPACT summary section 7 ("Controlled Converter": full-bridge
 //! inverter/rectifier hardware with a constant efficiency); conservation of
 //! energy across a lossy two-port: the power leaving is the efficiency times
 //! the power entering, in the direction the power flows. Space-vector PWM's
@@ -108,39 +108,39 @@ fmu_runtime::variable_group! {
         high_voltage_doc, high_voltage, low_voltage_doc, low_voltage, efficiency,
         high_current_doc, low_current_doc
     ) {
-        #[input(name = "power.command", unit = "W", display_unit = "kW")]
         /// Power drawn from the sending bus: from the high bus to the low bus when positive, back when negative
+        #[input(name = "power.command", unit = "W", display_unit = "kW")]
         power_command_w: f64 = 0.0,
-        #[input(name = "high.voltage", unit = "V", min = 0.0)]
         #[doc = $high_voltage_doc]
+        #[input(name = "high.voltage", unit = "V", min = 0.0)]
         high_voltage_v: f64 = $high_voltage,
-        #[input(name = "low.voltage", unit = "V", min = 0.0)]
         #[doc = $low_voltage_doc]
+        #[input(name = "low.voltage", unit = "V", min = 0.0)]
         low_voltage_v: f64 = $low_voltage,
 
-        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Constant efficiency, applied in the direction of power flow (the receiving bus gets efficiency * |power.command|)
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         efficiency: f64 = $efficiency,
 
+        #[doc = $high_current_doc]
         #[output(name = "high.current", unit = "A")]
         #[depends(power_command_w, high_voltage_v, low_voltage_v)]
-        #[doc = $high_current_doc]
         high_current_a: f64 = 0.0,
+        #[doc = $low_current_doc]
         #[output(name = "low.current", unit = "A")]
         #[depends(power_command_w, high_voltage_v, low_voltage_v)]
-        #[doc = $low_current_doc]
         low_current_a: f64 = 0.0,
+        /// Power lost in the converter, (1 - efficiency) |power.command| (>= 0 in both directions)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(power_command_w, high_voltage_v, low_voltage_v)]
-        /// Power lost in the converter, (1 - efficiency) |power.command| (>= 0 in both directions)
         power_loss_w: f64 = 0.0,
+        /// True while power.command is not 0 and a bus is at or below 0 V: no power is moved, no current drawn
         #[output(name = "blocked")]
         #[depends(power_command_w, high_voltage_v, low_voltage_v)]
-        /// True while power.command is not 0 and a bus is at or below 0 V: no power is moved, no current drawn
         blocked: bool = false,
 
-        #[local(name = "blocked.warned")]
         /// True once the blocked warning has been sent (re-armed when both buses are up again)
+        #[local(name = "blocked.warned")]
         blocked_warned: bool = false,
     }
     impl {
@@ -201,13 +201,13 @@ pub const EQ_TWO_BUS_BALANCE: Equation = Equation {
     text: "P = power.command; P > 0 (high bus sending): P_high = P, P_low = efficiency * P; P < 0 (low bus \
            sending): P_low = P, P_high = efficiency * P; power.loss = P_high - P_low = (1 - efficiency) |P| \
            (P_high drawn from the high bus, P_low delivered into the low bus)",
-    source: "seed section 7 (DC to DC and AC to AC Converter: a power transformer with an efficiency that accounts \
+    source: "IMPACT summary section 7 (DC to DC and AC to AC Converter: a power transformer with an efficiency that accounts \
              for the direction of power flow); conservation of energy across a lossy two-port",
 };
 pub const EQ_TWO_BUS_BLOCKED: Equation = Equation {
     text: "blocked = (power.command != 0 and (high.voltage <= 0 or low.voltage <= 0)); while blocked: \
            high.current = low.current = power.loss = 0",
-    source: "definition: a bus at or below 0 V can neither give nor take power at a finite current (the seed: \
+    source: "definition: a bus at or below 0 V can neither give nor take power at a finite current (the IMPACT summary: \
              \"the currents ... may become large as voltages are decreased\")",
 };
 
@@ -219,7 +219,7 @@ pub const EQ_VOLTAGE_LIMIT: Equation = Equation {
 pub const EQ_BALANCE: Equation = Equation {
     text: "P_dc = P / efficiency while the bus feeds the machine (P > 0), P_dc = efficiency * P while the machine \
            feeds the bus; bus.current = P_dc / bus.voltage",
-    source: "seed section 7 (Controlled Converter: constant efficiency); conservation of energy across a lossy \
+    source: "IMPACT summary section 7 (Controlled Converter: constant efficiency); conservation of energy across a lossy \
              two-port, the efficiency applied in the direction of power flow",
 };
 

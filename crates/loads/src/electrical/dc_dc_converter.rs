@@ -1,4 +1,4 @@
-//! DC to DC Converter (IMPACT Toolbox v3.00, seed section 7): a solid-state
+//! DC to DC Converter (IMPACT Toolbox v3.00 summary,  section 7): a solid-state
 //! converter between two DC buses, modelled as a power transformer with an
 //! efficiency that accounts for the direction of power flow. The power to
 //! move is commanded; the currents on each bus follow from the power
@@ -38,7 +38,7 @@ block_variables! {
 const EQ_CURRENTS: Equation = Equation {
     text: "high.current = P_high / high.voltage; low.current = -P_low / low.voltage \
            (each drawn from its bus: the receiving bus's current is negative)",
-    source: "P = V I on a DC bus (definition of electric power); seed section 7 (DC to DC Converter: the currents \
+    source: "P = V I on a DC bus (definition of electric power); IMPACT summary section 7 (DC to DC Converter: the currents \
              are determined to conserve power)",
 };
 
@@ -61,11 +61,12 @@ impl Block for DcDcConverter {
             bus and the 28 V vehicle bus (MIL-STD-1275) of a ~20 t hybrid-electric tracked vehicle; \
             high.voltage 600 V and low.voltage 28 V as start values. Made up for this project, not measured data.",
         limitations: "Constant efficiency, independent of load, of the direction's magnitude and of the voltage \
-            ratio (the seed's own limitation); no current or power rating; averaged (no ripple, no dynamics). \
+            ratio (the IMPACT summary's own limitation); no current or power rating; averaged (no ripple, no dynamics). \
             While a bus is at or below 0 V a nonzero command moves no power (both currents 0, `blocked` true, a \
             warning through the logger once).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     // No tables; the checks, the dead-bus warning and the transfer of the two-bus group.
     converter::two_bus_steps!(converter::DC_WATTS_PER_VOLT_AMPERE);

@@ -1,4 +1,4 @@
-//! DC Dump Resistor (IMPACT Toolbox v3.00, seed section 7, electrical
+//! DC Dump Resistor (IMPACT Toolbox v3.00 summary,  section 7, electrical
 //! loads): a power sink that dumps energy from a DC bus through a resistor
 //! switched by a chopper. The requested average current is achieved up to
 //! the largest the resistor can pass, bus.voltage / resistance at a duty
@@ -16,28 +16,28 @@ pub const RESISTANCE_OHM: f64 = 1.2;
 block_variables! {
     /// A chopper-switched resistor drawing a requested average current from a DC bus.
     pub struct DcDumpResistor {
-        #[input(name = "current.command", unit = "A")]
         /// Requested average current to dump from the bus (0 or less: none)
+        #[input(name = "current.command", unit = "A")]
         current_command_a: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
 
-        #[parameter(name = "resistance", unit = "Ohm", min = 0.0)]
         /// Resistance of the dump resistor
+        #[parameter(name = "resistance", unit = "Ohm", min = 0.0)]
         resistance_ohm: f64 = RESISTANCE_OHM,
 
+        /// Average current drawn from the bus: the request, up to bus.voltage / resistance (>= 0)
         #[output(name = "bus.current", unit = "A")]
         #[depends(current_command_a, bus_voltage_v)]
-        /// Average current drawn from the bus: the request, up to bus.voltage / resistance (>= 0)
         bus_current_a: f64 = 0.0,
+        /// Fraction of the time the chopper connects the resistor to the bus (1: the current limit)
         #[output(name = "dutyCycle", unit = "1", display_unit = "%", min = 0.0, max = 1.0)]
         #[depends(current_command_a, bus_voltage_v)]
-        /// Fraction of the time the chopper connects the resistor to the bus (1: the current limit)
         duty_cycle: f64 = 0.0,
+        /// Power dissipated in the resistor, bus.current * bus.voltage
         #[output(name = "power", unit = "W", display_unit = "kW")]
         #[depends(current_command_a, bus_voltage_v)]
-        /// Power dissipated in the resistor, bus.current * bus.voltage
         power_w: f64 = 0.0,
     }
 }
@@ -46,7 +46,7 @@ const EQ_CHOPPER: Equation = Equation {
     text: "V = max(bus.voltage, 0); dutyCycle = 0 and bus.current = 0 if current.command <= 0; dutyCycle = 1 and \
            bus.current = V / resistance if current.command * resistance >= V (the limit); else \
            dutyCycle = current.command * resistance / V and bus.current = current.command",
-    source: "seed section 7 (DC Dump Resistor: the requested average current is achieved except above the limit, \
+    source: "IMPACT summary section 7 (DC Dump Resistor: the requested average current is achieved except above the limit, \
              the current at a duty cycle of 1.0); the average current of a resistor switched onto V for a fraction \
              D of the period, D V / R (Mohan, Undeland, Robbins, Power Electronics, 3rd ed. 2003, section 7-3, \
              the step-down chopper's averaged output)",
@@ -77,7 +77,8 @@ impl Block for DcDumpResistor {
             current.command draws nothing, and so does a bus at or below 0 V (dutyCycle 1 while a current is \
             asked for there, the chopper fully on).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -1,4 +1,4 @@
-//! Three-Phase Diode Rectifier (IMPACT Toolbox v3.00, seed section 7): a
+//! Three-Phase Diode Rectifier (IMPACT Toolbox v3.00 summary,  section 7): a
 //! full bridge of ideal diodes from three phase voltages to a DC voltage.
 //! The DC voltage is the highest phase voltage minus the lowest; the DC
 //! current enters at the highest phase and leaves at the lowest, so the AC
@@ -14,42 +14,42 @@ use super::three_phase;
 block_variables! {
     /// Ideal full-bridge diode rectifier: dc.voltage = max - min of the phase voltages.
     pub struct DiodeRectifier3Ph {
-        #[input(name = "va", unit = "V")]
         /// Phase a voltage (to neutral) of the AC source
+        #[input(name = "va", unit = "V")]
         va_v: f64 = 0.0,
-        #[input(name = "vb", unit = "V")]
         /// Phase b voltage (to neutral) of the AC source
+        #[input(name = "vb", unit = "V")]
         vb_v: f64 = 0.0,
-        #[input(name = "vc", unit = "V")]
         /// Phase c voltage (to neutral) of the AC source
+        #[input(name = "vc", unit = "V")]
         vc_v: f64 = 0.0,
-        #[input(name = "dc.current", unit = "A")]
         /// Current drawn from the rectifier's DC terminals by the DC side (the diodes carry only >= 0)
+        #[input(name = "dc.current", unit = "A")]
         dc_current_a: f64 = 0.0,
 
+        /// DC voltage, max(va, vb, vc) - min(va, vb, vc) (>= 0)
         #[output(name = "dc.voltage", unit = "V")]
         #[depends(va_v, vb_v, vc_v)]
-        /// DC voltage, max(va, vb, vc) - min(va, vb, vc) (>= 0)
         dc_voltage_v: f64 = 0.0,
+        /// Phase a current drawn from the AC source: dc.current at the highest phase, -dc.current at the lowest, else 0
         #[output(name = "ia", unit = "A")]
         #[depends(va_v, vb_v, vc_v, dc_current_a)]
-        /// Phase a current drawn from the AC source: dc.current at the highest phase, -dc.current at the lowest, else 0
         ia_a: f64 = 0.0,
+        /// Phase b current drawn from the AC source
         #[output(name = "ib", unit = "A")]
         #[depends(va_v, vb_v, vc_v, dc_current_a)]
-        /// Phase b current drawn from the AC source
         ib_a: f64 = 0.0,
+        /// Phase c current drawn from the AC source
         #[output(name = "ic", unit = "A")]
         #[depends(va_v, vb_v, vc_v, dc_current_a)]
-        /// Phase c current drawn from the AC source
         ic_a: f64 = 0.0,
+        /// True while dc.current < 0: the diodes block it, and no current flows
         #[output(name = "blocked")]
         #[depends(dc_current_a)]
-        /// True while dc.current < 0: the diodes block it, and no current flows
         blocked: bool = false,
 
-        #[local(name = "blocked.warned")]
         /// True once the blocked warning has been sent
+        #[local(name = "blocked.warned")]
         blocked_warned: bool = false,
     }
 }
@@ -79,7 +79,7 @@ pub fn conducting_phases(voltages_v: [f64; 3]) -> (usize, usize) {
 
 const EQ_DC_VOLTAGE: Equation = Equation {
     text: "dc.voltage = max(va, vb, vc) - min(va, vb, vc)",
-    source: "seed section 7 (Three-Phase Diode Rectifier: the difference between the maximum and the minimum phase \
+    source: "IMPACT summary section 7 (Three-Phase Diode Rectifier: the difference between the maximum and the minimum phase \
              voltage, perfect diode switching); the six-pulse bridge with ideal diodes: the top diode of the highest \
              phase and the bottom diode of the lowest conduct (Mohan, Undeland, Robbins, Power Electronics, 3rd ed. \
              2003, chapter 5, the three-phase full-bridge rectifier)",
@@ -99,8 +99,7 @@ const EQ_BLOCKED: Equation = Equation {
 
 impl Block for DiodeRectifier3Ph {
     const IDENTIFIER: &'static str = "DiodeRectifier3Ph";
-    const DESCRIPTION: &'static str =
-        "Three-phase diode rectifier: ideal full bridge, dc.voltage = max - min phase voltage, the DC current through the highest and lowest phases";
+    const DESCRIPTION: &'static str = "Three-phase diode rectifier: ideal full bridge, dc.voltage = max - min phase voltage, the DC current through the highest and lowest phases";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Three-Phase Diode Rectifier",
         purpose: "Direct rectification of three phase voltages (a generator, a VoltageSource3Ph) to DC by a full \
@@ -120,7 +119,8 @@ impl Block for DiodeRectifier3Ph {
             to the first highest and the last lowest phase (the power is 0 either way). The blocked warning is \
             sent once per run.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -1,4 +1,4 @@
-//! Filter Capacitor (IMPACT Toolbox v3.00, seed section 7, electrical
+//! Filter Capacitor (IMPACT Toolbox v3.00 summary,  section 7, electrical
 //! loads): a capacitor with a parallel resistor that holds the voltage of a
 //! low-impedance DC bus from the net current everything else draws from it.
 //!
@@ -8,7 +8,7 @@
 //! records the step's start (its voltage, the held current, the time) and
 //! [`Block::outputs`] evaluates the solution at the end time, so the
 //! voltage after any step is the exact one whatever the step size; the
-//! block has no continuous state for the runtime to integrate. The seed's
+//! block has no continuous state for the runtime to integrate. The IMPACT summary's
 //! caution (the capacitance must suit the time steps and load currents) is
 //! a warning through the logger, sent once, at the communication point
 //! after a step that changed the voltage by more than voltageChangeMax or
@@ -36,50 +36,50 @@ pub const VOLTAGE_CHANGE_MAX: f64 = 0.05;
 block_variables! {
     /// A parallel capacitor and resistor holding the bus voltage from the net current.
     pub struct FilterCapacitor {
-        #[input(name = "bus.current", unit = "A")]
         /// Net current drawn from the bus by everything else (negative: fed into it); held over each step
+        #[input(name = "bus.current", unit = "A")]
         bus_current_a: f64 = 0.0,
 
-        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         /// Capacitance of the filter capacitor
+        #[parameter(name = "capacitance", unit = "F", min = 0.0)]
         capacitance_f: f64 = CAPACITANCE_F,
-        #[parameter(name = "resistance", unit = "Ohm", min = 0.0)]
         /// Resistance in parallel with the capacitor (bleeder and leakage)
+        #[parameter(name = "resistance", unit = "Ohm", min = 0.0)]
         resistance_ohm: f64 = RESISTANCE_OHM,
-        #[parameter(name = "voltageInitial", unit = "V")]
         /// Capacitor voltage at the start
+        #[parameter(name = "voltageInitial", unit = "V")]
         voltage_initial_v: f64 = VOLTAGE_INITIAL_V,
-        #[parameter(name = "voltageChangeMax", unit = "1", display_unit = "%", min = 0.0)]
         /// A step that changes the voltage by more than this fraction of it is warned about (once)
+        #[parameter(name = "voltageChangeMax", unit = "1", display_unit = "%", min = 0.0)]
         voltage_change_max: f64 = VOLTAGE_CHANGE_MAX,
 
+        /// Bus voltage held by the capacitor (no feedthrough: it answers the current of the step before)
         #[output(name = "bus.voltage", unit = "V", display_unit = "kV")]
         #[depends()]
-        /// Bus voltage held by the capacitor (no feedthrough: it answers the current of the step before)
         bus_voltage_v: f64 = VOLTAGE_INITIAL_V,
+        /// Energy stored in the capacitor, capacitance * bus.voltage^2 / 2
         #[output(name = "energy", unit = "J", display_unit = "kJ")]
         #[depends()]
-        /// Energy stored in the capacitor, capacitance * bus.voltage^2 / 2
         energy_j: f64 = 0.0,
+        /// Power dissipated in the parallel resistor, bus.voltage^2 / resistance
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends()]
-        /// Power dissipated in the parallel resistor, bus.voltage^2 / resistance
         power_loss_w: f64 = 0.0,
 
-        #[local(name = "step.voltageStart", unit = "V")]
         /// Voltage at the start of the present step
+        #[local(name = "step.voltageStart", unit = "V")]
         step_voltage_start_v: f64 = VOLTAGE_INITIAL_V,
-        #[local(name = "step.current", unit = "A")]
         /// bus.current held over the present step
+        #[local(name = "step.current", unit = "A")]
         step_current_a: f64 = 0.0,
-        #[local(name = "step.timeStart", unit = "s")]
         /// Time at the start of the present step
+        #[local(name = "step.timeStart", unit = "s")]
         step_time_start_s: f64 = 0.0,
-        #[local(name = "step.started")]
         /// True once the first step has started (before it, bus.voltage is voltageInitial)
+        #[local(name = "step.started")]
         step_started: bool = false,
-        #[local(name = "step.warned")]
         /// True once the step-size warning has been sent
+        #[local(name = "step.warned")]
         step_warned: bool = false,
     }
 }
@@ -93,7 +93,13 @@ block_variables! {
 /// that for t << tau the change keeps its digits (-> -(i + v0/R) t / C)
 /// and for t >> tau the result is -i R.
 #[inline]
-pub fn rc_voltage_v(voltage_start_v: f64, current_a: f64, elapsed_s: f64, resistance_ohm: f64, capacitance_f: f64) -> f64 {
+pub fn rc_voltage_v(
+    voltage_start_v: f64,
+    current_a: f64,
+    elapsed_s: f64,
+    resistance_ohm: f64,
+    capacitance_f: f64,
+) -> f64 {
     let decay_minus_one = (-elapsed_s / (resistance_ohm * capacitance_f)).exp_m1();
     voltage_start_v + (voltage_start_v + current_a * resistance_ohm) * decay_minus_one
 }
@@ -125,7 +131,7 @@ const EQ_RC: Equation = Equation {
            tau = resistance * capacitance, bus.voltage(start) = voltageInitial",
     source: "Kirchhoff's current law at the bus node, i_C = C dv/dt (definition of capacitance), Ohm's law in the \
              parallel resistor; the first-order linear ODE solved by an integrating factor (W. Boyce, R. DiPrima, \
-             Elementary Differential Equations, section 2.1); seed section 7 (Filter Capacitor: a parallel \
+             Elementary Differential Equations, section 2.1); IMPACT summary section 7 (Filter Capacitor: a parallel \
              capacitor and resistor)",
 };
 const EQ_ENERGY: Equation = Equation {
@@ -135,7 +141,7 @@ const EQ_ENERGY: Equation = Equation {
 const EQ_WARNING: Equation = Equation {
     text: "after the step [t0, t1] of h = t1 - t0 with v0 = bus.voltage(t0), v1 = bus.voltage(t1), i held: warn once \
            if |v1 - v0| > voltageChangeMax * max(|v0|, |v1|), or if |i| resistance tanh(h / (2 tau)) >= |v0| (i != 0)",
-    source: "seed section 7 (the capacitance must be selected with the time steps and load currents to assure \
+    source: "IMPACT summary section 7 (the capacitance must be selected with the time steps and load currents to assure \
              stable voltage); the second test: a resistive load of conductance g = |i| / |v0| coupled by a current \
              held over the step gives v(n+1) = (x - g R (1 - x)) v(n), x = exp(-h/tau), unstable for \
              g R tanh(h / (2 tau)) >= 1 (for h << tau: h >= 2 C |v0| / |i|, forward Euler's stability limit; \
@@ -151,7 +157,7 @@ impl FilterCapacitor {
         self.power_loss_w = v * v / self.resistance_ohm;
     }
 
-    /// The seed's caution about the step just completed, [t0, `time`]:
+    /// The IMPACT summary's caution about the step just completed, [t0, `time`]:
     /// once, through the logger.
     fn warn_about_last_step(&mut self, time: f64, log: &mut dyn Log) {
         let (v0, v1, i) = (self.step_voltage_start_v, self.bus_voltage_v, self.step_current_a);
@@ -188,8 +194,7 @@ fn stable_step_limit_s(current_a: f64, voltage_v: f64, resistance_ohm: f64, capa
 
 impl Block for FilterCapacitor {
     const IDENTIFIER: &'static str = "FilterCapacitor";
-    const DESCRIPTION: &'static str =
-        "Filter capacitor: a parallel capacitor and resistor holding the bus voltage from the net current, integrated exactly";
+    const DESCRIPTION: &'static str = "Filter capacitor: a parallel capacitor and resistor holding the bus voltage from the net current, integrated exactly";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Filter Capacitor",
         purpose: "A capacitor with a parallel resistor (bleeder and leakage) on a DC bus: it defines the bus \
@@ -198,7 +203,7 @@ impl Block for FilterCapacitor {
             the voltage, so bus.voltage is its output and bus.current its input. The current is held over each \
             communication step and the voltage at the end of the step is the exact solution of the RC equation \
             for it, whatever the step size; bus.voltage has no feedthrough from bus.current, so it breaks the \
-            algebraic loop of a bus. As the seed cautions, the capacitance must suit the time steps and the load \
+            algebraic loop of a bus. As the IMPACT summary cautions, the capacitance must suit the time steps and the load \
             currents: a step that changes the voltage by more than voltageChangeMax, or is too long for the \
             coupling with the load the capacitor sees to stay stable, is warned about once through the logger, \
             at the communication point after it.",
@@ -213,7 +218,8 @@ impl Block for FilterCapacitor {
             communication point after the step it is about, and only once per run. It warns too when the first \
             step moves the voltage away from 0 V (any change is then 100 % of it).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

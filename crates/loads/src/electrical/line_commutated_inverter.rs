@@ -1,4 +1,4 @@
-//! Three-Phase, Line-Commutated Inverter (IMPACT Toolbox v3.00, seed
+//! Three-Phase, Line-Commutated Inverter (IMPACT Toolbox v3.00 summary, 
 //! section 7): a variable-frequency, variable-voltage six-step inverter
 //! whose voltage follows the DC level, with perfect, instantaneous
 //! switching. Each leg conducts for 180 degrees; the line-to-neutral
@@ -64,11 +64,11 @@ fn wrap_turns(turns: f64) -> f64 {
 block_variables! {
     /// Six-step inverter: line-to-neutral levels ±Vdc/3, ±2Vdc/3 at the integrated angle.
     pub struct LineCommutatedInverter {
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it (must be > 0)
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
-        #[input(name = "frequency", unit = "Hz", min = 0.0)]
         /// Output frequency (>= 0), held over each step
+        #[input(name = "frequency", unit = "Hz", min = 0.0)]
         frequency_hz: f64 = 0.0,
         // ia, ib, ic
         use crate::electrical::three_phase::load_currents;
@@ -76,46 +76,46 @@ block_variables! {
         // efficiency
         use crate::electrical::three_phase::inverter_efficiency;
 
+        /// Phase a line-to-neutral voltage: 2 Vdc/3, Vdc/3, -Vdc/3, -2 Vdc/3, -Vdc/3, Vdc/3 in the sixths centred on theta = 0, pi/3, ...
         #[output(name = "va", unit = "V")]
         #[depends(bus_voltage_v)]
-        /// Phase a line-to-neutral voltage: 2 Vdc/3, Vdc/3, -Vdc/3, -2 Vdc/3, -Vdc/3, Vdc/3 in the sixths centred on theta = 0, pi/3, ...
         va_v: f64 = 0.0,
+        /// Phase b line-to-neutral voltage: va's sequence lagging by 2 pi / 3
         #[output(name = "vb", unit = "V")]
         #[depends(bus_voltage_v)]
-        /// Phase b line-to-neutral voltage: va's sequence lagging by 2 pi / 3
         vb_v: f64 = 0.0,
+        /// Phase c line-to-neutral voltage: va's sequence leading by 2 pi / 3
         #[output(name = "vc", unit = "V")]
         #[depends(bus_voltage_v)]
-        /// Phase c line-to-neutral voltage: va's sequence leading by 2 pi / 3
         vc_v: f64 = 0.0,
+        /// Angle theta = integral of 2 pi frequency dt, wrapped to [0, 2 pi) (exact for the frequency held over each step)
         #[output(name = "angle", unit = "rad")]
         #[depends()]
-        /// Angle theta = integral of 2 pi frequency dt, wrapped to [0, 2 pi) (exact for the frequency held over each step)
         angle_rad: f64 = 0.0,
+        /// Peak of the line-to-neutral fundamental, 2 bus.voltage / pi (va's is fundamental * cos(angle))
         #[output(name = "fundamental", unit = "V")]
         #[depends(bus_voltage_v)]
-        /// Peak of the line-to-neutral fundamental, 2 bus.voltage / pi (va's is fundamental * cos(angle))
         fundamental_v: f64 = 0.0,
         // bus.current, power.ac, power.loss
         use crate::electrical::three_phase::inverter_dc_side { inputs: (bus_voltage_v, ia_a, ib_a, ic_a) };
 
-        #[local(name = "sector", unit = "1")]
         /// The sixth of the period the angle is in (0..5, sector k centred on k pi / 3)
+        #[local(name = "sector", unit = "1")]
         sector_index: f64 = 0.0,
-        #[local(name = "anchor.turns", unit = "1")]
         /// Angle when the frequency last changed, in periods ([0, 1))
+        #[local(name = "anchor.turns", unit = "1")]
         anchor_turns: f64 = 0.0,
-        #[local(name = "anchor.frequency", unit = "Hz")]
         /// The frequency held since then
+        #[local(name = "anchor.frequency", unit = "Hz")]
         anchor_frequency_hz: f64 = 0.0,
-        #[local(name = "anchor.time", unit = "s")]
         /// Time when the frequency last changed
+        #[local(name = "anchor.time", unit = "s")]
         anchor_time_s: f64 = 0.0,
-        #[local(name = "turns", unit = "1")]
         /// Angle at the last evaluation, in periods ([0, 1)): angle / (2 pi)
+        #[local(name = "turns", unit = "1")]
         turns: f64 = 0.0,
-        #[local(name = "anchor.set")]
         /// True once the first step has started (before it, the angle is 0)
+        #[local(name = "anchor.set")]
         anchor_set: bool = false,
     }
 }
@@ -135,7 +135,7 @@ const EQ_LEVELS: Equation = Equation {
              balanced wye load (Krause, Wasynczuk, Sudhoff, Analysis of Electric Machinery and Drive Systems, 2nd \
              ed. 2002, the fully controlled three-phase bridge in 180-degree voltage-source operation; Mohan, \
              Undeland, Robbins, Power Electronics, 3rd ed. 2003, chapter 8, square-wave operation of three-phase \
-             inverters); seed section 7 (perfect, instantaneous switching)",
+             inverters); IMPACT summary section 7 (perfect, instantaneous switching)",
 };
 const EQ_FUNDAMENTAL: Equation = Equation {
     text: "fundamental = 2 bus.voltage / pi (peak line-to-neutral; va's fundamental is fundamental * cos(theta))",
@@ -170,12 +170,11 @@ impl LineCommutatedInverter {
 
 impl Block for LineCommutatedInverter {
     const IDENTIFIER: &'static str = "LineCommutatedInverter";
-    const DESCRIPTION: &'static str =
-        "Three-phase line-commutated (six-step) inverter: levels +-Vdc/3, +-2Vdc/3 at the integrated angle, fundamental 2Vdc/pi, bus current from the power balance";
+    const DESCRIPTION: &'static str = "Three-phase line-commutated (six-step) inverter: levels +-Vdc/3, +-2Vdc/3 at the integrated angle, fundamental 2Vdc/pi, bus current from the power balance";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Three-Phase, Line-Commutated Inverter",
         purpose: "A variable-frequency inverter whose voltage follows the DC bus level, with perfect, instantaneous \
-            switching (the seed's continuous voltage mode: no transients in the output voltage). Each leg of the \
+            switching (the IMPACT summary's continuous voltage mode: no transients in the output voltage). Each leg of the \
             bridge is switched to the positive and to the negative rail for half a period each (180-degree, \
             six-step operation), so the line-to-neutral voltages of a balanced wye load step through +-Vdc/3 and \
             +-2 Vdc/3, changing at each sixth of the period of the angle theta = integral of 2 pi frequency dt. \
@@ -203,7 +202,8 @@ impl Block for LineCommutatedInverter {
             magnitude is set by the bus alone (no voltage control within the inverter); constant efficiency. \
             Negative frequencies (the reverse phase sequence) are not accepted: swap two phases instead.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

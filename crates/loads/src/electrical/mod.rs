@@ -1,4 +1,4 @@
-//! The electrical half of the IMPACT Loads and Couplings library (seed
+//! The electrical half of the IMPACT Loads and Couplings library (IMPACT summary
 //! section 7): power-electronic couplings between the DC bus and machines
 //! or other buses (ControlledConverter, DcDcConverter, AcAcConverter), the
 //! three-phase rectifier and inverters (DiodeRectifier3Ph, PwmInverter,

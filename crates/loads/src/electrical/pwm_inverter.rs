@@ -1,5 +1,5 @@
 //! Three-Phase, Pulse-Width Modulated, Voltage-Source Inverter (IMPACT
-//! Toolbox v3.00, seed section 7): the averaged model of a sine-PWM
+//! Toolbox v3.00, IMPACT summary section 7): the averaged model of a sine-PWM
 //! IGBT bridge. Each phase applies its reference voltage up to half the DC
 //! bus voltage (the leg's pole voltage against the DC midpoint); the load
 //! currents are inputs, and the bus current follows from the power balance
@@ -16,51 +16,51 @@ use super::three_phase;
 block_variables! {
     /// Averaged sine-PWM voltage-source inverter: references limited to ±bus.voltage/2, bus current by power balance.
     pub struct PwmInverter {
-        #[input(name = "va.reference", unit = "V")]
         /// Phase a reference voltage (against the DC midpoint), from the controller
+        #[input(name = "va.reference", unit = "V")]
         va_reference_v: f64 = 0.0,
-        #[input(name = "vb.reference", unit = "V")]
         /// Phase b reference voltage
+        #[input(name = "vb.reference", unit = "V")]
         vb_reference_v: f64 = 0.0,
-        #[input(name = "vc.reference", unit = "V")]
         /// Phase c reference voltage
+        #[input(name = "vc.reference", unit = "V")]
         vc_reference_v: f64 = 0.0,
         // ia, ib, ic
         use crate::electrical::three_phase::load_currents;
-        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         /// DC bus voltage, from the block that holds it (must be > 0)
+        #[input(name = "bus.voltage", unit = "V", min = 0.0)]
         bus_voltage_v: f64 = 600.0,
 
         // efficiency
         use crate::electrical::three_phase::inverter_efficiency;
 
+        /// Phase a voltage applied to the load: va.reference limited to ±bus.voltage/2
         #[output(name = "va", unit = "V")]
         #[depends(va_reference_v, bus_voltage_v)]
-        /// Phase a voltage applied to the load: va.reference limited to ±bus.voltage/2
         va_v: f64 = 0.0,
+        /// Phase b voltage applied to the load: vb.reference limited to ±bus.voltage/2
         #[output(name = "vb", unit = "V")]
         #[depends(vb_reference_v, bus_voltage_v)]
-        /// Phase b voltage applied to the load: vb.reference limited to ±bus.voltage/2
         vb_v: f64 = 0.0,
+        /// Phase c voltage applied to the load: vc.reference limited to ±bus.voltage/2
         #[output(name = "vc", unit = "V")]
         #[depends(vc_reference_v, bus_voltage_v)]
-        /// Phase c voltage applied to the load: vc.reference limited to ±bus.voltage/2
         vc_v: f64 = 0.0,
+        /// True while a reference is beyond ±bus.voltage/2 and is limited to it
         #[output(name = "saturated")]
         #[depends(va_reference_v, vb_reference_v, vc_reference_v, bus_voltage_v)]
-        /// True while a reference is beyond ±bus.voltage/2 and is limited to it
         saturated: bool = false,
         // bus.current, power.ac, power.loss
         use crate::electrical::three_phase::inverter_dc_side {
             inputs: (va_reference_v, vb_reference_v, vc_reference_v, ia_a, ib_a, ic_a, bus_voltage_v)
         };
+        /// True while the load would feed power back (power.ac < 0): no rectifier mode, bus.current is 0
         #[output(name = "feedback.blocked")]
         #[depends(va_reference_v, vb_reference_v, vc_reference_v, ia_a, ib_a, ic_a, bus_voltage_v)]
-        /// True while the load would feed power back (power.ac < 0): no rectifier mode, bus.current is 0
         feedback_blocked: bool = false,
 
-        #[local(name = "feedback.warned")]
         /// True once the feedback warning has been sent
+        #[local(name = "feedback.warned")]
         feedback_warned: bool = false,
     }
 }
@@ -88,17 +88,16 @@ const EQ_LIMIT: Equation = Equation {
            |vx.reference| > bus.voltage / 2 for any x",
     source: "Mohan, Undeland, Robbins, Power Electronics, 3rd ed. (2003), chapter 8 (sinusoidal PWM: the \
              averaged pole voltage of a leg is m * V_dc / 2 in the linear range |m| <= 1; overmodulation ends at the \
-             square wave's +-V_dc / 2); seed section 7 (harmonics neglected, instantaneous switching)",
+             square wave's +-V_dc / 2); IMPACT summary section 7 (harmonics neglected, instantaneous switching)",
 };
 const EQ_NO_RECTIFIER: Equation = Equation {
     text: "feedback.blocked = power.ac < 0; while feedback.blocked: bus.current = 0, power.loss = 0",
-    source: "seed section 7 (the PWM inverter does not allow rectifier-mode operation)",
+    source: "IMPACT summary section 7 (the PWM inverter does not allow rectifier-mode operation)",
 };
 
 impl Block for PwmInverter {
     const IDENTIFIER: &'static str = "PwmInverter";
-    const DESCRIPTION: &'static str =
-        "Three-phase PWM voltage-source inverter: references limited to +-bus.voltage/2, bus current from the power balance, no rectifier mode";
+    const DESCRIPTION: &'static str = "Three-phase PWM voltage-source inverter: references limited to +-bus.voltage/2, bus current from the power balance, no rectifier mode";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Three-Phase, Pulse-Width Modulated, Voltage-Source Inverter",
         purpose: "An IGBT bridge that makes three AC phase voltages from a DC bus by pulse-width modulation, in \
@@ -123,10 +122,11 @@ impl Block for PwmInverter {
         limitations: "Averaged (no ripple, no harmonics, no dead time); sine-PWM's limit V_dc / 2 per phase, so a \
             balanced set reaches V_dc / 2 peak before saturating (space-vector or third-harmonic modulation would \
             reach V_dc / sqrt(3)); constant efficiency. The power a load feeds back is not passed to the bus (the \
-            seed's no rectifier mode), so the balance bus.voltage * bus.current = power.ac + power.loss holds only \
+            IMPACT summary's no rectifier mode), so the balance bus.voltage * bus.current = power.ac + power.loss holds only \
             while power.ac >= 0. The feedback warning is sent once per run.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 
@@ -227,7 +227,10 @@ mod tests {
         assert_eq!((p.get("bus.current"), p.get("power.loss")), (0.0, 0.0));
         p.step_logged(0.01, &mut log);
         assert_eq!(log.warnings, 1, "{:?}", log.messages);
-        assert!(log.messages[0].starts_with("PwmInverter: the load would feed") && log.messages[0].contains("no rectifier mode"));
+        assert!(
+            log.messages[0].starts_with("PwmInverter: the load would feed")
+                && log.messages[0].contains("no rectifier mode")
+        );
         // Motoring again: drawing, no new warning.
         set_balanced(&mut p, 200.0, 100.0, 0.0, 0.5);
         p.step_logged(0.01, &mut log);

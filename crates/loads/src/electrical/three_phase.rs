@@ -1,4 +1,4 @@
-//! What the three-phase power electronics share (seed section 7: the
+//! What the three-phase power electronics share (IMPACT summary section 7: the
 //! Three-Phase Diode Rectifier, the Line-Commutated Inverter, the PWM
 //! Voltage-Source Inverter): the instantaneous three-phase power
 //! [`three_phase_power_w`], the check that an inverter's DC bus is up
@@ -12,7 +12,7 @@
 //! Electric Machinery and Drive Systems", 2nd ed., IEEE Press/Wiley 2002,
 //! section 3.3 (the instantaneous power of a three-phase circuit,
 //! P = vas ias + vbs ibs + vcs ics); conservation of energy across a lossy
-//! two-port, the efficiency applied in the direction of power flow (seed
+//! two-port, the efficiency applied in the direction of power flow (IMPACT summary
 //! section 7, Controlled Converter); P = V I on the DC bus.
 
 use fmu_runtime::{BlockError, Equation};
@@ -32,11 +32,7 @@ pub fn three_phase_power_w(va_v: f64, vb_v: f64, vc_v: f64, ia_a: f64, ib_a: f64
 /// error naming `bus.voltage` and its value.
 #[inline]
 pub fn check_bus_voltage(bus_voltage_v: f64) -> Result<(), BlockError> {
-    if bus_voltage_v > 0.0 {
-        Ok(())
-    } else {
-        Err(bus_voltage_error(bus_voltage_v))
-    }
+    if bus_voltage_v > 0.0 { Ok(()) } else { Err(bus_voltage_error(bus_voltage_v)) }
 }
 
 #[cold]
@@ -52,14 +48,14 @@ fn bus_voltage_error(bus_voltage_v: f64) -> BlockError {
 fmu_runtime::variable_group! {
     /// The load currents of an inverter (PwmInverter, LineCommutatedInverter).
     pub(crate) group load_currents {
-        #[input(name = "ia", unit = "A")]
         /// Phase a load current, out of the inverter into the load
+        #[input(name = "ia", unit = "A")]
         ia_a: f64 = 0.0,
-        #[input(name = "ib", unit = "A")]
         /// Phase b load current, out of the inverter into the load
+        #[input(name = "ib", unit = "A")]
         ib_a: f64 = 0.0,
-        #[input(name = "ic", unit = "A")]
         /// Phase c load current, out of the inverter into the load
+        #[input(name = "ic", unit = "A")]
         ic_a: f64 = 0.0,
     }
 }
@@ -67,8 +63,8 @@ fmu_runtime::variable_group! {
 fmu_runtime::variable_group! {
     /// The constant efficiency of an inverter (the Controlled Converter's default).
     pub(crate) group inverter_efficiency {
-        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Constant efficiency between the DC bus and the AC side, applied in the direction of power flow
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         efficiency: f64 = crate::electrical::converter::EFFICIENCY,
     }
     impl {
@@ -83,17 +79,17 @@ fmu_runtime::variable_group! {
     /// The DC side of an inverter: what it draws from the bus for the AC
     /// power it delivers; `inputs` is what they depend on in each block.
     pub(crate) group inverter_dc_side(inputs) {
+        /// Current drawn from the DC bus (negative while the inverter feeds the bus)
         #[output(name = "bus.current", unit = "A")]
         #[depends $inputs]
-        /// Current drawn from the DC bus (negative while the inverter feeds the bus)
         bus_current_a: f64 = 0.0,
+        /// Power delivered to the three-phase load, va ia + vb ib + vc ic (negative: the load feeds power back)
         #[output(name = "power.ac", unit = "W", display_unit = "kW")]
         #[depends $inputs]
-        /// Power delivered to the three-phase load, va ia + vb ib + vc ic (negative: the load feeds power back)
         power_ac_w: f64 = 0.0,
+        /// Power lost in the inverter, bus.voltage * bus.current - power.ac (>= 0)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends $inputs]
-        /// Power lost in the inverter, bus.voltage * bus.current - power.ac (>= 0)
         power_loss_w: f64 = 0.0,
     }
     impl {
@@ -134,7 +130,7 @@ pub const EQ_THREE_PHASE_POWER: Equation = Equation {
 pub const EQ_INVERTER_BALANCE: Equation = Equation {
     text: "P_dc = power.ac / efficiency while the bus feeds the load (power.ac > 0), P_dc = efficiency * power.ac \
            while the load feeds the bus; bus.current = P_dc / bus.voltage; power.loss = P_dc - power.ac",
-    source: "seed section 7 (Controlled Converter: constant efficiency); conservation of energy across a lossy \
+    source: "IMPACT summary section 7 (Controlled Converter: constant efficiency); conservation of energy across a lossy \
              two-port, the efficiency applied in the direction of power flow; P = V I on the DC bus",
 };
 pub const EQ_DEAD_BUS: Equation = Equation {

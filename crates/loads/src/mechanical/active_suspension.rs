@@ -1,4 +1,4 @@
-//! Active Suspension (IMPACT Toolbox v3.00, seed section 7): the
+//! Active Suspension (IMPACT Toolbox v3.00 summary,  section 7): the
 //! approximate electric power load of an active electromagnetic suspension
 //! as a function of vehicle speed and terrain, from table data, drawn from
 //! the DC bus as a current.
@@ -14,10 +14,8 @@ use serde::Deserialize;
 /// The file name of the shipped notional data.
 pub const DEFAULT_DATA_FILE: &str = "active_suspension_20t.json";
 
-pub const DATA_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_DATA_FILE,
-    contents: include_str!("../../resources/active_suspension_20t.json"),
-};
+pub const DATA_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_DATA_FILE, contents: include_str!("../../resources/active_suspension_20t.json") };
 
 /// One terrain class: its name and power over vehicle speed.
 #[derive(Clone, Debug, Deserialize)]
@@ -57,7 +55,10 @@ impl SuspensionData {
         for (i, c) in self.classes.iter().enumerate() {
             c.power.check(&format!("classes[{i}].power"))?;
             if c.power.x[0] != 0.0 {
-                return Err(format!("\"classes[{i}].power.x\" (vehicle speed, m/s) must start at 0, starts at {}", c.power.x[0]));
+                return Err(format!(
+                    "\"classes[{i}].power.x\" (vehicle speed, m/s) must start at 0, starts at {}",
+                    c.power.x[0]
+                ));
             }
         }
         Ok(())
@@ -77,7 +78,7 @@ impl SuspensionData {
 const EQ_POWER: Equation = Equation {
     text: "power.demand = P_class(|vehicle.speed|): linear interpolation in the table of the terrain class, clamped \
            at its ends",
-    source: "seed section 7 (approximate power load of an active electromagnetic suspension from table data over \
+    source: "IMPACT summary section 7 (approximate power load of an active electromagnetic suspension from table data over \
              vehicle speed and terrain)",
 };
 const EQ_LOCKOUT: Equation = Equation {
@@ -93,42 +94,42 @@ const EQ_CURRENT: Equation = Equation {
 block_variables! {
     /// The electric load of an active suspension on the DC bus.
     pub struct ActiveSuspension {
-        #[input(name = "vehicle.speed", unit = "m/s", display_unit = "km/h")]
         /// Vehicle speed (its magnitude is used)
+        #[input(name = "vehicle.speed", unit = "m/s", display_unit = "km/h")]
         vehicle_speed_m_s: f64 = 0.0,
-        #[input(name = "bus.voltage", unit = "V", min = 0.0, max = 1000.0)]
         /// DC bus voltage, from the block that holds it
+        #[input(name = "bus.voltage", unit = "V", min = 0.0, max = 1000.0)]
         bus_voltage_v: f64 = 600.0,
-        #[input(name = "terrainClass", min = 1.0)]
         /// Terrain class: the number of a table in the data file (1 = paved road in the shipped data)
+        #[input(name = "terrainClass", min = 1.0)]
         terrain_class: i32 = 1,
 
-        #[parameter(name = "dataFile")]
         /// Suspension power over vehicle speed for each terrain class (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "dataFile")]
         data_file: String = DEFAULT_DATA_FILE,
-        #[parameter(name = "voltageMin", unit = "V", min = 1.0)]
         /// Bus voltage below which the suspension's power electronics shut off (undervoltage lockout)
+        #[parameter(name = "voltageMin", unit = "V", min = 1.0)]
         voltage_min_v: f64 = 200.0,
 
+        /// Electric power drawn from the bus (0 in undervoltage lockout)
         #[output(name = "power", unit = "W", display_unit = "kW")]
         #[depends(vehicle_speed_m_s, bus_voltage_v, terrain_class)]
-        /// Electric power drawn from the bus (0 in undervoltage lockout)
         power_w: f64 = 0.0,
+        /// Current drawn from the DC bus (positive when drawing)
         #[output(name = "bus.current", unit = "A")]
         #[depends(vehicle_speed_m_s, bus_voltage_v, terrain_class)]
-        /// Current drawn from the DC bus (positive when drawing)
         bus_current_a: f64 = 0.0,
+        /// Power the suspension asks for at this speed and terrain (the table value)
         #[output(name = "power.demand", unit = "W", display_unit = "kW")]
         #[depends(vehicle_speed_m_s, terrain_class)]
-        /// Power the suspension asks for at this speed and terrain (the table value)
         power_demand_w: f64 = 0.0,
+        /// True while the bus voltage is at or above voltageMin
         #[output(name = "powered")]
         #[depends(bus_voltage_v)]
-        /// True while the bus voltage is at or above voltageMin
         powered: bool = true,
 
-        #[local(name = "undervoltage", variability = Some(Variability::Discrete))]
         /// True from a communication point where the bus voltage was below voltageMin (for the warning)
+        #[local(name = "undervoltage", variability = Some(Variability::Discrete))]
         undervoltage: bool = false,
     }
 }
@@ -154,7 +155,8 @@ impl Block for ActiveSuspension {
             its class. A terrainClass that is not in the data file is an error at the next step (the outputs use \
             the nearest class meanwhile). Vehicle speeds beyond the table are clamped to its last value.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
     const RESOURCES: &'static [Resource] = &[DATA_RESOURCE];
 
     type Tables = SuspensionData;
@@ -188,7 +190,7 @@ impl Block for ActiveSuspension {
     }
 
     fn outputs(&mut self, _time: f64, d: &SuspensionData) {
-        // Seed section 7: table power over speed for the terrain class.
+        // IMPACT summary section 7: table power over speed for the terrain class.
         self.power_demand_w = d.class(self.terrain_class).power.eval(self.vehicle_speed_m_s.abs());
         // Undervoltage lockout: voltageMin >= 1 V (declared), so the division below is bounded.
         self.powered = self.bus_voltage_v >= self.voltage_min_v;

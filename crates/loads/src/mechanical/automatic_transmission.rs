@@ -1,4 +1,4 @@
-//! Automatic Transmission (IMPACT Toolbox v3.00, seed section 7): a set of
+//! Automatic Transmission (IMPACT Toolbox v3.00 summary,  section 7): a set of
 //! gear ratios with shifting determined by the engine speed and the throttle
 //! setting. Each gear is the gear pair of [`super::coupling`]; the gear is a
 //! discrete state that changes only at communication points, between an
@@ -18,10 +18,8 @@ use super::coupling;
 /// The file name of the shipped notional schedule.
 pub const DEFAULT_SCHEDULE_FILE: &str = "transmission_5speed.json";
 
-pub const SCHEDULE_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_SCHEDULE_FILE,
-    contents: include_str!("../../resources/transmission_5speed.json"),
-};
+pub const SCHEDULE_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_SCHEDULE_FILE, contents: include_str!("../../resources/transmission_5speed.json") };
 
 /// Idle of the notional diesel, 700 rpm: the default engine speed input.
 const IDLE_SPEED_RAD_S: f64 = 700.0 * std::f64::consts::PI / 30.0;
@@ -162,7 +160,7 @@ pub fn shift_speeds(schedule: &Schedule, gear: i32, throttle: f64) -> (Option<f6
 /// The shift decision at a communication point: +1, -1 or 0.
 #[inline]
 pub fn shift(schedule: &Schedule, gear: i32, throttle: f64, engine_speed_rad_s: f64) -> i32 {
-    // Seed section 7: shifting on engine speed and throttle. On the shift
+    // IMPACT summary section 7: shifting on engine speed and throttle. On the shift
     // speed itself the shift is due: a Model Exchange event locator stops
     // exactly there, where the indicator crosses zero.
     match shift_speeds(schedule, gear, throttle) {
@@ -177,7 +175,7 @@ const EQ_SHIFT: Equation = Equation {
            engineSpeed >= upshift[gear](throttle); gear -> gear - 1 if engineSpeed <= downshift[gear - 1](throttle); \
            one gear at a time (in Model Exchange at the crossing itself, a state event, and at the dwell's end, a \
            time event)",
-    source: "seed section 7 (shifting determined by engine speed and throttle setting); schedules over throttle \
+    source: "IMPACT summary section 7 (shifting determined by engine speed and throttle setting); schedules over throttle \
              as in Gillespie, Fundamentals of Vehicle Dynamics (1992), ch. 2 (automatic transmissions)",
 };
 const EQ_HYSTERESIS: Equation = Equation {
@@ -189,7 +187,7 @@ const EQ_HYSTERESIS: Equation = Equation {
 const EQ_GEAR: Equation = Equation {
     text: "ratio = ratios[gear]; drive.speed = ratio * load.speed; load.torque = efficiency * ratio * drive.torque \
            while power flows to the load, ratio * drive.torque / efficiency when it flows back",
-    source: "Gillespie (1992), ch. 2 (T_out = N eta T_in); seed section 7 (efficiency in the direction of power flow)",
+    source: "Gillespie (1992), ch. 2 (T_out = N eta T_in); IMPACT summary section 7 (efficiency in the direction of power flow)",
 };
 
 block_variables! {
@@ -200,46 +198,46 @@ block_variables! {
             drive_torque_doc: "Torque sent by the drive side (engine or torque-converter turbine)",
             load_speed_doc: "Output shaft speed sent by the load side (final drive, sprocket)",
         };
-        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
         /// Throttle setting, 0..1 (values outside are clamped)
+        #[input(name = "throttle", unit = "1", min = 0.0, max = 1.0)]
         throttle: f64 = 0.0,
-        #[input(name = "engineSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0, max = 260.0)]
         /// Engine speed the shift schedule is read at
+        #[input(name = "engineSpeed", unit = "rad/s", display_unit = "rpm", min = 0.0, max = 260.0)]
         engine_speed_rad_s: f64 = IDLE_SPEED_RAD_S,
 
-        #[parameter(name = "scheduleFile")]
         /// Gear ratios and shift schedules (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "scheduleFile")]
         schedule_file: String = DEFAULT_SCHEDULE_FILE,
-        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Mechanical efficiency in every gear, applied in the direction of positive power flow
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         efficiency: f64 = 0.94,
-        #[parameter(name = "gearInitial", min = 1.0)]
         /// Gear at the start
+        #[parameter(name = "gearInitial", min = 1.0)]
         gear_initial: i32 = 1,
-        #[parameter(name = "minTimeInGear", unit = "s", min = 0.0)]
         /// Shortest time between two shifts
+        #[parameter(name = "minTimeInGear", unit = "s", min = 0.0)]
         min_time_in_gear_s: f64 = 0.5,
 
         // drive.speed, load.torque, and the gear pair's equations
         use super::coupling::shafts_out;
+        /// Gear engaged (1 = lowest; a discrete state, changed at communication points)
         #[output(name = "gear")]
         #[depends()]
-        /// Gear engaged (1 = lowest; a discrete state, changed at communication points)
         gear: i32 = 1,
+        /// Ratio of the gear engaged, drive speed / load speed
         #[output(name = "ratio", unit = "1")]
         #[depends()]
-        /// Ratio of the gear engaged, drive speed / load speed
         ratio: f64 = 4.0,
+        /// Power lost in the gears (>= 0)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(drive_torque_n_m, load_speed_rad_s)]
-        /// Power lost in the gears (>= 0)
         power_loss_w: f64 = 0.0,
 
-        #[local(name = "lastShiftTime", unit = "s", variability = Some(Variability::Discrete))]
         /// Time of the last shift
+        #[local(name = "lastShiftTime", unit = "s", variability = Some(Variability::Discrete))]
         last_shift_time_s: f64 = 0.0,
-        #[local(name = "hasShifted")]
         /// True once the transmission has shifted
+        #[local(name = "hasShifted")]
         has_shifted: bool = false,
     }
 }
@@ -268,7 +266,8 @@ impl Block for AutomaticTransmission {
             step. One efficiency for all gears. The hysteresis check assumes a rigid drive (engine speed = \
             ratio x load speed); behind a slipping torque converter, minTimeInGear is the remaining guard.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
     const RESOURCES: &'static [Resource] = &[SCHEDULE_RESOURCE];
 
     type Tables = Schedule;
@@ -432,8 +431,11 @@ mod tests {
     fn kickdown_shifts_down_when_the_throttle_opens() {
         // In 3rd at 120 rad/s engine speed: above the half-throttle downshift
         // (104.7), below the full-throttle one (136.1).
-        let mut a = A::init_with(&[("gearInitial", Value::Integer(3)), ("throttle", Value::Real(0.5)),
-            ("engineSpeed", Value::Real(120.0))]);
+        let mut a = A::init_with(&[
+            ("gearInitial", Value::Integer(3)),
+            ("throttle", Value::Real(0.5)),
+            ("engineSpeed", Value::Real(120.0)),
+        ]);
         a.step(0.01);
         assert_eq!(a.get_int("gear"), 3);
         a.set("throttle", 1.0);
@@ -466,12 +468,21 @@ mod tests {
 
     #[test]
     fn a_schedule_that_would_hunt_is_refused_naming_the_gears() {
-        let bad = temp_file("at_hunt.json", r#"{"ratios": [3.0, 1.5],
-            "upshift": [{"x": [0, 1], "y": [200, 250]}], "downshift": [{"x": [0, 1], "y": [90, 130]}]}"#);
+        let bad = temp_file(
+            "at_hunt.json",
+            r#"{"ratios": [3.0, 1.5],
+            "upshift": [{"x": [0, 1], "y": [200, 250]}], "downshift": [{"x": [0, 1], "y": [90, 130]}]}"#,
+        );
         let e = A::init_err_with(&[("scheduleFile", Value::String(bad.to_str().unwrap()))]);
-        assert!(e.contains("at_hunt.json") && e.contains("would hunt between gears 1 and 2") && e.contains("throttle 1"), "{e}");
-        let bad = temp_file("at_ratios.json", r#"{"ratios": [1.5, 3.0],
-            "upshift": [{"x": [0, 1], "y": [200, 250]}], "downshift": [{"x": [0, 1], "y": [90, 100]}]}"#);
+        assert!(
+            e.contains("at_hunt.json") && e.contains("would hunt between gears 1 and 2") && e.contains("throttle 1"),
+            "{e}"
+        );
+        let bad = temp_file(
+            "at_ratios.json",
+            r#"{"ratios": [1.5, 3.0],
+            "upshift": [{"x": [0, 1], "y": [200, 250]}], "downshift": [{"x": [0, 1], "y": [90, 100]}]}"#,
+        );
         let e = A::init_err_with(&[("scheduleFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("must decrease"), "{e}");
         let e = A::init_err_with(&[("gearInitial", Value::Integer(6))]);

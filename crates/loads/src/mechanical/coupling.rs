@@ -3,7 +3,7 @@
 //! the shaft variables both declare (`shafts_in`, `shafts_out`) and the
 //! equation that joins them ([`gear_pair`] at the block's ratio).
 //!
-//! Sources: seed section 7 ("Speed Reducer": no compliance, normal
+//! Sources: IMPACT summary section 7 ("Speed Reducer": no compliance, normal
 //! causality, a constant efficiency that reduces the power flow in the
 //! direction of positive power flow); T. D. Gillespie, "Fundamentals of
 //! Vehicle Dynamics", SAE 1992, chapter 2 ("Power-Limited Acceleration",
@@ -31,7 +31,7 @@ pub fn gear_pair(ratio: f64, efficiency: f64, drive_torque_n_m: f64, load_speed_
     // Power in at the drive side, P = T w (definition).
     let drive_power_w = drive_torque_n_m * drive_speed_rad_s;
     // Gillespie 1992, ch. 2: T_load = N eta T_drive while power flows from
-    // drive to load (P_load = eta P_drive). Seed section 7: the efficiency
+    // drive to load (P_load = eta P_drive). IMPACT summary section 7: the efficiency
     // reduces the power flow in the direction of positive power flow, so
     // when power comes back from the load, P_drive = eta P_load, i.e.
     // T_load = N T_drive / eta. At standstill (P = 0) the forward branch holds.
@@ -50,11 +50,11 @@ variable_group! {
     /// The gear pair's inputs in normal causality: the drive side sends its
     /// torque, the load side its speed (what each side is, the block says).
     pub(crate) group shafts_in(drive_torque_doc, load_speed_doc) {
-        #[input(name = "drive.torque", unit = "N.m")]
         #[doc = $drive_torque_doc]
+        #[input(name = "drive.torque", unit = "N.m")]
         drive_torque_n_m: f64 = 0.0,
-        #[input(name = "load.speed", unit = "rad/s", display_unit = "rpm")]
         #[doc = $load_speed_doc]
+        #[input(name = "load.speed", unit = "rad/s", display_unit = "rpm")]
         load_speed_rad_s: f64 = 0.0,
     }
 }
@@ -63,13 +63,13 @@ variable_group! {
     /// What the gear pair answers each side with; with the gear pair's
     /// equations at the block's ratio and `efficiency`.
     pub(crate) group shafts_out {
+        /// Speed sent back to the drive side, ratio * load.speed
         #[output(name = "drive.speed", unit = "rad/s", display_unit = "rpm")]
         #[depends(load_speed_rad_s)]
-        /// Speed sent back to the drive side, ratio * load.speed
         drive_speed_rad_s: f64 = 0.0,
+        /// Torque sent to the load side
         #[output(name = "load.torque", unit = "N.m")]
         #[depends(drive_torque_n_m, load_speed_rad_s)]
-        /// Torque sent to the load side
         load_torque_n_m: f64 = 0.0,
     }
     impl {
@@ -87,14 +87,14 @@ variable_group! {
 
 pub const EQ_KINEMATICS: Equation = Equation {
     text: "drive.speed = ratio * load.speed",
-    source: "definition of the gear ratio (rigid coupling, no compliance: seed section 7)",
+    source: "definition of the gear ratio (rigid coupling, no compliance: IMPACT summary section 7)",
 };
 
 pub const EQ_POWER_FLOW: Equation = Equation {
     text: "P_drive = drive.torque * drive.speed; if P_drive >= 0: load.torque = efficiency * ratio * drive.torque \
            (P_load = efficiency * P_drive); else: load.torque = ratio * drive.torque / efficiency \
            (P_drive = efficiency * P_load)",
-    source: "Gillespie, Fundamentals of Vehicle Dynamics (1992), ch. 2 (T_out = N eta T_in); seed section 7 \
+    source: "Gillespie, Fundamentals of Vehicle Dynamics (1992), ch. 2 (T_out = N eta T_in); IMPACT summary section 7 \
              (efficiency applied in the direction of positive power flow)",
 };
 

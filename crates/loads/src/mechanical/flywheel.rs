@@ -1,4 +1,4 @@
-//! Flywheel (IMPACT Toolbox v3.00, seed section 7): a rotor with internal
+//! Flywheel (IMPACT Toolbox v3.00 summary,  section 7): a rotor with internal
 //! viscous drag, driven by the net torque applied to its shaft, answering
 //! with its speed and reporting its stored energy. Its variables and
 //! equations are in [`super::rotor`], shared with the reset and
@@ -39,7 +39,8 @@ pub const LIMITATIONS: &str = "A rigid rotor turning one way: shaft.speed >= 0, 
 
 impl Block for Flywheel {
     const IDENTIFIER: &'static str = "Flywheel";
-    const DESCRIPTION: &'static str = "Flywheel: a rotor with internal viscous drag, torque in, speed and stored energy out";
+    const DESCRIPTION: &'static str =
+        "Flywheel: a rotor with internal viscous drag, torque in, speed and stored energy out";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Flywheel",
         purpose: "A mechanical flywheel with internal viscous drag torque. The connected machines (a charging \

@@ -1,4 +1,4 @@
-//! Flywheel with Magnetic Bearings (IMPACT Toolbox v3.00, seed section 7):
+//! Flywheel with Magnetic Bearings (IMPACT Toolbox v3.00 summary,  section 7):
 //! the flywheel of [`super::flywheel`] carried by active magnetic bearings,
 //! whose rotating losses ([`super::magnetic_losses`], the same equations as
 //! the MagneticBearing block) drag on the rotor on top of its viscous drag,
@@ -59,8 +59,15 @@ impl Block for FlywheelMagBearing {
             scaled from the base speed (eddy currents with speed squared, hysteresis with speed), drag on the \
             rotor on top of the viscous drag; their electric losses are reported as bearing.powerElectric for \
             the electric supply. The bearing equations are those of the MagneticBearing block.",
-        equations: &[rotor::EQ_NEWTON, rotor::EQ_BEARING_DRAG, rotor::EQ_VISCOUS, mb::EQ_INTERPOLATION,
-            mb::EQ_SEPARATION, mb::EQ_TORQUE, rotor::EQ_ENERGY],
+        equations: &[
+            rotor::EQ_NEWTON,
+            rotor::EQ_BEARING_DRAG,
+            rotor::EQ_VISCOUS,
+            mb::EQ_INTERPOLATION,
+            mb::EQ_SEPARATION,
+            mb::EQ_TORQUE,
+            rotor::EQ_ENERGY,
+        ],
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
@@ -129,7 +136,10 @@ mod tests {
         assert!(F::init_err(&[("inertia", 0.0)]).contains("\"inertia\" = 0 is invalid"));
         let e = F::init_err_with(&[("bearing.lossFile", Value::String("nowhere.json"))]);
         assert!(e.contains("nowhere.json") && e.contains("cannot be read"), "{e}");
-        let bad = temp_file("fmb_bad.json", r#"{"electric": {"x": [0, 1], "y": [1, 2]}, "rotating": {"x": [0, 1], "y": [1]}}"#);
+        let bad = temp_file(
+            "fmb_bad.json",
+            r#"{"electric": {"x": [0, 1], "y": [1, 2]}, "rotating": {"x": [0, 1], "y": [1]}}"#,
+        );
         let e = F::init_err_with(&[("bearing.lossFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("fmb_bad.json") && e.contains("rotating.y"), "{e}");
     }

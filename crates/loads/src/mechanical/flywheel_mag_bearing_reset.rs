@@ -1,5 +1,5 @@
-//! Flywheel with Magnetic Bearings and Reset Speed (IMPACT Toolbox v3.00,
-//! seed section 7): the magnetic-bearing flywheel of
+//! Flywheel with Magnetic Bearings and Reset Speed (IMPACT Toolbox v3.00 summary,
+//!  section 7): the magnetic-bearing flywheel of
 //! [`super::flywheel_mag_bearing`] with the energy reset of
 //! [`super::flywheel_reset`]. No equation is written here: the variables,
 //! the drag and the reset are in [`super::rotor`] and
@@ -56,8 +56,16 @@ impl Block for FlywheelMagBearingReset {
             eddy and hysteresis losses drag on the rotor) with the reset of FlywheelReset: at a communication \
             point where the Boolean `reset` is true, the stored energy changes by `resetEnergy` within that step \
             and the speed follows from the new energy, as a pulsed alternator gives up the energy of a shot.",
-        equations: &[rotor::EQ_NEWTON, rotor::EQ_BEARING_DRAG, rotor::EQ_VISCOUS, mb::EQ_INTERPOLATION,
-            mb::EQ_SEPARATION, mb::EQ_TORQUE, rotor::EQ_ENERGY, rotor::EQ_RESET],
+        equations: &[
+            rotor::EQ_NEWTON,
+            rotor::EQ_BEARING_DRAG,
+            rotor::EQ_VISCOUS,
+            mb::EQ_INTERPOLATION,
+            mb::EQ_SEPARATION,
+            mb::EQ_TORQUE,
+            rotor::EQ_ENERGY,
+            rotor::EQ_RESET,
+        ],
         default_data: DEFAULT_DATA,
         limitations: rotor::RESET_LIMITATIONS,
     };
@@ -90,7 +98,8 @@ mod tests {
         f.step(h);
         f.set_bool("reset", false);
         let w_after_reset = (2.0 * (e_before - RESET_ENERGY_J) / INERTIA_KG_M2).sqrt();
-        let mut twin = Harness::<FlywheelMagBearing>::init(&[("bearing.force", 3000.0), ("speedInitial", w_after_reset)]);
+        let mut twin =
+            Harness::<FlywheelMagBearing>::init(&[("bearing.force", 3000.0), ("speedInitial", w_after_reset)]);
         twin.step(h);
         assert_close(f.get("shaft.speed"), twin.get("shaft.speed"), 1e-14);
         assert_close(f.get("resetEnergyTotal"), RESET_ENERGY_J, 1e-15);

@@ -1,4 +1,4 @@
-//! Flywheel with Reset Speed (IMPACT Toolbox v3.00, seed section 7): the
+//! Flywheel with Reset Speed (IMPACT Toolbox v3.00 summary,  section 7): the
 //! flywheel of [`super::flywheel`] whose stored energy changes by a given
 //! amount within one communication step when triggered, the way a pulsed
 //! alternator gives up the energy of a shot. Its variables and equations,
@@ -42,8 +42,7 @@ pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~2
 
 impl Block for FlywheelReset {
     const IDENTIFIER: &'static str = "FlywheelReset";
-    const DESCRIPTION: &'static str =
-        "Flywheel with reset speed: a trigger steps the stored energy by resetEnergy within one step (pulsed alternator)";
+    const DESCRIPTION: &'static str = "Flywheel with reset speed: a trigger steps the stored energy by resetEnergy within one step (pulsed alternator)";
     const DOCUMENTATION: Documentation = Documentation {
         impact_name: "Flywheel with Reset Speed",
         purpose: "The Flywheel block (a rotor with internal viscous drag, net shaft torque in, speed and stored \

@@ -1,4 +1,4 @@
-//! Active Magnetic Bearing (IMPACT Toolbox v3.00, seed section 7): shaft
+//! Active Magnetic Bearing (IMPACT Toolbox v3.00 summary,  section 7): shaft
 //! speed and bearing force in; drag torque, rotating loss and electric loss
 //! out. The loss model is [`super::magnetic_losses`], shared with the
 //! flywheels on magnetic bearings.
@@ -11,18 +11,18 @@ use super::magnetic_losses::{self as mb, BearingLosses};
 const EQ_POWERS: Equation = Equation {
     text: "shaft.torque = -T_bearing (the drag applied to the shaft, opposing its rotation); power.loss = P_rot = \
            -shaft.torque * shaft.speed; power.electric = P_el",
-    source: "P = T w (definition); seed section 7 (electric and rotating losses); the one sign rule of every shaft \
+    source: "P = T w (definition); IMPACT summary section 7 (electric and rotating losses); the one sign rule of every shaft \
              port (../shared/blocks.md)",
 };
 
 block_variables! {
     /// The losses of an active magnetic bearing at a speed and a force.
     pub struct MagneticBearing {
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Speed of the supported shaft
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
         /// Force the bearing carries (its magnitude is used)
+        #[input(name = "force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
         force_n: f64 = 1962.0,
 
         // lossFile, baseSpeed, eddyFraction
@@ -31,25 +31,25 @@ block_variables! {
             loss_file_doc: "Electric and rotating losses over force (JSON; relative names are in the FMU's resources/)",
         };
 
+        /// Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while it turns forward; 0 at rest)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s, force_n)]
-        /// Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while it turns forward; 0 at rest)
         shaft_torque_n_m: f64 = 0.0,
+        /// Rotating loss taken from the shaft (eddy plus hysteresis)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, force_n)]
-        /// Rotating loss taken from the shaft (eddy plus hysteresis)
         power_loss_w: f64 = 0.0,
+        /// Electric loss of the coils and amplifiers, drawn from the bearing's electric supply
         #[output(name = "power.electric", unit = "W", display_unit = "kW")]
         #[depends(force_n)]
-        /// Electric loss of the coils and amplifiers, drawn from the bearing's electric supply
         power_electric_w: f64 = 0.0,
+        /// Eddy-current part of the rotating loss (~ speed squared)
         #[output(name = "power.eddy", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, force_n)]
-        /// Eddy-current part of the rotating loss (~ speed squared)
         power_eddy_w: f64 = 0.0,
+        /// Hysteresis part of the rotating loss (~ speed)
         #[output(name = "power.hysteresis", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, force_n)]
-        /// Hysteresis part of the rotating loss (~ speed)
         power_hysteresis_w: f64 = 0.0,
     }
 }
@@ -74,7 +74,8 @@ impl Block for MagneticBearing {
             input. The tables are clamped at their ends. The hysteresis torque is constant in magnitude at any \
             non-zero speed and 0 at rest (no static friction).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
     const RESOURCES: &'static [Resource] = &[mb::LOSS_RESOURCE];
 
     type Tables = BearingLosses;
@@ -108,7 +109,13 @@ mod tests {
     fn at(speed: f64, force: f64) -> (f64, f64, f64, f64, f64) {
         let mut m = M::init(&[("shaft.speed", speed), ("force", force)]);
         m.step(0.01);
-        (m.get("shaft.torque"), m.get("power.loss"), m.get("power.electric"), m.get("power.eddy"), m.get("power.hysteresis"))
+        (
+            m.get("shaft.torque"),
+            m.get("power.loss"),
+            m.get("power.electric"),
+            m.get("power.eddy"),
+            m.get("power.hysteresis"),
+        )
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! block and the two flywheels on magnetic bearings, with the bearing
 //! parameters all three declare (`bearing_parameters`).
 //!
-//! Seed section 7 ("Active Magnetic Bearing"): the electric losses and the
+//! IMPACT summary section 7 ("Active Magnetic Bearing"): the electric losses and the
 //! rotating losses are interpolated linearly over the bearing force at a
 //! base speed; the rotating losses are eddy-current and hysteresis losses in
 //! the rotor core, the eddy part proportional to speed squared and the
@@ -25,10 +25,8 @@ use super::sign;
 /// The file name of the shipped notional loss data.
 pub const DEFAULT_LOSS_FILE: &str = "magnetic_bearing_5kN.json";
 
-pub const LOSS_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_LOSS_FILE,
-    contents: include_str!("../../resources/magnetic_bearing_5kN.json"),
-};
+pub const LOSS_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_LOSS_FILE, contents: include_str!("../../resources/magnetic_bearing_5kN.json") };
 
 /// Base speed of the shipped data: 1000 rad/s (about 9549 rpm).
 pub const BASE_SPEED_RAD_S: f64 = 1000.0;
@@ -89,7 +87,10 @@ impl BearingLosses {
         for (name, t) in [("electric", &self.electric), ("rotating", &self.rotating)] {
             table::in_file(file, t.check(name))?;
             if t.x[0] != 0.0 {
-                return table::in_file(file, Err(format!("\"{name}.x\" (force, N) must start at 0, starts at {}", t.x[0])));
+                return table::in_file(
+                    file,
+                    Err(format!("\"{name}.x\" (force, N) must start at 0, starts at {}", t.x[0])),
+                );
             }
             if let Some((i, bad)) = t.y.iter().enumerate().find(|(_, v)| **v < 0.0) {
                 return table::in_file(file, Err(format!("\"{name}.y[{i}]\" = {bad}: a loss cannot be negative")));
@@ -108,7 +109,7 @@ impl BearingLosses {
     #[inline]
     pub fn at(&self, p: BearingParameters, force_n: f64, speed_rad_s: f64) -> LossPoint {
         let force_n = force_n.abs();
-        // Seed section 7: linear interpolation over the force at base speed.
+        // IMPACT summary section 7: linear interpolation over the force at base speed.
         let rotating_base_w = self.rotating.eval(force_n);
         let electric_w = self.electric.eval(force_n);
         let x = speed_rad_s / p.base_speed_rad_s;
@@ -117,8 +118,7 @@ impl BearingLosses {
         let hysteresis_w = (1.0 - p.eddy_fraction) * rotating_base_w * x.abs();
         // T = P / w: the eddy torque grows with speed, the hysteresis torque
         // is constant in magnitude; both oppose the rotation.
-        let torque_n_m = (p.eddy_fraction * rotating_base_w * x
-            + (1.0 - p.eddy_fraction) * rotating_base_w * sign(x))
+        let torque_n_m = (p.eddy_fraction * rotating_base_w * x + (1.0 - p.eddy_fraction) * rotating_base_w * sign(x))
             / p.base_speed_rad_s;
         LossPoint { torque_n_m, rotating_w: eddy_w + hysteresis_w, eddy_w, hysteresis_w, electric_w }
     }
@@ -148,14 +148,14 @@ variable_group! {
     /// `prefix` + lossFile, baseSpeed, eddyFraction (the flywheels say
     /// "bearing."); the loss file's description is the block's.
     pub(crate) group bearing_parameters(prefix, loss_file_doc) {
-        #[parameter(name = concat!($prefix, "lossFile"))]
         #[doc = $loss_file_doc]
+        #[parameter(name = concat!($prefix, "lossFile"))]
         loss_file: String = crate::mechanical::magnetic_losses::DEFAULT_LOSS_FILE,
-        #[parameter(name = concat!($prefix, "baseSpeed"), unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Speed at which the rotating losses of the loss file were given
+        #[parameter(name = concat!($prefix, "baseSpeed"), unit = "rad/s", display_unit = "rpm", min = 0.0)]
         base_speed_rad_s: f64 = crate::mechanical::magnetic_losses::BASE_SPEED_RAD_S,
-        #[parameter(name = concat!($prefix, "eddyFraction"), unit = "1", min = 0.0, max = 1.0)]
         /// Share of the rotating loss at base speed that is eddy-current loss (the rest is hysteresis)
+        #[parameter(name = concat!($prefix, "eddyFraction"), unit = "1", min = 0.0, max = 1.0)]
         eddy_fraction: f64 = crate::mechanical::magnetic_losses::EDDY_FRACTION,
     }
     impl {
@@ -184,13 +184,13 @@ variable_group! {
 
 pub const EQ_INTERPOLATION: Equation = Equation {
     text: "P_el = electric(|F|), P_rot,b = rotating(|F|): linear interpolation over the force, clamped at the table ends",
-    source: "seed section 7 (electric and rotating losses interpolated for the force at the base speed)",
+    source: "IMPACT summary section 7 (electric and rotating losses interpolated for the force at the base speed)",
 };
 
 pub const EQ_SEPARATION: Equation = Equation {
     text: "x = w / baseSpeed; P_eddy = eddyFraction * P_rot,b * x^2; P_hyst = (1 - eddyFraction) * P_rot,b * |x|; \
            P_rot = P_eddy + P_hyst",
-    source: "seed section 7 (eddy losses ~ speed^2, hysteresis ~ speed); Bertotti, Hysteresis in Magnetism (1998), \
+    source: "IMPACT summary section 7 (eddy losses ~ speed^2, hysteresis ~ speed); Bertotti, Hysteresis in Magnetism (1998), \
              loss separation; Fitzgerald, Kingsley & Umans, Electric Machinery, ch. 1 (core loss)",
 };
 

@@ -1,4 +1,4 @@
-//! The mechanical half of the IMPACT Loads and Couplings library (seed
+//! The mechanical half of the IMPACT Loads and Couplings library (IMPACT summary
 //! section 7): couplings (speed reducer, torque converter, automatic
 //! transmission) and loads (bearings, windage, active suspension,
 //! flywheels). One file per block; the physics several blocks share, and

@@ -1,4 +1,4 @@
-//! Roller Bearing (IMPACT Toolbox v3.00, seed section 7): drag torque from
+//! Roller Bearing (IMPACT Toolbox v3.00 summary,  section 7): drag torque from
 //! the thrust load, the radial load and viscous drag.
 //!
 //! Sources: SKF General Catalogue, "Friction" (the simplified friction
@@ -22,7 +22,7 @@ const EQ_LOAD_MOMENT: Equation = Equation {
 const EQ_TORQUE: Equation = Equation {
     text: "shaft.torque = -(sign(shaft.speed) * M_load + viscousDrag * shaft.speed) (sign(0) = 0): the torque \
            applied to the shaft, opposing its rotation",
-    source: "Harris, Rolling Bearing Analysis (2001), ch. 14 (load and viscous friction moments add); seed \
+    source: "Harris, Rolling Bearing Analysis (2001), ch. 14 (load and viscous friction moments add); IMPACT summary \
              section 7 (thrust load, radial load and viscous drag)",
 };
 const EQ_LOSS: Equation = Equation {
@@ -33,40 +33,40 @@ const EQ_LOSS: Equation = Equation {
 block_variables! {
     /// The drag of a roller bearing under thrust and radial load.
     pub struct RollerBearing {
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Speed of the supported shaft
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
-        #[input(name = "load.thrust", unit = "N", display_unit = "kN", min = 0.0, max = 40000.0)]
         /// Axial (thrust) load on the bearing (its magnitude is used)
+        #[input(name = "load.thrust", unit = "N", display_unit = "kN", min = 0.0, max = 40000.0)]
         thrust_n: f64 = 5000.0,
-        #[input(name = "load.radial", unit = "N", display_unit = "kN", min = 0.0, max = 100000.0)]
         /// Radial load on the bearing (its magnitude is used)
+        #[input(name = "load.radial", unit = "N", display_unit = "kN", min = 0.0, max = 100000.0)]
         radial_n: f64 = 20000.0,
 
-        #[parameter(name = "boreDiameter", unit = "m", min = 0.0)]
         /// Bearing bore diameter d
+        #[parameter(name = "boreDiameter", unit = "m", min = 0.0)]
         bore_diameter_m: f64 = 0.1,
-        #[parameter(name = "frictionRadial", unit = "1", min = 0.0)]
         /// Constant friction coefficient for the radial load
+        #[parameter(name = "frictionRadial", unit = "1", min = 0.0)]
         friction_radial: f64 = 0.0011,
-        #[parameter(name = "frictionThrust", unit = "1", min = 0.0)]
         /// Constant friction coefficient for the thrust load
+        #[parameter(name = "frictionThrust", unit = "1", min = 0.0)]
         friction_thrust: f64 = 0.0018,
-        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         /// Viscous (lubricant) drag coefficient
+        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         viscous_drag_n_m_s_rad: f64 = 0.002,
 
+        /// Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while the shaft turns forward; 0 at rest)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s, thrust_n, radial_n)]
-        /// Drag torque the bearing applies to the shaft, positive in the direction of positive speed (so negative while the shaft turns forward; 0 at rest)
         shaft_torque_n_m: f64 = 0.0,
+        /// Power dissipated in the bearing
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, thrust_n, radial_n)]
-        /// Power dissipated in the bearing
         power_loss_w: f64 = 0.0,
 
-        #[local(name = "loadMoment", unit = "N.m")]
         /// Magnitude of the load-dependent friction moment M_load
+        #[local(name = "loadMoment", unit = "N.m")]
         load_moment_n_m: f64 = 0.0,
     }
 }
@@ -93,7 +93,8 @@ impl Block for RollerBearing {
             seals (the SKF simplified moment is meant for normal lubrication at moderate load, roughly \
             P = 0.1 C). No static friction: the torque is 0 at rest, so a stationary bearing holds no torque.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

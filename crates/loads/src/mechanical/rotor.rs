@@ -9,7 +9,7 @@
 //! Sources: Newton's second law for rotation (J dw/dt = sum of torques) and
 //! the kinetic energy of a rotor E = J w^2 / 2 (any dynamics text, e.g.
 //! Meriam & Kraige, "Engineering Mechanics: Dynamics", chapter 6, rotation
-//! of a rigid body about a fixed axis); seed section 7 ("Flywheel with Reset
+//! of a rigid body about a fixed axis); IMPACT summary section 7 ("Flywheel with Reset
 //! Speed": the energy extraction of a pulse happens within one time step,
 //! a trigger and an energy magnitude give the change in speed, and the
 //! speed integration restarts from there).
@@ -111,7 +111,7 @@ pub const EQ_NEWTON: Equation = Equation {
 
 pub const EQ_VISCOUS: Equation = Equation {
     text: "T_viscous = viscousDrag * shaft.speed",
-    source: "seed section 7 (flywheel with internal viscous drag torque); linear viscous friction (definition)",
+    source: "IMPACT summary section 7 (flywheel with internal viscous drag torque); linear viscous friction (definition)",
 };
 
 pub const EQ_ENERGY: Equation = Equation {
@@ -122,13 +122,13 @@ pub const EQ_ENERGY: Equation = Equation {
 pub const EQ_RESET: Equation = Equation {
     text: "at a communication point with reset = true: E' = energy - resetEnergy; E' < 0 is an error; \
            shaft.speed = sqrt(2 E' / inertia), and the integration continues from there",
-    source: "seed section 7 (flywheel with reset speed: the energy of a pulse is taken out within one time step \
+    source: "IMPACT summary section 7 (flywheel with reset speed: the energy of a pulse is taken out within one time step \
              and the speed integration is restarted); E = J w^2 / 2",
 };
 
 pub const EQ_BEARING_DRAG: Equation = Equation {
     text: "T_drag = viscousDrag * w + T_bearing(bearing.force, w); power.loss = viscousDrag * w^2 + P_rot",
-    source: "seed section 7 (flywheel plus the magnetic bearing model); P = T w (definition)",
+    source: "IMPACT summary section 7 (flywheel plus the magnetic bearing model); P = T w (definition)",
 };
 
 /// The limitations of the reset, in both flywheels that have one.
@@ -141,8 +141,8 @@ pub const RESET_LIMITATIONS: &str = "The energy change of a reset is instantaneo
 variable_group! {
     /// The torque the connected machines apply to the flywheel's shaft.
     pub(crate) group torque_input {
-        #[input(name = "shaft.torque", unit = "N.m")]
         /// Net torque applied to the shaft by the connected machines (positive accelerates)
+        #[input(name = "shaft.torque", unit = "N.m")]
         shaft_torque_n_m: f64 = 0.0,
     }
 }
@@ -150,8 +150,8 @@ variable_group! {
 variable_group! {
     /// The force the magnetic bearings carry.
     pub(crate) group bearing_force_input {
-        #[input(name = "bearing.force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
         /// Force the magnetic bearings carry (its magnitude is used)
+        #[input(name = "bearing.force", unit = "N", display_unit = "kN", min = 0.0, max = 5000.0)]
         bearing_force_n: f64 = crate::mechanical::rotor::BEARING_FORCE_N,
     }
 }
@@ -159,15 +159,15 @@ variable_group! {
 variable_group! {
     /// The reset trigger and the energy a reset takes out.
     pub(crate) group reset_inputs {
-        #[input(name = "reset")]
         /// Trigger: at a communication point where it is true, resetEnergy is taken out within that step
+        #[input(name = "reset")]
         reset: bool = false,
-        #[input(name = "resetEnergy", unit = "J", display_unit = "MJ")]
         /// Energy taken out of the flywheel by one reset (positive takes out, negative puts in)
+        #[input(name = "resetEnergy", unit = "J", display_unit = "MJ")]
         reset_energy_j: f64 = crate::mechanical::rotor::RESET_ENERGY_J,
     }
     impl {
-        /// At a communication point where `reset` is true, seed section 7:
+        /// At a communication point where `reset` is true, IMPACT summary section 7:
         /// the energy of the pulse leaves within this step,
         /// w = sqrt(2 (E - dE) / J), and the integration restarts from it.
         #[inline]
@@ -195,14 +195,14 @@ variable_group! {
     /// The rotor: its inertia, its internal viscous drag (the description
     /// says whether bearings drag besides) and its speed at the start.
     pub(crate) group rotor_parameters(viscous_drag_doc) {
-        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         /// Rotating inertia of the flywheel
+        #[parameter(name = "inertia", unit = "kg.m2", min = 0.0)]
         inertia_kg_m2: f64 = crate::mechanical::rotor::INERTIA_KG_M2,
-        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         #[doc = $viscous_drag_doc]
+        #[parameter(name = "viscousDrag", unit = "N.m.s/rad", min = 0.0)]
         viscous_drag_n_m_s_rad: f64 = crate::mechanical::rotor::VISCOUS_DRAG_N_M_S_RAD,
-        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         /// Shaft speed at the start
+        #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         speed_initial_rad_s: f64 = crate::mechanical::rotor::SPEED_INITIAL_RAD_S,
     }
 }
@@ -210,8 +210,8 @@ variable_group! {
 variable_group! {
     /// The largest internal step of the speed integration.
     pub(crate) group max_step {
-        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         /// Largest internal RK4 step
+        #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = 0.01,
     }
 }
@@ -246,13 +246,13 @@ variable_group! {
     /// The speed state (its description says whether a reset steps it) and
     /// the energy it stores.
     pub(crate) group speed_and_energy(speed_doc) {
+        #[doc = $speed_doc]
         #[output(name = "shaft.speed", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         #[depends(shaft_speed_rad_s)]
-        #[doc = $speed_doc]
         shaft_speed_rad_s: f64 = crate::mechanical::rotor::SPEED_INITIAL_RAD_S,
+        /// Stored kinetic energy, inertia * speed^2 / 2
         #[output(name = "energy", unit = "J", display_unit = "MJ")]
         #[depends(shaft_speed_rad_s)]
-        /// Stored kinetic energy, inertia * speed^2 / 2
         energy_j: f64 = 0.0,
     }
 }
@@ -261,9 +261,9 @@ variable_group! {
     /// The power a flywheel with viscous drag alone loses; with the
     /// equations of that flywheel.
     pub(crate) group viscous_power_loss {
+        /// Power lost to the viscous drag, viscousDrag * speed^2
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s)]
-        /// Power lost to the viscous drag, viscousDrag * speed^2
         power_loss_w: f64 = 0.0,
     }
     impl {
@@ -271,7 +271,7 @@ variable_group! {
         #[inline]
         fn evaluate(&mut self, _: &()) {
             let w = crate::mechanical::rotor::effective_speed(self.shaft_speed_rad_s);
-            // Viscous drag T = b w (seed section 7, definition).
+            // Viscous drag T = b w (IMPACT summary section 7, definition).
             self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
             // Newton's second law for rotation, held at rest against a backward torque.
             self.der_shaft_speed_rad_s2 =
@@ -294,21 +294,21 @@ variable_group! {
     /// equations of a flywheel on magnetic bearings (the bearing equations
     /// are those of the MagneticBearing block, [`crate::mechanical::magnetic_losses`]).
     pub(crate) group bearing_drag {
+        /// Power taken from the stored energy by drag: viscous plus bearing rotating losses
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, bearing_force_n)]
-        /// Power taken from the stored energy by drag: viscous plus bearing rotating losses
         power_loss_w: f64 = 0.0,
+        /// Drag torque of the magnetic bearings (eddy plus hysteresis), opposing the rotation
         #[output(name = "bearing.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s, bearing_force_n)]
-        /// Drag torque of the magnetic bearings (eddy plus hysteresis), opposing the rotation
         bearing_torque_n_m: f64 = 0.0,
+        /// Rotating loss of the magnetic bearings, bearing.torque * shaft.speed
         #[output(name = "bearing.powerLoss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s, bearing_force_n)]
-        /// Rotating loss of the magnetic bearings, bearing.torque * shaft.speed
         bearing_power_loss_w: f64 = 0.0,
+        /// Electric loss of the bearings' coils and amplifiers, drawn from their electric supply
         #[output(name = "bearing.powerElectric", unit = "W", display_unit = "kW")]
         #[depends(bearing_force_n)]
-        /// Electric loss of the bearings' coils and amplifiers, drawn from their electric supply
         bearing_power_electric_w: f64 = 0.0,
     }
     impl {
@@ -316,7 +316,7 @@ variable_group! {
         #[inline]
         fn evaluate(&mut self, losses: &crate::mechanical::magnetic_losses::BearingLosses) {
             let w = crate::mechanical::rotor::effective_speed(self.shaft_speed_rad_s);
-            // Viscous drag T = b w (seed section 7, definition).
+            // Viscous drag T = b w (IMPACT summary section 7, definition).
             self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
             // The magnetic bearing's rotating losses, as in the MagneticBearing block.
             let bearing = losses.at(self.bearing(), self.bearing_force_n, w);
@@ -349,11 +349,11 @@ variable_group! {
 variable_group! {
     /// The acceleration of the rotor and its viscous drag torque.
     pub(crate) group acceleration_and_drag {
-        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         /// Shaft angular acceleration
+        #[local(name = "der(shaft.speed)", unit = "rad/s2", derivative_of = "shaft.speed")]
         der_shaft_speed_rad_s2: f64 = 0.0,
-        #[local(name = "drag.torque", unit = "N.m")]
         /// Viscous drag torque, opposing the rotation
+        #[local(name = "drag.torque", unit = "N.m")]
         drag_torque_n_m: f64 = 0.0,
     }
 }
@@ -361,9 +361,9 @@ variable_group! {
 variable_group! {
     /// The energy every reset so far took out.
     pub(crate) group reset_energy_total {
+        /// Sum of the energy taken out by every reset so far
         #[local(name = "resetEnergyTotal", unit = "J", display_unit = "MJ",
                 variability = Some(fmu_runtime::variables::Variability::Discrete))]
-        /// Sum of the energy taken out by every reset so far
         reset_energy_total_j: f64 = 0.0,
     }
 }
@@ -437,7 +437,12 @@ macro_rules! reset_items {
             self.evaluate(tables);
         }
 
-        fn discrete_update(&mut self, time: f64, _: &Self::Tables, log: &mut dyn fmu_runtime::Log) -> Result<(), fmu_runtime::BlockError> {
+        fn discrete_update(
+            &mut self,
+            time: f64,
+            _: &Self::Tables,
+            log: &mut dyn fmu_runtime::Log,
+        ) -> Result<(), fmu_runtime::BlockError> {
             self.reset_when_triggered(time, log)
         }
 

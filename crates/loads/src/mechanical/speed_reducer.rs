@@ -1,4 +1,4 @@
-//! Speed Reducer (IMPACT Toolbox v3.00, seed section 7): two shafts
+//! Speed Reducer (IMPACT Toolbox v3.00 summary,  section 7): two shafts
 //! connected through a gear ratio with a constant efficiency, no
 //! compliance, normal causality. The gear-pair relations and the shaft
 //! variables are in [`super::coupling`], shared with the automatic
@@ -18,18 +18,18 @@ block_variables! {
             load_speed_doc: "Speed sent by the load side (e.g. a sprocket)",
         };
 
-        #[parameter(name = "ratio", unit = "1", min = 0.0)]
         /// Gear ratio, drive speed / load speed (1 is a rigid connection)
+        #[parameter(name = "ratio", unit = "1", min = 0.0)]
         ratio: f64 = 10.0,
-        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         /// Mechanical efficiency, applied in the direction of positive power flow
+        #[parameter(name = "efficiency", unit = "1", min = 0.0, max = 1.0)]
         efficiency: f64 = 0.97,
 
         // drive.speed, load.torque, and the gear pair's equations
         use super::coupling::shafts_out;
+        /// Power lost in the reducer (>= 0 in both directions of power flow)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(drive_torque_n_m, load_speed_rad_s)]
-        /// Power lost in the reducer (>= 0 in both directions of power flow)
         power_loss_w: f64 = 0.0,
     }
 }
@@ -55,7 +55,8 @@ impl Block for SpeedReducer {
             power) the forward relation is used, so the load torque jumps between efficiency * ratio * torque and \
             ratio * torque / efficiency when the power flow reverses.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -1,8 +1,8 @@
-//! Torque Converter (IMPACT Toolbox v3.00, seed section 7): a hydrodynamic
+//! Torque Converter (IMPACT Toolbox v3.00 summary,  section 7): a hydrodynamic
 //! pump and turbine; the capacity factor and the torque ratio, tabulated
 //! over the speed ratio, give both shafts' torques from both shafts' speeds.
 //! No explicit efficiency or compliance: the tables carry the variable
-//! efficiency (seed).
+//! efficiency (IMPACT summary).
 //!
 //! Source: T. D. Gillespie, "Fundamentals of Vehicle Dynamics", SAE 1992,
 //! chapter 2 ("Automatic Transmissions", torque converter): the capacity
@@ -21,10 +21,8 @@ use serde::Deserialize;
 /// The file name of the shipped notional tables.
 pub const DEFAULT_TABLE_FILE: &str = "torque_converter_300kW.json";
 
-pub const TABLE_RESOURCE: Resource = Resource {
-    file_name: DEFAULT_TABLE_FILE,
-    contents: include_str!("../../resources/torque_converter_300kW.json"),
-};
+pub const TABLE_RESOURCE: Resource =
+    Resource { file_name: DEFAULT_TABLE_FILE, contents: include_str!("../../resources/torque_converter_300kW.json") };
 
 /// Idle of the notional diesel, 700 rpm = 700 pi / 30 rad/s: the default pump speed.
 const IDLE_SPEED_RAD_S: f64 = 700.0 * std::f64::consts::PI / 30.0;
@@ -179,36 +177,36 @@ const EQ_LOSS: Equation = Equation {
 block_variables! {
     /// A hydrodynamic torque converter with both shaft speeds in.
     pub struct TorqueConverter {
-        #[input(name = "pump.speed", unit = "rad/s", display_unit = "rpm")]
         /// Pump (impeller) speed: the engine speed
+        #[input(name = "pump.speed", unit = "rad/s", display_unit = "rpm")]
         pump_speed_rad_s: f64 = IDLE_SPEED_RAD_S,
-        #[input(name = "turbine.speed", unit = "rad/s", display_unit = "rpm")]
         /// Turbine speed: the transmission input speed
+        #[input(name = "turbine.speed", unit = "rad/s", display_unit = "rpm")]
         turbine_speed_rad_s: f64 = 0.0,
 
-        #[parameter(name = "tableFile")]
         /// Capacity factor and torque ratio over the speed ratio (JSON; relative names are in the FMU's resources/)
+        #[parameter(name = "tableFile")]
         table_file: String = DEFAULT_TABLE_FILE,
 
+        /// Torque the pump applies to the engine's shaft, positive in the direction of positive speed (negative while it loads the engine)
         #[output(name = "pump.torque", unit = "N.m")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
-        /// Torque the pump applies to the engine's shaft, positive in the direction of positive speed (negative while it loads the engine)
         pump_torque_n_m: f64 = 0.0,
+        /// Torque the turbine delivers to the transmission
         #[output(name = "turbine.torque", unit = "N.m")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
-        /// Torque the turbine delivers to the transmission
         turbine_torque_n_m: f64 = 0.0,
+        /// Turbine speed / pump speed (0 while the pump is at rest)
         #[output(name = "speedRatio", unit = "1")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
-        /// Turbine speed / pump speed (0 while the pump is at rest)
         speed_ratio: f64 = 0.0,
+        /// Turbine torque / pump torque in use (1 in overrun)
         #[output(name = "torqueRatio", unit = "1")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
-        /// Turbine torque / pump torque in use (1 in overrun)
         torque_ratio: f64 = 0.0,
+        /// Power dissipated in the fluid (>= 0)
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(pump_speed_rad_s, turbine_speed_rad_s)]
-        /// Power dissipated in the fluid (>= 0)
         power_loss_w: f64 = 0.0,
     }
 }
@@ -243,7 +241,8 @@ impl Block for TorqueConverter {
             capacity). A negative pump speed is taken as 0; a turbine turning backwards is held at the stall \
             point of the tables, and with the pump at rest no torque is transmitted.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
     const RESOURCES: &'static [Resource] = &[TABLE_RESOURCE];
 
     type Tables = Characteristics;
@@ -324,16 +323,25 @@ mod tests {
 
     #[test]
     fn a_table_with_an_efficiency_above_one_or_a_short_axis_is_refused() {
-        let bad = temp_file("tc_eta.json", r#"{"capacityFactor": {"x": [0, 1], "y": [5, 50]},
-            "torqueRatio": {"x": [0, 0.5, 1], "y": [2.2, 2.1, 1]}}"#);
+        let bad = temp_file(
+            "tc_eta.json",
+            r#"{"capacityFactor": {"x": [0, 1], "y": [5, 50]},
+            "torqueRatio": {"x": [0, 0.5, 1], "y": [2.2, 2.1, 1]}}"#,
+        );
         let e = T::init_err_with(&[("tableFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("tc_eta.json") && e.contains("efficiency") && e.contains("> 1"), "{e}");
-        let bad = temp_file("tc_axis.json", r#"{"capacityFactor": {"x": [0, 0.9], "y": [5, 50]},
-            "torqueRatio": {"x": [0, 1], "y": [2, 1]}}"#);
+        let bad = temp_file(
+            "tc_axis.json",
+            r#"{"capacityFactor": {"x": [0, 0.9], "y": [5, 50]},
+            "torqueRatio": {"x": [0, 1], "y": [2, 1]}}"#,
+        );
         let e = T::init_err_with(&[("tableFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("must run from 0 to 1"), "{e}");
-        let bad = temp_file("tc_zero.json", r#"{"capacityFactor": {"x": [0, 1], "y": [0, 50]},
-            "torqueRatio": {"x": [0, 1], "y": [2, 1]}}"#);
+        let bad = temp_file(
+            "tc_zero.json",
+            r#"{"capacityFactor": {"x": [0, 1], "y": [0, 50]},
+            "torqueRatio": {"x": [0, 1], "y": [2, 1]}}"#,
+        );
         let e = T::init_err_with(&[("tableFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"capacityFactor.y[0]\" = 0 must be > 0"), "{e}");
     }

@@ -1,4 +1,4 @@
-//! Windage (IMPACT Toolbox v3.00, seed section 7): the gas friction loss of
+//! Windage (IMPACT Toolbox v3.00 summary,  section 7): the gas friction loss of
 //! a rotor spinning in its housing at a constant (vacuum) pressure.
 //!
 //! The law chosen: the enclosed rotating disk, whose friction moment is
@@ -19,10 +19,8 @@ use super::sign;
 /// Specific gas constant of dry air, J/(kg.K): R_universal / M_air = 8.314462 / 0.0289647.
 pub const GAS_CONSTANT_AIR: f64 = 287.05;
 
-const EQ_DENSITY: Equation = Equation {
-    text: "gasDensity = pressure / (gasConstant * gasTemperature)",
-    source: "ideal gas law (p = rho R T)",
-};
+const EQ_DENSITY: Equation =
+    Equation { text: "gasDensity = pressure / (gasConstant * gasTemperature)", source: "ideal gas law (p = rho R T)" };
 const EQ_MOMENT: Equation = Equation {
     text: "shaft.torque = -0.5 * momentCoefficient * gasDensity * rotorRadius^5 * w * |w| (applied to the shaft, \
            opposing its rotation)",
@@ -37,37 +35,37 @@ const EQ_LOSS: Equation = Equation {
 block_variables! {
     /// Windage of a rotor at a constant housing pressure.
     pub struct Windage {
-        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         /// Speed of the rotor
+        #[input(name = "shaft.speed", unit = "rad/s", display_unit = "rpm")]
         shaft_speed_rad_s: f64 = 0.0,
 
-        #[parameter(name = "pressure", unit = "Pa", display_unit = "kPa", min = 0.0)]
         /// Constant (vacuum) pressure of the gas in the housing
+        #[parameter(name = "pressure", unit = "Pa", display_unit = "kPa", min = 0.0)]
         pressure_pa: f64 = 10.0,
-        #[parameter(name = "gasTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         /// Temperature of the gas in the housing
+        #[parameter(name = "gasTemperature", unit = "K", display_unit = "degC", min = 0.0)]
         gas_temperature_k: f64 = 300.0,
-        #[parameter(name = "gasConstant", unit = "J/(kg.K)", min = 0.0)]
         /// Specific gas constant of the gas (287.05 for air)
+        #[parameter(name = "gasConstant", unit = "J/(kg.K)", min = 0.0)]
         gas_constant: f64 = GAS_CONSTANT_AIR,
-        #[parameter(name = "rotorRadius", unit = "m", min = 0.0)]
         /// Outer radius of the rotor
+        #[parameter(name = "rotorRadius", unit = "m", min = 0.0)]
         rotor_radius_m: f64 = 0.45,
-        #[parameter(name = "momentCoefficient", unit = "1", min = 0.0)]
         /// Moment coefficient C_M of the rotor in its housing (both faces), held constant
+        #[parameter(name = "momentCoefficient", unit = "1", min = 0.0)]
         moment_coefficient: f64 = 0.1,
 
-        #[calculated_parameter(name = "gasDensity", unit = "kg/m3")]
         /// Gas density in the housing, from the ideal gas law
+        #[calculated_parameter(name = "gasDensity", unit = "kg/m3")]
         gas_density_kg_m3: f64 = 0.0,
 
+        /// Windage drag torque applied to the shaft, positive in the direction of positive speed (so negative while it turns forward)
         #[output(name = "shaft.torque", unit = "N.m")]
         #[depends(shaft_speed_rad_s)]
-        /// Windage drag torque applied to the shaft, positive in the direction of positive speed (so negative while it turns forward)
         shaft_torque_n_m: f64 = 0.0,
+        /// Windage loss
         #[output(name = "power.loss", unit = "W", display_unit = "kW")]
         #[depends(shaft_speed_rad_s)]
-        /// Windage loss
         power_loss_w: f64 = 0.0,
     }
 }
@@ -101,7 +99,8 @@ impl Block for Windage {
             speed and pressure. At very low pressure, where the mean free path of the gas exceeds the clearance, \
             the flow is no longer a continuum and the p w^3 law no longer holds. The pressure is constant.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment =
+        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
     fmu_runtime::no_tables!();
 

@@ -16,19 +16,19 @@ use fmu_runtime::{block_variables, entry};
 block_variables! {
     /// Two Real inputs copied to two Real outputs.
     pub struct BenchPassThrough {
-        #[input(name = "u1", unit = "1")]
         /// First input
+        #[input(name = "u1", unit = "1")]
         u1: f64 = 0.0,
-        #[input(name = "u2", unit = "1")]
         /// Second input
+        #[input(name = "u2", unit = "1")]
         u2: f64 = 0.0,
+        /// First output, equal to u1
         #[output(name = "y1", unit = "1")]
         #[depends(u1)]
-        /// First output, equal to u1
         y1: f64 = 0.0,
+        /// Second output, equal to u2
         #[output(name = "y2", unit = "1")]
         #[depends(u2)]
-        /// Second output, equal to u2
         y2: f64 = 0.0,
     }
 }

@@ -35,7 +35,9 @@ fn is_system(fmu: &std::path::Path) -> bool {
 #[test]
 fn drives_every_fmu_in_dist() {
     let mut fmus: Vec<PathBuf> = std::fs::read_dir(dist())
-        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "fmu")).collect())
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "fmu")).collect()
+        })
         .unwrap_or_default();
     fmus.retain(|p| !is_system(p));
     fmus.sort();
