@@ -1,24 +1,30 @@
 # The two commands that do everything on a fresh machine:
-#   make demo   installs what it needs, builds every FMU into dist/, runs the engine scenario and the PM efficiency map into out/
-#   make test   installs what it needs and runs every test (Rust and Python)
-# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make wheel, make docs, make bench, make fuzz, make clean.
+#   make demo   installs what it needs, builds every FMU into dist/, runs the demonstration scripts into out/
+#   make test   installs what it needs and runs every check: lint, Rust tests, the generated-file check, pytest
+# and: make fmus (dist/ only), make xml (regenerate modelDescriptions/), make lint, make wheel, make docs,
+# make bench, make fuzz, make clean. `make deps` is the only target that may call apt, and only for a
+# Debian package that is missing (tools/scripts/install-deps.sh).
 
 PY := .venv/bin/python
 PACK := cargo run --quiet --release -p fmu-pack --
 
-.PHONY: all deps fmus xml demo sweep wheel docs test test-rust test-python bench fuzz clean
+.PHONY: all deps build-deps fmus xml demo sweep wheel docs lint test test-rust test-python bench fuzz clean
 
 all: fmus
 
 deps:
 	@bash tools/scripts/install-deps.sh
 
+# What building the Rust crates needs (libclang for fmi-sys's bindgen), nothing else.
+build-deps:
+	@bash tools/scripts/install-deps.sh --build-only
+
 fmus: deps
 	$(PACK) build --out dist
 	# the demonstration vehicle as an SSP archive and as one FMU (fmpy's container, from .venv)
 	$(PACK) system tools/systems/DemoVehicle.json --out dist
 
-xml: deps
+xml: build-deps
 	$(PACK) xml
 
 # The Python wheel dist/impact_fmu-<version>-py3-none-<platform>.whl: every FMU
@@ -46,14 +52,21 @@ demo: fmus
 sweep: fmus
 	$(PY) tools/demo/sweep.py --out out $(SWEEP_ARGS)
 
-test-rust: deps
+# The style the tools enforce: rustfmt.toml's format, clippy with every warning an error, and rustdoc
+# without warnings.
+lint: build-deps
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets --release --quiet -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+
+test-rust: build-deps
 	cargo test --workspace --release
 	$(PACK) xml --check
 
 test-python: fmus
 	$(PY) -m pytest -q tests
 
-test: test-rust test-python
+test: lint test-rust test-python
 
 # Step cost of every FMU through the C ABI, direct Rust, and fmpy (prints a
 # table and writes docs/benchmarks.md). Not part of `make test`.

@@ -8,11 +8,16 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 # Debian packages: libclang-dev for bindgen in fmi-sys; valgrind for the
-# memory checks and libtbb12 for ecospy's co-simulation engine (issue 5);
-# chromium and chromium-driver for the docs site's browser test
-# (tests/test_docs_site.py drives /usr/bin/chromium through /usr/bin/chromedriver).
+# memory checks and libtbb12 for ecospy's co-simulation engine; chromium and
+# chromium-driver for the docs site's browser test (tests/packaging drives
+# /usr/bin/chromium through /usr/bin/chromedriver). With --build-only, only
+# what building the Rust crates needs (libclang-dev), and no venv.
+build_only=false
+[ "${1:-}" = "--build-only" ] && build_only=true
+packages=(libclang-dev valgrind libtbb12 chromium chromium-driver)
+$build_only && packages=(libclang-dev)
 missing=()
-for pkg in libclang-dev valgrind libtbb12 chromium chromium-driver; do
+for pkg in "${packages[@]}"; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -26,6 +31,8 @@ if ! command -v cargo >/dev/null 2>&1; then
     echo "install-deps: cargo not found; install the Rust toolchain first" >&2
     exit 1
 fi
+
+$build_only && exit 0
 
 stamp=.venv/.requirements-installed
 if [ ! -x .venv/bin/python ] || ! cmp -s tests/requirements.txt "$stamp"; then

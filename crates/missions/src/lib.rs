@@ -8,6 +8,8 @@
 //!   (format: `docs/mission-format.md`), and the weapon trigger at the start
 //!   of each leg that carries a weapon event.
 
+#![forbid(unsafe_code)]
+
 pub mod mission_mobility;
 pub mod pulsed_weapon;
 pub mod terrain;

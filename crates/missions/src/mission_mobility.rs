@@ -1,4 +1,4 @@
-//! Mobility (IMPACT Toolbox v3.00 summary,  section 9): the reference speed (and
+//! Mobility (IMPACT Toolbox v3.00 summary, section 9): the reference speed (and
 //! an operating-mode code) as a function of time and of the vehicle's
 //! distance along its path, leg by leg from a mission file, and a weapon
 //! trigger at the start of each leg that carries a weapon event.

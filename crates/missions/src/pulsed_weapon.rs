@@ -1,4 +1,4 @@
-//! Pulsed Weapon (IMPACT Toolbox v3.00 summary,  section 9): the command
+//! Pulsed Weapon (IMPACT Toolbox v3.00 summary, section 9): the command
 //! generator of a pulsed weapon. A trigger (from MissionMobility's
 //! `weapon.trigger`) starts a time-based shot sequence read from a shot
 //! file; each shot asks for its energy during exactly one communication

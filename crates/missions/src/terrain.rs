@@ -1,4 +1,4 @@
-//! Terrain (IMPACT Toolbox v3.00 summary,  section 9): the local grade and
+//! Terrain (IMPACT Toolbox v3.00 summary, section 9): the local grade and
 //! rolling resistance the vehicle dynamics need, by 2-D interpolation in a
 //! terrain map over the vehicle's x and y position in metres.
 

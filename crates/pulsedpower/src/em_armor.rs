@@ -1,4 +1,4 @@
-//! Electromagnetic Armor (IMPACT Toolbox v3.00 summary,  section 8): the
+//! Electromagnetic Armor (IMPACT Toolbox v3.00 summary, section 8): the
 //! armor's capacitor of [`crate::armor`] (the hit, the latent voltage, the
 //! dump resistor) without a DC-DC converter: the charging current is pulled
 //! from another block and comes in as an input, its magnitude applied in

@@ -1,4 +1,4 @@
-//! High Powered Microwave (IMPACT Toolbox v3.00 summary,  section 8): the power
+//! High Powered Microwave (IMPACT Toolbox v3.00 summary, section 8): the power
 //! supply draw of an HPM weapon on a high-voltage DC source. While
 //! triggered, and only while the source voltage is inside its band, it draws
 //! the current that keeps its peak pulsed power over a duty cycle of onTime

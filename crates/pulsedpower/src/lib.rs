@@ -4,6 +4,8 @@
 //! checks) for every block, [`armor`] (the variables and equations of the two
 //! electromagnetic-armor blocks, as variable groups).
 
+#![forbid(unsafe_code)]
+
 pub mod armor;
 pub mod em_armor;
 pub mod em_armor_dc_charger;

@@ -1,4 +1,4 @@
-//! Pulse Forming Network (IMPACT Toolbox v3.00 summary,  section 8): the
+//! Pulse Forming Network (IMPACT Toolbox v3.00 summary, section 8): the
 //! capacitor of a PFN and its charging electronics. The commanded capacitor
 //! current, bounded by currentMax, charges a linear capacitor; the charger
 //! transforms the voltage with an efficiency and draws the equivalent

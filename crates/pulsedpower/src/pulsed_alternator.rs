@@ -1,4 +1,4 @@
-//! Pulsed Alternator (IMPACT Toolbox v3.00 summary,  section 8): the kinetic
+//! Pulsed Alternator (IMPACT Toolbox v3.00 summary, section 8): the kinetic
 //! energy of a flywheel, spun up by a permanent-magnet charging motor from
 //! the DC bus with a net charging efficiency and given up in discharges,
 //! each a step in speed within the communication step it is triggered in.

@@ -1,4 +1,4 @@
-//! Insulated Sump (IMPACT Toolbox v3.00 summary,  section 6): a perfectly mixed,
+//! Insulated Sump (IMPACT Toolbox v3.00 summary, section 6): a perfectly mixed,
 //! insulated control volume of fluid fed and drained by two cooling loops;
 //! its volume changes with the mass flows in and out, and the fluid leaves
 //! at the sump's temperature. Vertical walls: the level is the volume over

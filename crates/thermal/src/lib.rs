@@ -7,6 +7,8 @@
 //!   from a calibration point;
 //! - [`insulated_sump`]: a perfectly mixed control volume fed by two loops.
 
+#![forbid(unsafe_code)]
+
 pub mod insulated_sump;
 pub mod radiator;
 pub mod solid_liquid_hx;

@@ -267,7 +267,7 @@ mod tests {
         // Cr -> 0 tends to 1 - exp(-NTU), continuously across the switch.
         let ntu = 1.3;
         assert_close(cross_flow_unmixed_effectiveness(ntu, 1e-9), 1.0 - (-ntu).exp(), 1e-8);
-        assert_eq!(cross_flow_unmixed_effectiveness(ntu, 0.0), 1.0 - (-ntu as f64).exp());
+        assert_eq!(cross_flow_unmixed_effectiveness(ntu, 0.0), 1.0 - (-ntu).exp());
         assert_eq!(cross_flow_unmixed_effectiveness(f64::INFINITY, 0.7), 1.0);
         assert_eq!(cross_flow_unmixed_effectiveness(0.0, 0.7), 0.0);
     }

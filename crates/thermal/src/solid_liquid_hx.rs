@@ -1,4 +1,4 @@
-//! Solid to Liquid Heat Exchanger (IMPACT Toolbox v3.00 summary,  section 6):
+//! Solid to Liquid Heat Exchanger (IMPACT Toolbox v3.00 summary, section 6):
 //! a homogeneous lumped thermal mass, heated by a heat flow (a machine's
 //! losses) and cooled by a forced, turbulent liquid. The convection is
 //! calibrated at one known operating point and scaled from it with the

@@ -1,4 +1,4 @@
-//! Amphibious Vehicle Dynamics (IMPACT Toolbox v3.00 summary,  section 5): on
+//! Amphibious Vehicle Dynamics (IMPACT Toolbox v3.00 summary, section 5): on
 //! land the point mass of Vehicle2Dof driven at its sprockets; afloat,
 //! driven by a pumpjet whose thrust and shaft speed come from a table over
 //! the pump torque (and the speed through the water), against the hull drag

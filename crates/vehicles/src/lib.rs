@@ -9,6 +9,8 @@
 //!   the path state and outputs the vehicles share;
 //! - [`vehicle_2dof`], [`tracked_vehicle_turning`], [`amphibious_vehicle`]: the blocks.
 
+#![forbid(unsafe_code)]
+
 pub mod amphibious_vehicle;
 pub mod motion;
 pub mod road_load;

@@ -1,4 +1,4 @@
-//! Turning Tracked Vehicle Dynamics (IMPACT Toolbox v3.00 summary,  section 5):
+//! Turning Tracked Vehicle Dynamics (IMPACT Toolbox v3.00 summary, section 5):
 //! a skid-steered tracked vehicle driven by its left and right sprocket
 //! torques, with the longitudinal road loads of every vehicle
 //! ([`crate::road_load`]) and a yaw equation after Wong's kinetics of skid

@@ -1,4 +1,4 @@
-//! Vehicle Dynamics (2 DOF) (IMPACT Toolbox v3.00 summary,  section 5): a point
+//! Vehicle Dynamics (2 DOF) (IMPACT Toolbox v3.00 summary, section 5): a point
 //! mass driven by the sum of the drive motors' torque at the sprocket and a
 //! proportional brake, against aerodynamic drag, rolling resistance and
 //! grade; its horizontal and vertical translation integrated from the speed.
