@@ -11,7 +11,7 @@ v i / (chargeEfficiency bus.voltage), so it sits on a DC bus and needs a
 block that holds that bus's voltage. The DcDcConverter holds no voltage (both
 its bus voltages are inputs), so "charging from the bus through a
 DcDcConverter" is two buses, each with its holder (the bus convention of
-shared/blocks.md, no sign change on any connection):
+docs/conventions.md, no sign change on any connection):
 
     Battery (main bus) --high-- DcDcConverter --low-- FilterCapacitor (PFN's
     charging bus, a 600 V DC link) -- PulseFormingNetwork <- PulsedWeapon
@@ -59,7 +59,7 @@ the energy the weapon asked for (the PFN full), and no overcharge.
 
 Sources: the IMPACT Toolbox v3.00 summary, sections 7 (DC to DC Converter,
 Filter Capacitor), 8 (Pulse Forming Network) and 9 (Pulsed Weapon); the
-block catalogue and bus convention of shared/blocks.md; issue 13.
+bus convention of docs/conventions.md.
 
 usage: pulsed_power_sequence.py [--out DIR] [--step H]
 """
