@@ -7,11 +7,12 @@
 //! speed-input engine its net shaft torque. Paths inside a group are
 //! resolved in the block's file, so they are written from the crate root.
 
-use fmu_runtime::{Documentation, Equation, variable_group};
+use fmu_runtime::{DefaultExperiment, Documentation, Equation, Resource, variable_group};
 
 use crate::map::{self, OperatingPoint};
 
-/// The operating point at the shaft, for the block's own shaft equation.
+/// The operating point at the shaft, for the block's own shaft equation,
+/// and the rates of the states both engines share.
 #[derive(Clone, Copy, Debug)]
 pub struct Shaft {
     /// Effective shaft speed ([`crate::map::effective_speed`]).
@@ -20,7 +21,44 @@ pub struct Shaft {
     pub developed: OperatingPoint,
     /// Drag torque of the engine at that speed ([`crate::map::drag_torque`]).
     pub drag_n_m: f64,
+    /// The derivatives of the fuel mass and of the lagged throttle.
+    pub rates: EngineRates,
 }
+
+/// The derivatives of the two states both engines hold (the fuel mass and
+/// the lagged throttle), for the `engine_derivatives` group.
+#[derive(Clone, Copy, Debug)]
+pub struct EngineRates {
+    pub der_fuel_mass_kg_s: f64,
+    pub der_throttle_lagged: f64,
+}
+
+/// The driver's commands, the values of the `commands` group.
+#[derive(Clone, Copy, Debug)]
+pub struct Commands {
+    pub throttle: f64,
+    pub on: bool,
+}
+
+/// The values of the `engine_parameters` group, as the shared equations
+/// read them.
+#[derive(Clone, Copy, Debug)]
+pub struct EngineParameters {
+    pub rating: map::Rating,
+    pub throttle_time_constant_s: f64,
+    pub throttle_initial: f64,
+    pub fuel_mass_initial_kg: f64,
+    pub drag_coulomb_n_m: f64,
+    pub drag_viscous_n_m_s_rad: f64,
+}
+
+/// What both engines suggest: 20 s, long enough for the throttle lag
+/// (0.3 s) and the speed of the default inertia to settle.
+pub const DEFAULT_EXPERIMENT: DefaultExperiment =
+    DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 };
+
+/// The shipped map, the table of both engines.
+pub const RESOURCES: &[Resource] = &[map::MAP_RESOURCE];
 
 /// The documentation's equations of an engine: the map's, with the block's
 /// own shaft equation after the drag.
@@ -47,6 +85,12 @@ variable_group! {
         /// Ignition: false stops combustion torque and fuel consumption
         #[input(name = "on")]
         on: bool = true,
+    }
+    impl {
+        #[inline]
+        fn commands(&self) -> crate::engine::Commands {
+            crate::engine::Commands { throttle: self.throttle, on: self.on }
+        }
     }
 }
 
@@ -80,6 +124,18 @@ variable_group! {
         fn rating(&self) -> crate::map::Rating {
             crate::map::Rating { power_w: self.rated_power_w, speed_rad_s: self.rated_speed_rad_s }
         }
+
+        #[inline]
+        fn engine_parameters(&self) -> crate::engine::EngineParameters {
+            crate::engine::EngineParameters {
+                rating: self.rating(),
+                throttle_time_constant_s: self.throttle_time_constant_s,
+                throttle_initial: self.throttle_initial,
+                fuel_mass_initial_kg: self.fuel_mass_initial_kg,
+                drag_coulomb_n_m: self.drag_coulomb_n_m,
+                drag_viscous_n_m_s_rad: self.drag_viscous_n_m_s_rad,
+            }
+        }
     }
 }
 
@@ -96,8 +152,12 @@ variable_group! {
     }
     impl {
         /// The parameter checks both engines share ([`crate::map::validate_common`]).
-        fn validate_engine(&self, engine_map: &crate::map::EngineMap) -> Result<(), fmu_runtime::BlockError> {
-            crate::map::validate_common(engine_map, self.rating(), self.throttle_time_constant_s, self.max_step_s)
+        fn validate_engine(
+            &self,
+            engine_map: &crate::map::EngineMap,
+            parameters: &crate::engine::EngineParameters,
+        ) -> Result<(), fmu_runtime::BlockError> {
+            crate::map::validate_common(engine_map, parameters.rating, parameters.throttle_time_constant_s, self.max_step_s)
         }
     }
 }
@@ -132,39 +192,56 @@ variable_group! {
         running: bool = true,
     }
     impl {
-        /// The fuel mass and the lagged throttle at their initial values, and
-        /// the empty-tank warning not sent yet.
+        /// The fuel mass and the lagged throttle at their initial values.
         #[inline]
-        fn initialize_engine_states(&mut self) {
-            self.fuel_mass_kg = self.fuel_mass_initial_kg;
-            self.throttle_lagged = self.throttle_initial;
-            self.fuel_empty_warned = false;
+        fn initialize_engine_states(&mut self, parameters: &crate::engine::EngineParameters) {
+            self.fuel_mass_kg = parameters.fuel_mass_initial_kg;
+            self.throttle_lagged = parameters.throttle_initial;
         }
 
-        /// Everything both engines compute alike from the states and inputs
-        /// (the block's `shaft_speed_rad_s`, input or state): whether the
-        /// engine runs, the developed torque, SFC and fuel flow, and the
-        /// derivatives of the fuel mass and of the lagged throttle. Returns
-        /// the shaft's operating point for the block's own shaft equation.
+        /// Everything both engines compute alike from the states, the
+        /// commands and `shaft_speed_rad_s` (the block's input or state):
+        /// whether the engine runs, the developed torque, SFC and fuel flow,
+        /// and the derivatives of the fuel mass and of the lagged throttle.
+        /// Returns the shaft's operating point for the block's own shaft
+        /// equation and those derivatives for `engine_derivatives`.
         /// Allocation-free; the equations, with their sources, are in
         /// [`crate::map`].
         #[inline]
-        fn evaluate_engine(&mut self, engine_map: &crate::map::EngineMap) -> crate::engine::Shaft {
-            let speed_rad_s = crate::map::effective_speed(self.shaft_speed_rad_s);
-            self.running = crate::map::is_running(self.on, self.fuel_mass_kg);
-            let op = engine_map.operating_point(self.rating(), speed_rad_s, self.throttle_lagged, self.running);
+        fn evaluate_engine(
+            &mut self,
+            engine_map: &crate::map::EngineMap,
+            commands: crate::engine::Commands,
+            parameters: &crate::engine::EngineParameters,
+            shaft_speed_rad_s: f64,
+        ) -> crate::engine::Shaft {
+            let speed_rad_s = crate::map::effective_speed(shaft_speed_rad_s);
+            self.running = crate::map::is_running(commands.on, self.fuel_mass_kg);
+            let op = engine_map.operating_point(parameters.rating, speed_rad_s, self.throttle_lagged, self.running);
             self.torque_developed_n_m = op.torque_n_m;
             self.sfc_kg_j = op.sfc_kg_j;
             self.fuel_mass_flow_kg_s = op.fuel_mass_flow_kg_s;
-            self.der_fuel_mass_kg_s = crate::map::fuel_mass_derivative(self.fuel_mass_kg, op.fuel_mass_flow_kg_s);
-            self.der_throttle_lagged = crate::map::throttle_lag_derivative(
-                self.throttle,
-                self.throttle_lagged,
-                self.throttle_time_constant_s,
-                self.running,
-            );
-            let drag_n_m = crate::map::drag_torque(speed_rad_s, self.drag_coulomb_n_m, self.drag_viscous_n_m_s_rad);
-            crate::engine::Shaft { speed_rad_s, developed: op, drag_n_m }
+            let rates = crate::engine::EngineRates {
+                der_fuel_mass_kg_s: crate::map::fuel_mass_derivative(self.fuel_mass_kg, op.fuel_mass_flow_kg_s),
+                der_throttle_lagged: crate::map::throttle_lag_derivative(
+                    commands.throttle,
+                    self.throttle_lagged,
+                    parameters.throttle_time_constant_s,
+                    self.running,
+                ),
+            };
+            let drag_n_m =
+                crate::map::drag_torque(speed_rad_s, parameters.drag_coulomb_n_m, parameters.drag_viscous_n_m_s_rad);
+            crate::engine::Shaft { speed_rad_s, developed: op, drag_n_m, rates }
+        }
+
+        /// Model Exchange: the tank running dry is the engine's one
+        /// discontinuity of its own (map::is_running switches at fuel.mass =
+        /// EPSILON, just inside the state's bound 0, which the runtime makes
+        /// an event of its own); this indicator changes sign there.
+        #[inline]
+        fn empty_tank_indicator(&self) -> f64 {
+            self.fuel_mass_kg - crate::map::EPSILON
         }
     }
 }
@@ -179,6 +256,13 @@ variable_group! {
         #[local(name = "der(throttleLagged)", unit = "1/s", derivative_of = "throttleLagged")]
         der_throttle_lagged: f64 = 0.0,
     }
+    impl {
+        #[inline]
+        fn store_engine_rates(&mut self, rates: crate::engine::EngineRates) {
+            self.der_fuel_mass_kg_s = rates.der_fuel_mass_kg_s;
+            self.der_throttle_lagged = rates.der_throttle_lagged;
+        }
+    }
 }
 
 variable_group! {
@@ -189,69 +273,31 @@ variable_group! {
         fuel_empty_warned: bool = false,
     }
     impl {
-        /// IMPACT summary section 2: below epsilon of fuel the engine is shut off; say so once.
+        /// Not sent yet (at the start).
         #[inline]
-        fn warn_once_when_the_tank_is_empty(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
-            if !self.fuel_empty_warned && self.fuel_mass_kg <= crate::map::EPSILON {
+        fn rearm_fuel_empty_warning(&mut self) {
+            self.fuel_empty_warned = false;
+        }
+
+        /// IMPACT summary section 2: below epsilon of fuel the engine is
+        /// shut off; say so once (`fuel_mass_kg` the block's state, used up
+        /// from `fuel_mass_initial_kg`).
+        #[inline]
+        fn warn_once_when_the_tank_is_empty(
+            &mut self,
+            time: f64,
+            fuel_mass_kg: f64,
+            fuel_mass_initial_kg: f64,
+            log: &mut dyn fmu_runtime::Log,
+        ) {
+            if !self.fuel_empty_warned && fuel_mass_kg <= crate::map::EPSILON {
                 self.fuel_empty_warned = true;
                 log.warning(format_args!(
                     "{}: fuel tank empty at t = {time} s (fuelMassInitial = {} kg used up); engine shut off",
                     <Self as fmu_runtime::Block>::IDENTIFIER,
-                    self.fuel_mass_initial_kg
+                    fuel_mass_initial_kg
                 ));
             }
         }
     }
 }
-
-/// The items of `impl Block` that both engines write alike, expanded inside
-/// each one's `impl Block`: the default experiment, the shipped map as the
-/// block's table (loaded from `mapFile`), the empty-tank warning at each
-/// communication point (Co-Simulation) or event (Model Exchange, with the
-/// empty tank's event indicator), and the block's own `evaluate` for the derivatives
-/// and the outputs. Each engine writes its identity, documentation,
-/// `validate` and `initialize` itself.
-macro_rules! engine_block_items {
-    () => {
-        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
-            fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 };
-        const RESOURCES: &'static [fmu_runtime::Resource] = &[crate::map::MAP_RESOURCE];
-
-        type Tables = crate::map::EngineMap;
-
-        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<Self::Tables, fmu_runtime::BlockError> {
-            crate::map::EngineMap::load(resources, &self.map_file)
-        }
-
-        fn discrete_update(
-            &mut self,
-            time: f64,
-            _: &Self::Tables,
-            log: &mut dyn fmu_runtime::Log,
-        ) -> Result<(), fmu_runtime::BlockError> {
-            self.warn_once_when_the_tank_is_empty(time, log);
-            Ok(())
-        }
-
-        // Model Exchange: the tank running dry is the engine's one
-        // discontinuity of its own (map::is_running switches at fuel.mass =
-        // EPSILON, just inside the state's bound 0, which the runtime makes an
-        // event of its own). Its inputs enter the equations continuously
-        // and `on` is a Boolean, set at events: nothing to sample at steps.
-        const EVENT_INDICATORS: usize = 1;
-        const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
-
-        fn event_indicators(&self, _time: f64, _: &Self::Tables, z: &mut [f64]) {
-            z[0] = self.fuel_mass_kg - crate::map::EPSILON;
-        }
-
-        fn derivatives(&mut self, _time: f64, engine_map: &Self::Tables) {
-            self.evaluate(engine_map);
-        }
-
-        fn outputs(&mut self, _time: f64, engine_map: &Self::Tables) {
-            self.evaluate(engine_map);
-        }
-    };
-}
-pub(crate) use engine_block_items;

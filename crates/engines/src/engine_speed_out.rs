@@ -8,7 +8,7 @@
 //! adds only the inertia.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, Documentation, Equation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
 
 use crate::map::{self, EngineMap};
 
@@ -62,7 +62,9 @@ impl EngineSpeedOut {
     /// allocation-free. What both engines compute is in [`crate::engine`];
     /// here the inertia.
     fn evaluate(&mut self, engine_map: &EngineMap) {
-        let shaft = self.evaluate_engine(engine_map);
+        let shaft =
+            self.evaluate_engine(engine_map, self.commands(), &self.engine_parameters(), self.shaft_speed_rad_s);
+        self.store_engine_rates(shaft.rates);
         self.drag_torque_n_m = shaft.drag_n_m;
         // Newton's second law for rotation: J dw/dt = T_dev - T_drag + T_shaft,
         // T_shaft the torque the driven side applies (negative while it loads).
@@ -94,12 +96,17 @@ impl Block for EngineSpeedOut {
             false or the tank is empty; an empty tank is reported once as a warning.",
         &crate::engine::equations(EQ_INERTIA),
     );
-    // DEFAULT_EXPERIMENT, RESOURCES (the shipped map), Tables = EngineMap and load_tables (mapFile);
-    // discrete_update (the empty-tank warning), derivatives and outputs (self.evaluate)
-    crate::engine::engine_block_items!();
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::engine::DEFAULT_EXPERIMENT;
+    const RESOURCES: &'static [Resource] = crate::engine::RESOURCES;
+
+    type Tables = EngineMap;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<EngineMap, BlockError> {
+        EngineMap::load(resources, &self.map_file)
+    }
 
     fn validate(&self, engine_map: &EngineMap) -> Result<(), BlockError> {
-        self.validate_engine(engine_map)?;
+        self.validate_engine(engine_map, &self.engine_parameters())?;
         if self.inertia_kg_m2 <= 0.0 {
             return Err(BlockError::InvalidParameter {
                 name: "inertia",
@@ -125,7 +132,32 @@ impl Block for EngineSpeedOut {
 
     fn initialize(&mut self, engine_map: &EngineMap) {
         self.shaft_speed_rad_s = self.speed_initial_rad_s;
-        self.initialize_engine_states();
+        self.initialize_engine_states(&self.engine_parameters());
+        self.rearm_fuel_empty_warning();
+        self.evaluate(engine_map);
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &EngineMap, log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_once_when_the_tank_is_empty(time, self.fuel_mass_kg, self.fuel_mass_initial_kg, log);
+        Ok(())
+    }
+
+    // Model Exchange: the empty tank's indicator. The inputs (throttle,
+    // shaft.torque) enter the equations continuously and `on` is a
+    // Boolean, set at events: nothing to sample at steps.
+    const EVENT_INDICATORS: usize = 1;
+    const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
+
+    fn event_indicators(&self, _time: f64, _: &EngineMap, z: &mut [f64]) {
+        z[0] = self.empty_tank_indicator();
+    }
+
+    // The shaft speed, the fuel and the lag integrate what `evaluate` finds.
+    fn derivatives(&mut self, _time: f64, engine_map: &EngineMap) {
+        self.evaluate(engine_map);
+    }
+
+    fn outputs(&mut self, _time: f64, engine_map: &EngineMap) {
         self.evaluate(engine_map);
     }
 }

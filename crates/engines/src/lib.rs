@@ -1,6 +1,8 @@
 //! IMPACT Engines library (IMPACT summary section 2): scalable engines with speed
 //! output and with speed input. Physics only; the FMI binary is `engines-fmu`.
 
+#![forbid(unsafe_code)]
+
 pub mod engine;
 pub mod engine_speed_in;
 pub mod engine_speed_out;
