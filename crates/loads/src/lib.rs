@@ -10,6 +10,8 @@
 //!   inverters) and electrical loads (DC and AC dump resistors, filter
 //!   capacitor).
 
+#![forbid(unsafe_code)]
+
 pub mod efficiency;
 pub mod electrical;
 pub mod mechanical;

@@ -7,7 +7,7 @@
 //! only P = sqrt(3) V I at the terminals is its own.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, DefaultExperiment, Documentation, Equation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log};
 
 use super::converter;
 
@@ -71,8 +71,21 @@ impl Block for AcAcConverter {
     const DEFAULT_EXPERIMENT: DefaultExperiment =
         DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
-    // No tables; the checks, the dead-bus warning and the transfer of the two-bus group.
-    converter::two_bus_steps!(converter::THREE_PHASE_WATTS_PER_VOLT_AMPERE);
+    fmu_runtime::no_tables!();
+
+    fn validate(&self, _: &()) -> Result<(), BlockError> {
+        self.check_two_bus()
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_when_blocked(time, log);
+        Ok(())
+    }
+
+    fn outputs(&mut self, _time: f64, _: &()) {
+        // both buses balanced three-phase at unity power factor: P = sqrt(3) V I.
+        self.transfer(converter::THREE_PHASE_WATTS_PER_VOLT_AMPERE);
+    }
 }
 
 #[cfg(test)]

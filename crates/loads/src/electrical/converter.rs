@@ -223,36 +223,6 @@ pub const EQ_BALANCE: Equation = Equation {
              two-port, the efficiency applied in the direction of power flow",
 };
 
-/// The `impl Block` items the two-bus converters (DcDcConverter,
-/// AcAcConverter) share, given the power per volt-ampere of their buses
-/// (`DC_WATTS_PER_VOLT_AMPERE` or `THREE_PHASE_WATTS_PER_VOLT_AMPERE`): no
-/// tables, the parameter checks, the dead-bus warning and the transfer of
-/// the `two_bus_converter` group.
-macro_rules! two_bus_steps {
-    ($watts_per_volt_ampere:expr) => {
-        fmu_runtime::no_tables!();
-
-        fn validate(&self, _: &()) -> Result<(), fmu_runtime::BlockError> {
-            self.check_two_bus()
-        }
-
-        fn discrete_update(
-            &mut self,
-            time: f64,
-            _: &(),
-            log: &mut dyn fmu_runtime::Log,
-        ) -> Result<(), fmu_runtime::BlockError> {
-            self.warn_when_blocked(time, log);
-            Ok(())
-        }
-
-        fn outputs(&mut self, _time: f64, _: &()) {
-            self.transfer($watts_per_volt_ampere);
-        }
-    };
-}
-pub(crate) use two_bus_steps;
-
 #[cfg(test)]
 mod tests {
     use super::*;

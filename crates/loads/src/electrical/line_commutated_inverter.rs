@@ -1,4 +1,4 @@
-//! Three-Phase, Line-Commutated Inverter (IMPACT Toolbox v3.00 summary, 
+//! Three-Phase, Line-Commutated Inverter (IMPACT Toolbox v3.00 summary,
 //! section 7): a variable-frequency, variable-voltage six-step inverter
 //! whose voltage follows the DC level, with perfect, instantaneous
 //! switching. Each leg conducts for 180 degrees; the line-to-neutral
@@ -164,7 +164,7 @@ impl LineCommutatedInverter {
         self.fundamental_v = 2.0 * bus_voltage_v / std::f64::consts::PI;
         let ac_power_w =
             three_phase::three_phase_power_w(self.va_v, self.vb_v, self.vc_v, self.ia_a, self.ib_a, self.ic_a);
-        self.draw_from_bus(ac_power_w);
+        self.draw_from_bus(ac_power_w, self.bus_voltage_v, self.efficiency);
     }
 }
 

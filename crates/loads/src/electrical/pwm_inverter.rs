@@ -166,7 +166,7 @@ impl Block for PwmInverter {
         if self.feedback_blocked {
             self.draw_nothing(ac_power_w);
         } else {
-            self.draw_from_bus(ac_power_w);
+            self.draw_from_bus(ac_power_w, self.bus_voltage_v, self.efficiency);
         }
     }
 }

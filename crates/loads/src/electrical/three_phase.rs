@@ -98,13 +98,14 @@ fmu_runtime::variable_group! {
         /// ([`crate::electrical::converter::dc_power_w`]), bus.current =
         /// P_dc / bus.voltage. A bus at or below 0 V (an error at the next
         /// step, [`crate::electrical::three_phase::check_bus_voltage`]) draws
-        /// nothing here, so no output is ever NaN.
+        /// nothing here, so no output is ever NaN. `bus_voltage_v` and
+        /// `efficiency` are the block's (its bus port, [`inverter_efficiency`]).
         #[inline]
-        fn draw_from_bus(&mut self, ac_power_w: f64) {
+        fn draw_from_bus(&mut self, ac_power_w: f64, bus_voltage_v: f64, efficiency: f64) {
             self.power_ac_w = ac_power_w;
-            if self.bus_voltage_v > 0.0 {
-                let dc_power_w = crate::electrical::converter::dc_power_w(ac_power_w, self.efficiency);
-                self.bus_current_a = dc_power_w / self.bus_voltage_v;
+            if bus_voltage_v > 0.0 {
+                let dc_power_w = crate::electrical::converter::dc_power_w(ac_power_w, efficiency);
+                self.bus_current_a = dc_power_w / bus_voltage_v;
                 self.power_loss_w = dc_power_w - ac_power_w;
             } else {
                 self.bus_current_a = 0.0;

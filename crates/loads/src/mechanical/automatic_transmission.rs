@@ -337,7 +337,7 @@ impl Block for AutomaticTransmission {
 
     fn outputs(&mut self, _time: f64, s: &Schedule) {
         self.ratio = s.ratio(self.gear);
-        self.transmit(self.ratio);
+        self.power_loss_w = self.transmit(self.ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
     }
 }
 

@@ -61,7 +61,8 @@ variable_group! {
 
 variable_group! {
     /// What the gear pair answers each side with; with the gear pair's
-    /// equations at the block's ratio and `efficiency`.
+    /// equations, given the block's ratio, efficiency and the two inputs
+    /// of [`shafts_in`].
     pub(crate) group shafts_out {
         /// Speed sent back to the drive side, ratio * load.speed
         #[output(name = "drive.speed", unit = "rad/s", display_unit = "rpm")]
@@ -73,14 +74,15 @@ variable_group! {
         load_torque_n_m: f64 = 0.0,
     }
     impl {
-        /// drive.speed, load.torque and power.loss through a gear pair of
-        /// `ratio` ([`crate::mechanical::coupling::gear_pair`]).
+        /// drive.speed and load.torque through a gear pair of `ratio` and
+        /// `efficiency` ([`crate::mechanical::coupling::gear_pair`]); returns
+        /// the power lost in the mesh, the block's power.loss.
         #[inline]
-        fn transmit(&mut self, ratio: f64) {
-            let t = crate::mechanical::coupling::gear_pair(ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
+        fn transmit(&mut self, ratio: f64, efficiency: f64, drive_torque_n_m: f64, load_speed_rad_s: f64) -> f64 {
+            let t = crate::mechanical::coupling::gear_pair(ratio, efficiency, drive_torque_n_m, load_speed_rad_s);
             self.drive_speed_rad_s = t.drive_speed_rad_s;
             self.load_torque_n_m = t.load_torque_n_m;
-            self.power_loss_w = t.power_loss_w;
+            t.power_loss_w
         }
     }
 }

@@ -5,7 +5,7 @@
 //! magnetic-bearing variants.
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation};
 
 use super::rotor;
 
@@ -37,6 +37,17 @@ pub const LIMITATIONS: &str = "A rigid rotor turning one way: shaft.speed >= 0, 
     backwards at rest holds it at rest. No static friction, no bearing losses other than the viscous drag \
     (see FlywheelMagBearing), no windage (see Windage), no stress limit on the speed.";
 
+impl Flywheel {
+    /// Every algebraic variable and the derivative from the state and input
+    /// ([`rotor::viscous_power_loss`]'s equations).
+    #[inline]
+    fn evaluate(&mut self) {
+        let point = self.evaluate_viscous(self.rotor(), self.shaft_speed_rad_s, self.shaft_torque_n_m);
+        self.energy_j = point.energy_j;
+        self.store_acceleration_and_drag(point);
+    }
+}
+
 impl Block for Flywheel {
     const IDENTIFIER: &'static str = "Flywheel";
     const DESCRIPTION: &'static str =
@@ -51,12 +62,25 @@ impl Block for Flywheel {
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    // DEFAULT_EXPERIMENT, no tables; validate (the rotor), derivatives and outputs (self.evaluate)
-    rotor::viscous_flywheel_items!();
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rotor::DEFAULT_EXPERIMENT;
 
-    fn initialize(&mut self, tables: &()) {
+    fmu_runtime::no_tables!();
+
+    fn validate(&self, _: &()) -> Result<(), BlockError> {
+        self.check_rotor()
+    }
+
+    fn initialize(&mut self, _: &()) {
         self.shaft_speed_rad_s = self.speed_initial_rad_s;
-        self.evaluate(tables);
+        self.evaluate();
+    }
+
+    fn derivatives(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+
+    fn outputs(&mut self, _time: f64, _: &()) {
+        self.evaluate();
     }
 }
 

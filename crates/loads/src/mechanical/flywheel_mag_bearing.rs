@@ -7,7 +7,7 @@
 //! [`super::magnetic_losses`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation, Resource};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Resource, Resources};
 
 use super::magnetic_losses::{self as mb, BearingLosses};
 use super::rotor;
@@ -48,6 +48,24 @@ pub const LIMITATIONS: &str = "A rigid rotor turning one way: shaft.speed >= 0, 
     the rotor's motion. The hysteresis drag is constant in magnitude down to rest, so a coasting rotor on \
     magnetic bearings stops in finite time. Bearing loss tables are clamped at their ends.";
 
+impl FlywheelMagBearing {
+    /// Every algebraic variable and the derivative from the state and inputs
+    /// ([`rotor::bearing_drag`]'s equations).
+    #[inline]
+    fn evaluate(&mut self, losses: &BearingLosses) {
+        let point = self.evaluate_on_bearings(
+            losses,
+            self.bearing(),
+            self.rotor(),
+            self.shaft_speed_rad_s,
+            self.shaft_torque_n_m,
+            self.bearing_force_n,
+        );
+        self.energy_j = point.energy_j;
+        self.store_acceleration_and_drag(point);
+    }
+}
+
 impl Block for FlywheelMagBearing {
     const IDENTIFIER: &'static str = "FlywheelMagBearing";
     const DESCRIPTION: &'static str =
@@ -71,13 +89,29 @@ impl Block for FlywheelMagBearing {
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    // DEFAULT_EXPERIMENT, Tables (the bearing loss data) and load_tables (bearing.lossFile); validate
-    // (the rotor and the bearings), derivatives and outputs (self.evaluate)
-    rotor::bearing_flywheel_items!();
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rotor::DEFAULT_EXPERIMENT;
     const RESOURCES: &'static [Resource] = &[mb::LOSS_RESOURCE];
+
+    type Tables = BearingLosses;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<BearingLosses, BlockError> {
+        self.load_losses(resources)
+    }
+
+    fn validate(&self, losses: &BearingLosses) -> Result<(), BlockError> {
+        self.check_rotor(losses)
+    }
 
     fn initialize(&mut self, losses: &BearingLosses) {
         self.shaft_speed_rad_s = self.speed_initial_rad_s;
+        self.evaluate(losses);
+    }
+
+    fn derivatives(&mut self, _time: f64, losses: &BearingLosses) {
+        self.evaluate(losses);
+    }
+
+    fn outputs(&mut self, _time: f64, losses: &BearingLosses) {
         self.evaluate(losses);
     }
 }

@@ -6,9 +6,9 @@
 //! [`super::magnetic_losses`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation, Resource};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log, Resource, Resources};
 
-use super::magnetic_losses as mb;
+use super::magnetic_losses::{self as mb, BearingLosses};
 use super::rotor;
 
 block_variables! {
@@ -46,6 +46,24 @@ pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~2
     measured data): electric loss 40 W at no load rising quadratically to 415 W at 5 kN, rotating core loss at \
     the base speed of 1000 rad/s 150 W at no load rising to 850 W at 5 kN; eddyFraction 0.6.";
 
+impl FlywheelMagBearingReset {
+    /// Every algebraic variable and the derivative from the state and inputs
+    /// ([`rotor::bearing_drag`]'s equations).
+    #[inline]
+    fn evaluate(&mut self, losses: &BearingLosses) {
+        let point = self.evaluate_on_bearings(
+            losses,
+            self.bearing(),
+            self.rotor(),
+            self.shaft_speed_rad_s,
+            self.shaft_torque_n_m,
+            self.bearing_force_n,
+        );
+        self.energy_j = point.energy_j;
+        self.store_acceleration_and_drag(point);
+    }
+}
+
 impl Block for FlywheelMagBearingReset {
     const IDENTIFIER: &'static str = "FlywheelMagBearingReset";
     const DESCRIPTION: &'static str =
@@ -69,12 +87,45 @@ impl Block for FlywheelMagBearingReset {
         default_data: DEFAULT_DATA,
         limitations: rotor::RESET_LIMITATIONS,
     };
-    // DEFAULT_EXPERIMENT, Tables (the bearing loss data) and load_tables (bearing.lossFile); validate
-    // (the rotor and the bearings), derivatives and outputs (self.evaluate)
-    rotor::bearing_flywheel_items!();
-    // initialize (speedInitial, nothing taken out yet) and discrete_update (the reset)
-    rotor::reset_items!();
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rotor::DEFAULT_EXPERIMENT;
     const RESOURCES: &'static [Resource] = &[mb::LOSS_RESOURCE];
+
+    type Tables = BearingLosses;
+
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<BearingLosses, BlockError> {
+        self.load_losses(resources)
+    }
+
+    fn validate(&self, losses: &BearingLosses) -> Result<(), BlockError> {
+        self.check_rotor(losses)
+    }
+
+    fn initialize(&mut self, losses: &BearingLosses) {
+        self.shaft_speed_rad_s = self.speed_initial_rad_s;
+        self.reset_energy_total_j = 0.0;
+        self.evaluate(losses);
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &BearingLosses, log: &mut dyn Log) -> Result<(), BlockError> {
+        if let Some(reset) = self.reset_when_triggered(self.inertia_kg_m2, self.shaft_speed_rad_s, time, log)? {
+            self.shaft_speed_rad_s = reset.speed_rad_s;
+            self.reset_energy_total_j += reset.energy_j;
+        }
+        Ok(())
+    }
+
+    // Model Exchange: `reset` is a Boolean, set at an event, where
+    // discrete_update takes the energy out once; rest is the speed's
+    // bound 0, an event of the runtime's. Nothing to sample at steps.
+    const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
+
+    fn derivatives(&mut self, _time: f64, losses: &BearingLosses) {
+        self.evaluate(losses);
+    }
+
+    fn outputs(&mut self, _time: f64, losses: &BearingLosses) {
+        self.evaluate(losses);
+    }
 }
 
 #[cfg(test)]

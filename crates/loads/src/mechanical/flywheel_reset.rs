@@ -5,7 +5,7 @@
 //! the reset's among them, are in [`super::rotor`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log};
 
 use super::rotor;
 
@@ -40,6 +40,17 @@ pub const DEFAULT_DATA: &str = "Notional flywheel of a pulsed alternator on a ~2
     5 MJ stored at 1000 rad/s, so that the flywheel goes from 1000 rad/s to 894.4 rad/s on one reset. Made \
     up for this project, not measured data.";
 
+impl FlywheelReset {
+    /// Every algebraic variable and the derivative from the state and input
+    /// ([`rotor::viscous_power_loss`]'s equations).
+    #[inline]
+    fn evaluate(&mut self) {
+        let point = self.evaluate_viscous(self.rotor(), self.shaft_speed_rad_s, self.shaft_torque_n_m);
+        self.energy_j = point.energy_j;
+        self.store_acceleration_and_drag(point);
+    }
+}
+
 impl Block for FlywheelReset {
     const IDENTIFIER: &'static str = "FlywheelReset";
     const DESCRIPTION: &'static str = "Flywheel with reset speed: a trigger steps the stored energy by resetEnergy within one step (pulsed alternator)";
@@ -54,10 +65,40 @@ impl Block for FlywheelReset {
         default_data: DEFAULT_DATA,
         limitations: rotor::RESET_LIMITATIONS,
     };
-    // DEFAULT_EXPERIMENT, no tables; validate (the rotor), derivatives and outputs (self.evaluate)
-    rotor::viscous_flywheel_items!();
-    // initialize (speedInitial, nothing taken out yet) and discrete_update (the reset)
-    rotor::reset_items!();
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rotor::DEFAULT_EXPERIMENT;
+
+    fmu_runtime::no_tables!();
+
+    fn validate(&self, _: &()) -> Result<(), BlockError> {
+        self.check_rotor()
+    }
+
+    fn initialize(&mut self, _: &()) {
+        self.shaft_speed_rad_s = self.speed_initial_rad_s;
+        self.reset_energy_total_j = 0.0;
+        self.evaluate();
+    }
+
+    fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
+        if let Some(reset) = self.reset_when_triggered(self.inertia_kg_m2, self.shaft_speed_rad_s, time, log)? {
+            self.shaft_speed_rad_s = reset.speed_rad_s;
+            self.reset_energy_total_j += reset.energy_j;
+        }
+        Ok(())
+    }
+
+    // Model Exchange: `reset` is a Boolean, set at an event, where
+    // discrete_update takes the energy out once; rest is the speed's
+    // bound 0, an event of the runtime's. Nothing to sample at steps.
+    const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
+
+    fn derivatives(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
+
+    fn outputs(&mut self, _time: f64, _: &()) {
+        self.evaluate();
+    }
 }
 
 #[cfg(test)]

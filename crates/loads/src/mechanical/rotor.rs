@@ -82,6 +82,37 @@ pub fn reset_speed(
     Ok((2.0 * left_j / inertia_kg_m2).sqrt())
 }
 
+/// A rotor's constants, the values of the `rotor_parameters` group, for
+/// the equations of the groups that do not declare them.
+#[derive(Clone, Copy, Debug)]
+pub struct Rotor {
+    pub inertia_kg_m2: f64,
+    pub viscous_drag_n_m_s_rad: f64,
+}
+
+/// What a flywheel's equations give the groups that hold the results:
+/// `acceleration_and_drag` and the energy of `speed_and_energy`.
+#[derive(Clone, Copy, Debug)]
+pub struct RotorPoint {
+    /// d(shaft.speed)/dt.
+    pub acceleration_rad_s2: f64,
+    /// The viscous drag torque (drag.torque).
+    pub drag_torque_n_m: f64,
+    /// The stored kinetic energy.
+    pub energy_j: f64,
+}
+
+/// What a reset did: the speed it left and the energy it took out.
+#[derive(Clone, Copy, Debug)]
+pub struct Reset {
+    pub speed_rad_s: f64,
+    pub energy_j: f64,
+}
+
+/// Every flywheel suggests 10 s (a hundredth of the default spin-down time constant).
+pub const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
+    fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
+
 /// Inertia > 0 and the RK4 sub-step within its stability limit for the
 /// linear drag `stiffness_n_m_s_rad` (dT_drag/dw).
 pub fn check_rotor(inertia_kg_m2: f64, stiffness_n_m_s_rad: f64, max_step_s: f64) -> Result<(), BlockError> {
@@ -169,24 +200,32 @@ variable_group! {
     impl {
         /// At a communication point where `reset` is true, IMPACT summary section 7:
         /// the energy of the pulse leaves within this step,
-        /// w = sqrt(2 (E - dE) / J), and the integration restarts from it.
+        /// w = sqrt(2 (E - dE) / J), and the integration restarts from it
+        /// (the block's `shaft_speed_rad_s`, of a rotor of `inertia_kg_m2`).
+        /// `None` without a reset.
         #[inline]
-        fn reset_when_triggered(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) -> Result<(), fmu_runtime::BlockError> {
-            if self.reset {
-                self.shaft_speed_rad_s = crate::mechanical::rotor::reset_speed(
-                    "resetEnergy",
-                    self.inertia_kg_m2,
-                    self.shaft_speed_rad_s,
-                    self.reset_energy_j,
-                )?;
-                self.reset_energy_total_j += self.reset_energy_j;
-                log.event(format_args!(
-                    "{}: reset at t = {time} s, {} J taken out",
-                    <Self as fmu_runtime::Block>::IDENTIFIER,
-                    self.reset_energy_j
-                ));
+        fn reset_when_triggered(
+            &self,
+            inertia_kg_m2: f64,
+            shaft_speed_rad_s: f64,
+            time: f64,
+            log: &mut dyn fmu_runtime::Log,
+        ) -> Result<Option<crate::mechanical::rotor::Reset>, fmu_runtime::BlockError> {
+            if !self.reset {
+                return Ok(None);
             }
-            Ok(())
+            let speed_rad_s = crate::mechanical::rotor::reset_speed(
+                "resetEnergy",
+                inertia_kg_m2,
+                shaft_speed_rad_s,
+                self.reset_energy_j,
+            )?;
+            log.event(format_args!(
+                "{}: reset at t = {time} s, {} J taken out",
+                <Self as fmu_runtime::Block>::IDENTIFIER,
+                self.reset_energy_j
+            ));
+            Ok(Some(crate::mechanical::rotor::Reset { speed_rad_s, energy_j: self.reset_energy_j }))
         }
     }
 }
@@ -204,6 +243,15 @@ variable_group! {
         /// Shaft speed at the start
         #[parameter(name = "speedInitial", unit = "rad/s", display_unit = "rpm", min = 0.0)]
         speed_initial_rad_s: f64 = crate::mechanical::rotor::SPEED_INITIAL_RAD_S,
+    }
+    impl {
+        #[inline]
+        fn rotor(&self) -> crate::mechanical::rotor::Rotor {
+            crate::mechanical::rotor::Rotor {
+                inertia_kg_m2: self.inertia_kg_m2,
+                viscous_drag_n_m_s_rad: self.viscous_drag_n_m_s_rad,
+            }
+        }
     }
 }
 
@@ -225,6 +273,12 @@ variable_group! {
         };
         use crate::mechanical::rotor::max_step;
     }
+    impl {
+        /// Inertia > 0, and the RK4 step stable for the viscous drag.
+        fn check_rotor(&self) -> Result<(), fmu_runtime::BlockError> {
+            crate::mechanical::rotor::check_rotor(self.inertia_kg_m2, self.viscous_drag_n_m_s_rad, self.max_step_s)
+        }
+    }
 }
 
 variable_group! {
@@ -239,6 +293,19 @@ variable_group! {
             loss_file_doc: "Bearing electric and rotating losses over force (JSON; relative names are in the FMU's resources/)",
         };
         use crate::mechanical::rotor::max_step;
+    }
+    impl {
+        /// bearing.baseSpeed > 0; inertia > 0, and the RK4 step stable for
+        /// the viscous drag plus the steepest bearing drag.
+        fn check_rotor(
+            &self,
+            losses: &crate::mechanical::magnetic_losses::BearingLosses,
+        ) -> Result<(), fmu_runtime::BlockError> {
+            self.check_base_speed()?;
+            let stiffness = self.viscous_drag_n_m_s_rad
+                + crate::mechanical::magnetic_losses::max_torque_slope(losses, self.bearing());
+            crate::mechanical::rotor::check_rotor(self.inertia_kg_m2, stiffness, self.max_step_s)
+        }
     }
 }
 
@@ -267,23 +334,26 @@ variable_group! {
         power_loss_w: f64 = 0.0,
     }
     impl {
-        /// Every algebraic variable and the derivative from the state and input.
+        /// The equations of a flywheel with viscous drag alone, at the
+        /// block's speed state and applied torque: power.loss here, the
+        /// rest for the groups that hold it.
         #[inline]
-        fn evaluate(&mut self, _: &()) {
-            let w = crate::mechanical::rotor::effective_speed(self.shaft_speed_rad_s);
+        fn evaluate_viscous(
+            &mut self,
+            rotor: crate::mechanical::rotor::Rotor,
+            shaft_speed_rad_s: f64,
+            shaft_torque_n_m: f64,
+        ) -> crate::mechanical::rotor::RotorPoint {
+            let w = crate::mechanical::rotor::effective_speed(shaft_speed_rad_s);
             // Viscous drag T = b w (IMPACT summary section 7, definition).
-            self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
+            let drag_torque_n_m = rotor.viscous_drag_n_m_s_rad * w;
             // Newton's second law for rotation, held at rest against a backward torque.
-            self.der_shaft_speed_rad_s2 =
-                crate::mechanical::rotor::acceleration(self.inertia_kg_m2, w, self.shaft_torque_n_m, self.drag_torque_n_m);
+            let acceleration_rad_s2 =
+                crate::mechanical::rotor::acceleration(rotor.inertia_kg_m2, w, shaft_torque_n_m, drag_torque_n_m);
             // E = J w^2 / 2; P_loss = T_drag w.
-            self.energy_j = crate::mechanical::rotor::kinetic_energy(self.inertia_kg_m2, w);
-            self.power_loss_w = self.drag_torque_n_m * w;
-        }
-
-        /// Inertia > 0, and the RK4 step stable for the viscous drag.
-        fn check_rotor(&self) -> Result<(), fmu_runtime::BlockError> {
-            crate::mechanical::rotor::check_rotor(self.inertia_kg_m2, self.viscous_drag_n_m_s_rad, self.max_step_s)
+            let energy_j = crate::mechanical::rotor::kinetic_energy(rotor.inertia_kg_m2, w);
+            self.power_loss_w = drag_torque_n_m * w;
+            crate::mechanical::rotor::RotorPoint { acceleration_rad_s2, drag_torque_n_m, energy_j }
         }
     }
 }
@@ -312,36 +382,38 @@ variable_group! {
         bearing_power_electric_w: f64 = 0.0,
     }
     impl {
-        /// Every algebraic variable and the derivative from the state and inputs.
+        /// The equations of a flywheel on magnetic bearings, at the block's
+        /// speed state, applied torque and bearing force: power.loss and
+        /// the bearing outputs here, the rest for the groups that hold it.
         #[inline]
-        fn evaluate(&mut self, losses: &crate::mechanical::magnetic_losses::BearingLosses) {
-            let w = crate::mechanical::rotor::effective_speed(self.shaft_speed_rad_s);
+        fn evaluate_on_bearings(
+            &mut self,
+            losses: &crate::mechanical::magnetic_losses::BearingLosses,
+            bearing: crate::mechanical::magnetic_losses::BearingParameters,
+            rotor: crate::mechanical::rotor::Rotor,
+            shaft_speed_rad_s: f64,
+            shaft_torque_n_m: f64,
+            bearing_force_n: f64,
+        ) -> crate::mechanical::rotor::RotorPoint {
+            let w = crate::mechanical::rotor::effective_speed(shaft_speed_rad_s);
             // Viscous drag T = b w (IMPACT summary section 7, definition).
-            self.drag_torque_n_m = self.viscous_drag_n_m_s_rad * w;
+            let drag_torque_n_m = rotor.viscous_drag_n_m_s_rad * w;
             // The magnetic bearing's rotating losses, as in the MagneticBearing block.
-            let bearing = losses.at(self.bearing(), self.bearing_force_n, w);
+            let losses_here = losses.at(bearing, bearing_force_n, w);
             // Newton's second law for rotation: J dw/dt = T - b w - T_bearing.
-            self.der_shaft_speed_rad_s2 = crate::mechanical::rotor::acceleration(
-                self.inertia_kg_m2,
+            let acceleration_rad_s2 = crate::mechanical::rotor::acceleration(
+                rotor.inertia_kg_m2,
                 w,
-                self.shaft_torque_n_m,
-                self.drag_torque_n_m + bearing.torque_n_m,
+                shaft_torque_n_m,
+                drag_torque_n_m + losses_here.torque_n_m,
             );
-            self.energy_j = crate::mechanical::rotor::kinetic_energy(self.inertia_kg_m2, w);
+            let energy_j = crate::mechanical::rotor::kinetic_energy(rotor.inertia_kg_m2, w);
             // Viscous plus bearing rotating loss, taken from the stored energy.
-            self.power_loss_w = self.drag_torque_n_m * w + bearing.rotating_w;
-            self.bearing_torque_n_m = bearing.torque_n_m;
-            self.bearing_power_loss_w = bearing.rotating_w;
-            self.bearing_power_electric_w = bearing.electric_w;
-        }
-
-        /// bearing.baseSpeed > 0; inertia > 0, and the RK4 step stable for
-        /// the viscous drag plus the steepest bearing drag.
-        fn check_rotor(&self, losses: &crate::mechanical::magnetic_losses::BearingLosses) -> Result<(), fmu_runtime::BlockError> {
-            self.check_base_speed()?;
-            let stiffness = self.viscous_drag_n_m_s_rad
-                + crate::mechanical::magnetic_losses::max_torque_slope(losses, self.bearing());
-            crate::mechanical::rotor::check_rotor(self.inertia_kg_m2, stiffness, self.max_step_s)
+            self.power_loss_w = drag_torque_n_m * w + losses_here.rotating_w;
+            self.bearing_torque_n_m = losses_here.torque_n_m;
+            self.bearing_power_loss_w = losses_here.rotating_w;
+            self.bearing_power_electric_w = losses_here.electric_w;
+            crate::mechanical::rotor::RotorPoint { acceleration_rad_s2, drag_torque_n_m, energy_j }
         }
     }
 }
@@ -356,6 +428,13 @@ variable_group! {
         #[local(name = "drag.torque", unit = "N.m")]
         drag_torque_n_m: f64 = 0.0,
     }
+    impl {
+        #[inline]
+        fn store_acceleration_and_drag(&mut self, point: crate::mechanical::rotor::RotorPoint) {
+            self.der_shaft_speed_rad_s2 = point.acceleration_rad_s2;
+            self.drag_torque_n_m = point.drag_torque_n_m;
+        }
+    }
 }
 
 variable_group! {
@@ -367,92 +446,6 @@ variable_group! {
         reset_energy_total_j: f64 = 0.0,
     }
 }
-
-/// The items of `impl Block` that the two flywheels with viscous drag alone
-/// write alike, expanded inside each one's `impl Block`: the default
-/// experiment, no tables, the rotor check, and the equations of
-/// [`viscous_power_loss`] for the derivatives and the outputs.
-macro_rules! viscous_flywheel_items {
-    () => {
-        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
-            fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
-
-        fmu_runtime::no_tables!();
-
-        fn validate(&self, _: &()) -> Result<(), fmu_runtime::BlockError> {
-            self.check_rotor()
-        }
-
-        fn derivatives(&mut self, _time: f64, tables: &()) {
-            self.evaluate(tables);
-        }
-
-        fn outputs(&mut self, _time: f64, tables: &()) {
-            self.evaluate(tables);
-        }
-    };
-}
-pub(crate) use viscous_flywheel_items;
-
-/// The items of `impl Block` that the two flywheels on magnetic bearings
-/// write alike, expanded inside each one's `impl Block`: the default
-/// experiment, the bearing loss data as the block's table (each block names
-/// the shipped file in its `RESOURCES`), the rotor and bearing checks, and
-/// the equations of [`bearing_drag`] for the derivatives and the outputs.
-macro_rules! bearing_flywheel_items {
-    () => {
-        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment =
-            fmu_runtime::DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 0.01 };
-
-        type Tables = crate::mechanical::magnetic_losses::BearingLosses;
-
-        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<Self::Tables, fmu_runtime::BlockError> {
-            self.load_losses(resources)
-        }
-
-        fn validate(&self, losses: &Self::Tables) -> Result<(), fmu_runtime::BlockError> {
-            self.check_rotor(losses)
-        }
-
-        fn derivatives(&mut self, _time: f64, losses: &Self::Tables) {
-            self.evaluate(losses);
-        }
-
-        fn outputs(&mut self, _time: f64, losses: &Self::Tables) {
-            self.evaluate(losses);
-        }
-    };
-}
-pub(crate) use bearing_flywheel_items;
-
-/// The items of `impl Block` that the two flywheels with a reset write
-/// alike, expanded inside each one's `impl Block`: the speed state from
-/// speedInitial with no energy taken out yet, and the reset at each
-/// communication point ([`reset_inputs`]).
-macro_rules! reset_items {
-    () => {
-        fn initialize(&mut self, tables: &Self::Tables) {
-            self.shaft_speed_rad_s = self.speed_initial_rad_s;
-            self.reset_energy_total_j = 0.0;
-            self.evaluate(tables);
-        }
-
-        fn discrete_update(
-            &mut self,
-            time: f64,
-            _: &Self::Tables,
-            log: &mut dyn fmu_runtime::Log,
-        ) -> Result<(), fmu_runtime::BlockError> {
-            self.reset_when_triggered(time, log)
-        }
-
-        // Model Exchange: `reset` is a Boolean, set at an event, where
-        // discrete_update takes the energy out once; rest is the speed's
-        // bound 0, an event of the runtime's. Nothing to sample at steps.
-        const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
-    };
-}
-pub(crate) use reset_items;
 
 /// A flywheel test's check that the rotor stands and is held there:
 /// shaft.speed and its derivative are 0.

@@ -72,7 +72,7 @@ impl Block for SpeedReducer {
     }
 
     fn outputs(&mut self, _time: f64, _: &()) {
-        self.transmit(self.ratio);
+        self.power_loss_w = self.transmit(self.ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
     }
 }
 
