@@ -320,8 +320,8 @@ impl Block for AutomaticTransmission {
     const EVENT_INDICATORS: usize = 2;
     const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
 
-    /// Positive while no shift is due: z0 = upshift[gear](throttle) -
-    /// engineSpeed, z1 = engineSpeed - downshift[gear - 1](throttle) (the
+    /// Positive while no shift is due: `z0 = upshift[gear](throttle) -
+    /// engineSpeed`, `z1 = engineSpeed - downshift[gear - 1](throttle)` (the
     /// conditions of [`shift`]); 1 where the gear has no neighbour.
     fn event_indicators(&self, _time: f64, s: &Schedule, z: &mut [f64]) {
         let (up, down) = shift_speeds(s, self.gear, self.throttle);
