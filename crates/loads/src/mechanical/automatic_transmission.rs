@@ -320,8 +320,8 @@ impl Block for AutomaticTransmission {
     const EVENT_INDICATORS: usize = 2;
     const SAMPLES_AT_INTEGRATOR_STEPS: bool = false;
 
-    /// Positive while no shift is due: z0 = upshift[gear](throttle) -
-    /// engineSpeed, z1 = engineSpeed - downshift[gear - 1](throttle) (the
+    /// Positive while no shift is due: `z0 = upshift[gear](throttle) -
+    /// engineSpeed`, `z1 = engineSpeed - downshift[gear - 1](throttle)` (the
     /// conditions of [`shift`]); 1 where the gear has no neighbour.
     fn event_indicators(&self, _time: f64, s: &Schedule, z: &mut [f64]) {
         let (up, down) = shift_speeds(s, self.gear, self.throttle);
@@ -337,7 +337,7 @@ impl Block for AutomaticTransmission {
 
     fn outputs(&mut self, _time: f64, s: &Schedule) {
         self.ratio = s.ratio(self.gear);
-        self.transmit(self.ratio);
+        self.power_loss_w = self.transmit(self.ratio, self.efficiency, self.drive_torque_n_m, self.load_speed_rad_s);
     }
 }
 
