@@ -7,7 +7,8 @@
 use fmu_runtime::block_variables;
 use fmu_runtime::{Block, Documentation, Equation};
 
-use crate::cell::{self, RintData};
+use crate::cell;
+use crate::cell_file::RintData;
 use crate::rint;
 
 block_variables! {
@@ -78,7 +79,7 @@ mod tests {
         // The first Real input is the current (the generic tests' NaN target).
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first.unwrap().spec.name, "bus.current");
-        assert_eq!(Battery::RESOURCES[0].file_name, cell::DEFAULT_CELL_FILE);
+        assert_eq!(Battery::RESOURCES[0].file_name, crate::cell_file::DEFAULT_CELL_FILE);
     }
 
     #[test]

@@ -7,7 +7,8 @@
 use fmu_runtime::block_variables;
 use fmu_runtime::{Block, Documentation, Equation};
 
-use crate::cell::{self, ThermalData};
+use crate::cell;
+use crate::cell_file::ThermalData;
 use crate::rint;
 
 block_variables! {

@@ -11,6 +11,7 @@
 pub mod battery;
 pub mod battery_thermal_r;
 pub mod cell;
+pub mod cell_file;
 pub mod circuit;
 pub mod pulse;
 pub mod pulse_battery;

@@ -7,7 +7,8 @@
 
 use fmu_runtime::{BlockError, DefaultExperiment, Equation};
 
-use crate::cell::{self, PulseData, StringSize};
+use crate::cell::{self, StringSize};
+use crate::cell_file::PulseData;
 use crate::circuit::{RcBranch, RcPoint};
 
 /// Default unit capacitance: 20 kF, a time constant C Rt of about 12.6 s at
@@ -144,7 +145,7 @@ fmu_runtime::variable_group! {
     impl {
         /// Every algebraic variable and both derivatives from the states and
         /// the inputs; allocation-free ([`crate::pulse::PulseString::evaluate`]).
-        fn evaluate(&mut self, data: &crate::cell::PulseData) {
+        fn evaluate(&mut self, data: &crate::cell_file::PulseData) {
             let p = self.pulse_string().evaluate(data, self.temperature_k, self.soc, self.rc_charge_c, self.current_a);
             self.ocv_v = p.ocv_v;
             self.vc_v = p.vc_v;
@@ -160,12 +161,12 @@ fmu_runtime::variable_group! {
         }
 
         /// The checks a min/max cannot say ([`crate::pulse::PulseString::validate`]).
-        fn check(&self, data: &crate::cell::PulseData) -> Result<(), fmu_runtime::BlockError> {
+        fn check(&self, data: &crate::cell_file::PulseData) -> Result<(), fmu_runtime::BlockError> {
             self.pulse_string().validate(data, self.max_step_s)
         }
 
         /// The SOC at socInitial and the capacitor uncharged (at rest).
-        fn start(&mut self, data: &crate::cell::PulseData) {
+        fn start(&mut self, data: &crate::cell_file::PulseData) {
             self.start_soc();
             self.rc_charge_c = 0.0;
             self.evaluate(data);

@@ -7,7 +7,8 @@
 use fmu_runtime::block_variables;
 use fmu_runtime::{Block, Documentation};
 
-use crate::cell::{self, PulseData};
+use crate::cell;
+use crate::cell_file::PulseData;
 use crate::pulse;
 
 block_variables! {

@@ -8,7 +8,8 @@
 use fmu_runtime::block_variables;
 use fmu_runtime::{Block, BlockError, Documentation, Equation};
 
-use crate::cell::{self, PulseData};
+use crate::cell;
+use crate::cell_file::PulseData;
 use crate::circuit::{self, Window};
 use crate::pulse;
 

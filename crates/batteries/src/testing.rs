@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 
 use fmu_runtime::Block;
 
-use crate::cell::{self, CellData, Resistances};
+use crate::cell;
+use crate::cell_file::{self, CellData, Resistances};
 
 pub use fmu_runtime::testing::{Harness, Value, WarningCount, temp_file};
 
@@ -21,13 +22,13 @@ pub const NP: f64 = cell::CELLS_PARALLEL as f64;
 impl<R: Resistances> CellData<R> {
     /// The shipped cell file's tables, as a block with resistances `R` reads them.
     pub fn shipped() -> Self {
-        Self::load_path(&Path::new(RESOURCES_DIR).join(cell::DEFAULT_CELL_FILE)).unwrap()
+        Self::load_path(&Path::new(RESOURCES_DIR).join(cell_file::DEFAULT_CELL_FILE)).unwrap()
     }
 }
 
 /// The shipped cell file with one table's text replaced, as a temporary file.
 pub fn shipped_with(name: &str, from: &str, to: &str) -> PathBuf {
-    let text = cell::CELL_RESOURCE.contents;
+    let text = cell_file::CELL_RESOURCE.contents;
     assert!(text.contains(from), "the shipped file has no {from:?}");
     temp_file(name, &text.replacen(from, to, 1))
 }
