@@ -5,10 +5,11 @@
 //! [`crate::cell`], [`crate::rint`] and [`crate::circuit`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation, Equation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
 
 use crate::cell;
-use crate::cell_file::RintData;
+use crate::cell_file::{self, RintData};
+use crate::documentation::{self, documentation};
 use crate::rint;
 
 block_variables! {
@@ -30,10 +31,11 @@ block_variables! {
 }
 
 impl Battery {
-    /// R(soc) of one unit, from the table "resistance" (the rest of the
-    /// circuit is [`crate::rint`]'s).
-    fn unit_resistance_ohm(&self, data: &RintData) -> f64 {
-        data.resistance.eval(self.soc)
+    /// Every variable of figure 10 ([`crate::rint`]'s `evaluate_rint`), at
+    /// R(soc) of one unit from the table "resistance".
+    fn evaluate(&mut self, data: &RintData) {
+        let unit_resistance_ohm = data.resistance.eval(self.soc);
+        self.evaluate_rint(&data.ocv, self.string_size(), self.current_a, unit_resistance_ohm);
     }
 }
 
@@ -46,7 +48,9 @@ impl Block for Battery {
     const IDENTIFIER: &'static str = "Battery";
     const DESCRIPTION: &'static str =
         "Generic battery: V0(SOC) behind R(SOC), unit data scaled to a string, SOC by coulomb counting";
-    const DOCUMENTATION: Documentation = cell::documentation(
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rint::DEFAULT_EXPERIMENT;
+    const RESOURCES: &'static [Resource] = &[cell_file::CELL_RESOURCE];
+    const DOCUMENTATION: Documentation = documentation(
         "Generic Battery",
         "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
             behind a resistance R(SOC) (the IMPACT summary's figure 10), both from the data of one unit (a cell or \
@@ -56,19 +60,46 @@ impl Block for Battery {
             terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
             empty or full is said once as a warning and shown on the outputs empty and full.",
         &rint::equations(EQ_R),
-        crate::__limitations!(),
+        documentation::LIMITATIONS,
     );
 
-    // Tables from cellFile, the start at socInitial, the empty and full
-    // warnings, derivatives and outputs from rint's evaluate.
-    cell::battery_steps!(RintData, rint::DEFAULT_EXPERIMENT);
+    type Tables = RintData;
+
+    /// The tables of cellFile: ocv and resistance.
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<RintData, BlockError> {
+        RintData::load(resources, &self.cell_file)
+    }
+
+    /// The check a min/max cannot say ([`cell::validate_common`]).
+    fn validate(&self, _: &RintData) -> Result<(), BlockError> {
+        cell::validate_common(self.capacity_c)
+    }
+
+    /// The SOC at socInitial, and every variable there.
+    fn initialize(&mut self, data: &RintData) {
+        self.start_rint(self.soc_initial);
+        self.evaluate(data);
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &RintData) {
+        self.evaluate(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &RintData) {
+        self.evaluate(data);
+    }
+
+    /// The empty and full warnings, once each, at a communication point.
+    fn discrete_update(&mut self, time: f64, _: &RintData, log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_at_limits(time, self.soc, log);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::testing::{Harness, NP, NS, Value, WarningCount, shipped_with};
-    use fmu_runtime::Model;
 
     type B = Harness<Battery>;
 
@@ -79,7 +110,7 @@ mod tests {
         // The first Real input is the current (the generic tests' NaN target).
         let first = info.variables.iter().find(|v| v.spec.causality == fmu_runtime::variables::Causality::Input);
         assert_eq!(first.unwrap().spec.name, "bus.current");
-        assert_eq!(Battery::RESOURCES[0].file_name, crate::cell_file::DEFAULT_CELL_FILE);
+        assert_eq!(Battery::RESOURCES[0].file_name, cell_file::DEFAULT_CELL_FILE);
     }
 
     #[test]
@@ -200,8 +231,7 @@ mod tests {
         let bad = shipped_with("battery_soc_axis.json", "\"x\": [0.0, 0.05, 0.1, 0.2", "\"x\": [0.0, 0.05, 0.04, 0.2");
         let e = B::init_err_with(&[("cellFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"resistance.x\" is not strictly increasing"), "{e}");
-        let mut b = B::init_with(&[]);
-        let e = b.instance.set_real(&[B::vr("bus.current")], &[f64::NAN]).unwrap_err().to_string();
+        let e = crate::testing::nan_input_error::<Battery>("bus.current");
         assert!(e.contains("bus.current") && e.contains("finite"), "{e}");
     }
 

@@ -5,10 +5,11 @@
 //! [`crate::cell`], [`crate::rint`] and [`crate::circuit`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation, Equation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
 
 use crate::cell;
-use crate::cell_file::ThermalData;
+use crate::cell_file::{self, ThermalData};
+use crate::documentation::{self, Joined, documentation, joined_len};
 use crate::rint;
 
 block_variables! {
@@ -34,10 +35,11 @@ block_variables! {
 }
 
 impl BatteryThermalR {
-    /// R(temperature, soc) of one unit, from the table "resistanceThermal"
-    /// (the rest of the circuit is [`crate::rint`]'s).
-    fn unit_resistance_ohm(&self, data: &ThermalData) -> f64 {
-        data.resistance.eval(self.temperature_k, self.soc)
+    /// Every variable of figure 10 ([`crate::rint`]'s `evaluate_rint`), at
+    /// R(temperature, soc) of one unit from the table "resistanceThermal".
+    fn evaluate(&mut self, data: &ThermalData) {
+        let unit_resistance_ohm = data.resistance.eval(self.temperature_k, self.soc);
+        self.evaluate_rint(&data.ocv, self.string_size(), self.current_a, unit_resistance_ohm);
     }
 }
 
@@ -48,11 +50,23 @@ const EQ_R: Equation = Equation {
              Kirchhoff's laws for the string",
 };
 
+/// The IMPACT summary's range of the generic circuit, then the limitations
+/// of every battery.
+const LIMITATION_PARTS: &[&str] = &[
+    "The IMPACT summary: most accurate for currents up to about 3C (three times the one-hour current, here \
+     3 x 50 A for the default string); it cannot show the low-impedance response to pulses that \
+     lithium-ion cells have: use a pulse battery when pulse data are at hand. ",
+    documentation::LIMITATIONS,
+];
+const LIMITATIONS: Joined<{ joined_len(LIMITATION_PARTS) }> = Joined::new(LIMITATION_PARTS);
+
 impl Block for BatteryThermalR {
     const IDENTIFIER: &'static str = "BatteryThermalR";
     const DESCRIPTION: &'static str =
         "Generic battery with temperature-dependent resistance: V0(SOC) behind R(T, SOC), scaled to a string";
-    const DOCUMENTATION: Documentation = cell::documentation(
+    const DEFAULT_EXPERIMENT: DefaultExperiment = rint::DEFAULT_EXPERIMENT;
+    const RESOURCES: &'static [Resource] = &[cell_file::CELL_RESOURCE];
+    const DOCUMENTATION: Documentation = documentation(
         "Generic Battery with Temperature Dependent Resistance",
         "A voltage source of finite capacity for the DC bus: the open-circuit voltage V0(SOC) \
             behind a resistance R(T, SOC) that depends on the cell temperature T, an input (the circuit of \
@@ -62,17 +76,40 @@ impl Block for BatteryThermalR {
             terminal voltage bus.voltage. The SOC is counted from the current and held in [0, 1]; reaching \
             empty or full is said once as a warning and shown on the outputs empty and full.",
         &rint::equations(EQ_R),
-        concat!(
-            "The IMPACT summary: most accurate for currents up to about 3C (three times the one-hour current, here \
-             3 x 50 A for the default string); it cannot show the low-impedance response to pulses that \
-             lithium-ion cells have: use a pulse battery when pulse data are at hand. ",
-            crate::__limitations!()
-        ),
+        LIMITATIONS.as_str(),
     );
 
-    // Tables from cellFile, the start at socInitial, the empty and full
-    // warnings, derivatives and outputs from rint's evaluate.
-    cell::battery_steps!(ThermalData, rint::DEFAULT_EXPERIMENT);
+    type Tables = ThermalData;
+
+    /// The tables of cellFile: ocv and resistanceThermal.
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<ThermalData, BlockError> {
+        ThermalData::load(resources, &self.cell_file)
+    }
+
+    /// The check a min/max cannot say ([`cell::validate_common`]).
+    fn validate(&self, _: &ThermalData) -> Result<(), BlockError> {
+        cell::validate_common(self.capacity_c)
+    }
+
+    /// The SOC at socInitial, and every variable there.
+    fn initialize(&mut self, data: &ThermalData) {
+        self.start_rint(self.soc_initial);
+        self.evaluate(data);
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &ThermalData) {
+        self.evaluate(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &ThermalData) {
+        self.evaluate(data);
+    }
+
+    /// The empty and full warnings, once each, at a communication point.
+    fn discrete_update(&mut self, time: f64, _: &ThermalData, log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_at_limits(time, self.soc, log);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -80,7 +117,6 @@ mod tests {
     use super::*;
     use crate::battery::Battery;
     use crate::testing::{Harness, NP, NS, Value, WarningCount, shipped_with};
-    use fmu_runtime::Model;
 
     type B = Harness<BatteryThermalR>;
 
@@ -179,8 +215,7 @@ mod tests {
         let bad = shipped_with("thermal_soc_axis.json", "\"y\": [0.0, 0.05, 0.1, 0.2", "\"y\": [0.0, 0.05, 0.1, 0.1");
         let e = B::init_err_with(&[("cellFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"resistanceThermal.y\" is not strictly increasing"), "{e}");
-        let mut b = B::init_with(&[]);
-        let e = b.instance.set_real(&[B::vr("temperature")], &[f64::NAN]).unwrap_err().to_string();
+        let e = crate::testing::nan_input_error::<BatteryThermalR>("temperature");
         assert!(e.contains("temperature") && e.contains("finite"), "{e}");
     }
 

@@ -1,12 +1,13 @@
 //! The unit (cell or module) and the string built from it, written once
 //! for all five batteries: the open-circuit voltage V0(SOC) and the energy
-//! stored under it, the scaling
-//! of unit data to a string of `cellsSeries` x `cellsParallel` units, the
-//! coulomb counting of SOC, and what happens at empty and full; the
-//! variables every battery declares, as groups (`variable_group!`), and the
-//! `impl Block` methods they all have (`battery_steps!`).
+//! stored under it, the scaling of unit data to a string of `cellsSeries` x
+//! `cellsParallel` units, the coulomb counting of SOC, and what happens at
+//! empty and full; the variables every battery declares, as groups
+//! (`variable_group!`), each group's equations over its own fields.
 //! The cell data file (its schema, loading and checks) is [`crate::cell_file`];
-//! the circuit algebra (figures 10 to 12 of the IMPACT summary) is in [`crate::circuit`].
+//! the circuit algebra (figures 10 to 12 of the IMPACT summary) is in
+//! [`crate::circuit`]; the documentation every battery shares, in
+//! [`crate::documentation`].
 //!
 //! Sources:
 //! - IMPACT Toolbox v3.00 description (the IMPACT summary), section 4 "Batteries":
@@ -238,7 +239,9 @@ pub const RK4_STABILITY_LIMIT: f64 = 2.0;
 
 // The variables every battery declares, as groups its declaration splices in
 // with `use crate::cell::name;` (the families' groups in [`crate::rint`] and
-// [`crate::pulse`] fill their slots), and the equations over them.
+// [`crate::pulse`] fill their slots), and the equations over them. A group's
+// methods touch only its own fields (those of the groups it uses included);
+// what else they need, they take as arguments from the block.
 
 fmu_runtime::variable_group! {
     /// The bus port's input: the current the bus draws from the battery.
@@ -342,9 +345,9 @@ fmu_runtime::variable_group! {
     }
     impl {
         /// empty and full from the SOC ([`crate::cell::is_empty`], [`crate::cell::is_full`]).
-        fn set_empty_full(&mut self) {
-            self.empty = crate::cell::is_empty(self.soc);
-            self.full = crate::cell::is_full(self.soc);
+        fn set_empty_full(&mut self, soc: f64) {
+            self.empty = crate::cell::is_empty(soc);
+            self.full = crate::cell::is_full(soc);
         }
     }
 }
@@ -370,19 +373,19 @@ fmu_runtime::variable_group! {
         full_warned: bool = false,
     }
     impl {
-        /// The SOC at socInitial, both warnings armed.
-        fn start_soc(&mut self) {
-            self.soc = self.soc_initial;
+        /// Both warnings armed, as at the start.
+        fn arm_warnings(&mut self) {
             self.empty_warned = false;
             self.full_warned = false;
         }
 
-        /// Says empty or full once ([`crate::cell::warn_at_limits`]).
-        fn warn_at_limits(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
+        /// Says empty or full once at `soc`, under the block's identifier
+        /// ([`crate::cell::warn_at_limits`]).
+        fn warn_at_limits(&mut self, time: f64, soc: f64, log: &mut dyn fmu_runtime::Log) {
             crate::cell::warn_at_limits(
                 <Self as fmu_runtime::Block>::IDENTIFIER,
                 time,
-                self.soc,
+                soc,
                 &mut self.empty_warned,
                 &mut self.full_warned,
                 log,
@@ -390,58 +393,6 @@ fmu_runtime::variable_group! {
         }
     }
 }
-
-/// The `impl Block` methods every battery has, written once: `type Tables`
-/// and the shipped cell file; the tables read from `cellFile`; the start at
-/// socInitial (`start`, of the family's group); the empty and full
-/// warnings; derivatives and outputs from the family's `evaluate`. Inside
-/// a block's `impl Block`, with the family's default experiment:
-/// `crate::cell::battery_steps!(RintData, rint::DEFAULT_EXPERIMENT);`, or
-/// with the block's own `validate` and `outputs` bodies named:
-/// `battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT; validate = check_window, outputs = evaluate_with_limits);`.
-macro_rules! battery_steps {
-    ($tables:ty, $experiment:expr) => {
-        crate::cell::battery_steps!($tables, $experiment; validate = check, outputs = evaluate);
-    };
-    ($tables:ty, $experiment:expr; validate = $validate:ident, outputs = $outputs:ident) => {
-        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment = $experiment;
-
-        const RESOURCES: &'static [fmu_runtime::Resource] = &[crate::cell_file::CELL_RESOURCE];
-
-        type Tables = $tables;
-
-        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<$tables, fmu_runtime::BlockError> {
-            <$tables>::load(resources, &self.cell_file)
-        }
-
-        fn validate(&self, data: &$tables) -> Result<(), fmu_runtime::BlockError> {
-            self.$validate(data)
-        }
-
-        fn initialize(&mut self, data: &$tables) {
-            self.start(data);
-        }
-
-        fn discrete_update(
-            &mut self,
-            time: f64,
-            _: &$tables,
-            log: &mut dyn fmu_runtime::Log,
-        ) -> Result<(), fmu_runtime::BlockError> {
-            self.warn_at_limits(time, log);
-            Ok(())
-        }
-
-        fn derivatives(&mut self, _time: f64, data: &$tables) {
-            self.evaluate(data);
-        }
-
-        fn outputs(&mut self, _time: f64, data: &$tables) {
-            self.$outputs(data);
-        }
-    };
-}
-pub(crate) use battery_steps;
 
 // Documentation equations shared by the blocks.
 
@@ -470,52 +421,6 @@ pub const EQ_LIMITS: Equation = Equation {
            re-armed when soc is back above 0.01 (below 0.99)",
     source: "IMPACT summary section 4 (finite capacity); definition",
 };
-
-/// The documentation of a battery block: its own name, purpose, equations
-/// and limitations, and the shipped cell data every battery shares.
-pub const fn documentation(
-    impact_name: &'static str,
-    purpose: &'static str,
-    equations: &'static [Equation],
-    limitations: &'static str,
-) -> fmu_runtime::Documentation {
-    fmu_runtime::Documentation { impact_name, purpose, equations, default_data: crate::__default_data!(), limitations }
-}
-
-/// The notional data and its basis, shared by every block's documentation.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! __default_data {
-    () => {
-        "NOTIONAL data, made up for this project, not measured: one generic 25 A.h NMC/graphite lithium-ion \
-         pouch cell, 3.0..4.2 V (about 3.75 V mean over SOC, 94 Wh), file nmc_25Ah_cell.json. OCV: 3.00 V \
-         at empty, a steep rise to 3.51 V at 10 %, a sloped plateau 3.56..3.87 V over 15..70 %, 4.20 V at \
-         full. Resistance (10-s DC) at 25 degC: 2.6 mOhm at empty, 1.40 mOhm at 50..70 %, 1.55 mOhm at \
-         full; over temperature scaled by the Arrhenius-type factor exp(2250 K (1/T - 1/298.15 K)), about \
-         2x at 0 degC, 8x at -40 degC and 0.45x at 60 degC. Pulse models: at 25 degC the series part Re is \
-         55 % and Rt 45 % of that resistance, Rt more sensitive to temperature (factor with 3000 K, Re with \
-         1500 K); the tables are over the cell OCV V0 at the same SOC points. Unit capacitance 20 kF (time \
-         constant C Rt about 12.6 s at mid charge and 25 degC); charge resistor 0.25 mOhm. String: 168 in \
-         series x 2 in parallel = 504..705.6 V (about 630 V), 50 A.h, about 31.5 kWh: the DC bus of \
-         several hundred volts of a notional 20 t hybrid-electric tracked vehicle."
-    };
-}
-
-/// The limitations every battery shares.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! __limitations {
-    () => {
-        "Every unit is at the same SOC and voltage (the IMPACT summary's simplification): no cell-to-cell variation, \
-         balancing or string control. Coulombic efficiency 1, no self-discharge, no hysteresis, no \
-         separate charge and discharge resistances, no thermal model (the temperature is an input where \
-         it is used). Tables are clamped at their ends, never extrapolated (also in temperature). The \
-         current is an input and cannot be refused: at empty (full) the SOC is held at 0 (1) and the OCV \
-         at V0(0) (V0(1)) while current is still drawn (fed), so the charge beyond the limit is not \
-         accounted for; the block says so once as a warning, sent at the communication point after the \
-         limit was reached."
-    };
-}
 
 #[cfg(test)]
 mod tests {

@@ -1,18 +1,26 @@
 //! IMPACT Batteries library (IMPACT summary section 4): Battery, BatteryThermalR,
 //! PulseBattery, PulseBatteryChargeR, PulseBatteryLimits (physics only; the
 //! FMI binary is `batteries-fmu`). The physics they share is written once,
-//! in [`cell`] (unit data, string scaling, SOC, stored energy, empty/full)
+//! in [`cell`] (V0 and the stored energy, string scaling, SOC, empty/full)
 //! and [`circuit`] (the circuits of the IMPACT summary's figures 10 to 12, the
-//! current limits); the variables they share are declared once, as groups,
-//! in [`cell`] (every battery), [`rint`] (figure 10: Battery,
-//! BatteryThermalR) and [`pulse`] (figures 11 and 12: the pulse batteries),
-//! with the equations over them.
+//! current limits); the unit data file they all read, in [`cell_file`]; the
+//! documentation they share, in [`documentation`]. The variables they share
+//! are declared once, as groups, in [`cell`] (every battery), [`rint`]
+//! (figure 10: Battery, BatteryThermalR) and [`pulse`] (figures 11 and 12:
+//! the pulse batteries), with the equations over each group's own fields;
+//! what else a group's equations need (the unit resistance, the string with
+//! or without the charge resistor, the inputs) the block hands them as
+//! arguments, in its own file, where its `impl Block` shows every method it
+//! provides.
+
+#![forbid(unsafe_code)]
 
 pub mod battery;
 pub mod battery_thermal_r;
 pub mod cell;
 pub mod cell_file;
 pub mod circuit;
+pub mod documentation;
 pub mod pulse;
 pub mod pulse_battery;
 pub mod pulse_battery_charge_r;

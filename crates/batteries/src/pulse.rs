@@ -2,14 +2,17 @@
 //! string's elements looked up at the present temperature and SOC, the
 //! whole operating point from the two states, and the parameter checks;
 //! their variables, declared once as groups (over those of [`crate::cell`]),
-//! with the equations over them. Equations in [`crate::cell`] and
-//! [`crate::circuit`].
+//! with the equations over them; their limitations. Each block builds its
+//! [`PulseString`] (figure 11 without the charge resistor, figure 12 with
+//! it) and hands it to `evaluate_pulse` with its inputs. Equations in
+//! [`crate::cell`] and [`crate::circuit`].
 
 use fmu_runtime::{BlockError, DefaultExperiment, Equation};
 
 use crate::cell::{self, StringSize};
 use crate::cell_file::PulseData;
 use crate::circuit::{RcBranch, RcPoint};
+use crate::documentation::{self, Joined, joined_len};
 
 /// Default unit capacitance: 20 kF, a time constant C Rt of about 12.6 s at
 /// mid charge and 25 degC with the shipped cell (Rt = 0.63 mOhm there).
@@ -23,19 +26,14 @@ pub const MAX_STEP_S: f64 = 0.1;
 pub const DEFAULT_EXPERIMENT: DefaultExperiment =
     DefaultExperiment { start_time: 0.0, stop_time: 120.0, step_size: 0.1 };
 
-/// The limitations of a pulse battery: one RC pair, then the block's own
-/// (if it has any), then those of every battery (`crate::__limitations!`).
-macro_rules! limitations {
-    ($($own:literal)?) => {
-        concat!(
-            "One RC pair: one time constant of relaxation. The elements follow the temperature and V0 at \
-             once; the capacitor starts uncharged (at rest). ",
-            $($own,)?
-            crate::__limitations!()
-        )
-    };
-}
-pub(crate) use limitations;
+/// What one RC pair cannot show, the first limitation of every pulse battery.
+pub const ONE_RC_PAIR: &str = "One RC pair: one time constant of relaxation. The elements follow the temperature \
+     and V0 at once; the capacitor starts uncharged (at rest). ";
+
+/// The limitations of a pulse battery with none of its own: one RC pair,
+/// then those of every battery ([`documentation::LIMITATIONS`]).
+const LIMITATION_PARTS: &[&str] = &[ONE_RC_PAIR, documentation::LIMITATIONS];
+pub const LIMITATIONS: Joined<{ joined_len(LIMITATION_PARTS) }> = Joined::new(LIMITATION_PARTS);
 
 /// The equations of a pulse battery around the circuit of its figure
 /// (EQ_FIGURE_11 or EQ_FIGURE_12), in the order the documentation shows them.
@@ -68,13 +66,13 @@ fmu_runtime::variable_group! {
         capacitance_f: f64 = crate::pulse::CAPACITANCE_F,
     }
     impl {
-        /// The string and its capacitor branch; the unit charge resistor is
-        /// the block's (`unit_charge_resistance_ohm`: 0 for figure 11).
-        fn pulse_string(&self) -> crate::pulse::PulseString {
+        /// The string and its capacitor branch, with the block's unit charge
+        /// resistor (Ohm; 0 for figure 11).
+        fn pulse_string(&self, unit_charge_resistance_ohm: f64) -> crate::pulse::PulseString {
             crate::pulse::PulseString {
                 size: self.string_size(),
                 capacitance_f: self.capacitance_f,
-                charge_resistance_ohm: self.unit_charge_resistance_ohm(),
+                charge_resistance_ohm: unit_charge_resistance_ohm,
             }
         }
     }
@@ -86,12 +84,6 @@ fmu_runtime::variable_group! {
         /// Resistance Rc of one unit in series with its capacitor
         #[parameter(name = "chargeResistance", unit = "Ohm", display_unit = "mOhm", min = 0.0)]
         charge_resistance_ohm: f64 = crate::pulse::CHARGE_RESISTANCE_OHM,
-    }
-    impl {
-        /// The unit charge resistor Rc (Ohm), for [`crate::pulse::PulseString`].
-        fn unit_charge_resistance_ohm(&self) -> f64 {
-            self.charge_resistance_ohm
-        }
     }
 }
 
@@ -143,10 +135,26 @@ fmu_runtime::variable_group! {
         use crate::cell::warnings;
     }
     impl {
+        /// The states at the start: the SOC at `soc_initial` (the block's
+        /// socInitial), the capacitor uncharged (at rest), both warnings armed.
+        fn start_at_rest(&mut self, soc_initial: f64) {
+            self.soc = soc_initial;
+            self.rc_charge_c = 0.0;
+            self.arm_warnings();
+        }
+
         /// Every algebraic variable and both derivatives from the states and
-        /// the inputs; allocation-free ([`crate::pulse::PulseString::evaluate`]).
-        fn evaluate(&mut self, data: &crate::cell_file::PulseData) {
-            let p = self.pulse_string().evaluate(data, self.temperature_k, self.soc, self.rc_charge_c, self.current_a);
+        /// what the block provides: its `string` (with or without the charge
+        /// resistor), the cell temperature and the current drawn;
+        /// allocation-free ([`crate::pulse::PulseString::evaluate`]).
+        fn evaluate_pulse(
+            &mut self,
+            string: crate::pulse::PulseString,
+            data: &crate::cell_file::PulseData,
+            temperature_k: f64,
+            current_a: f64,
+        ) {
+            let p = string.evaluate(data, temperature_k, self.soc, self.rc_charge_c, current_a);
             self.ocv_v = p.ocv_v;
             self.vc_v = p.vc_v;
             self.voltage_v = p.circuit.voltage_v;
@@ -155,21 +163,9 @@ fmu_runtime::variable_group! {
             self.re_ohm = p.branch.re_ohm;
             self.rt_ohm = p.branch.rt_ohm;
             self.time_constant_s = p.branch.time_constant_s();
-            self.set_empty_full();
+            self.set_empty_full(self.soc);
             self.der_soc = p.der_soc;
             self.der_rc_charge_a = p.circuit.capacitor_current_a;
-        }
-
-        /// The checks a min/max cannot say ([`crate::pulse::PulseString::validate`]).
-        fn check(&self, data: &crate::cell_file::PulseData) -> Result<(), fmu_runtime::BlockError> {
-            self.pulse_string().validate(data, self.max_step_s)
-        }
-
-        /// The SOC at socInitial and the capacitor uncharged (at rest).
-        fn start(&mut self, data: &crate::cell_file::PulseData) {
-            self.start_soc();
-            self.rc_charge_c = 0.0;
-            self.evaluate(data);
         }
     }
 }

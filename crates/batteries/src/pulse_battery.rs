@@ -5,11 +5,11 @@
 //! [`crate::cell`], [`crate::circuit`] and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log, Resource, Resources};
 
-use crate::cell;
-use crate::cell_file::PulseData;
-use crate::pulse;
+use crate::cell_file::{self, PulseData};
+use crate::documentation::documentation;
+use crate::pulse::{self, PulseString};
 
 block_variables! {
     /// V0(SOC), Re in series, C parallel to Rt (figure 11), scaled to a string.
@@ -31,9 +31,14 @@ block_variables! {
 }
 
 impl PulseBattery {
-    /// Figure 11 is figure 12 without the charge resistor.
-    fn unit_charge_resistance_ohm(&self) -> f64 {
-        0.0
+    /// Figure 11 is figure 12 without the charge resistor (Rc = 0).
+    fn figure_11_string(&self) -> PulseString {
+        self.pulse_string(0.0)
+    }
+
+    /// Every variable of figure 11 ([`crate::pulse`]'s `evaluate_pulse`).
+    fn evaluate_figure_11(&mut self, data: &PulseData) {
+        self.evaluate_pulse(self.figure_11_string(), data, self.temperature_k, self.current_a);
     }
 }
 
@@ -41,7 +46,9 @@ impl Block for PulseBattery {
     const IDENTIFIER: &'static str = "PulseBattery";
     const DESCRIPTION: &'static str =
         "Pulse battery: V0(SOC), Re(T, V0) in series, C parallel to Rt(T, V0), scaled to a string";
-    const DOCUMENTATION: Documentation = cell::documentation(
+    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
+    const RESOURCES: &'static [Resource] = &[cell_file::CELL_RESOURCE];
+    const DOCUMENTATION: Documentation = documentation(
         "Pulse Battery",
         "A voltage source of finite capacity for the DC bus that also shows the pulse behaviour \
             of a battery: the open-circuit voltage V0(SOC), a series resistance Re, and a capacitor C in \
@@ -54,19 +61,47 @@ impl Block for PulseBattery {
             bus.voltage out. The SOC is counted from the current and held in [0, 1]; reaching empty or \
             full is said once as a warning and shown on the outputs empty and full.",
         &pulse::equations(pulse::EQ_FIGURE_11),
-        pulse::limitations!(),
+        pulse::LIMITATIONS.as_str(),
     );
 
-    // Tables from cellFile, the start at socInitial at rest, the empty and
-    // full warnings, derivatives and outputs from pulse's evaluate.
-    cell::battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT);
+    type Tables = PulseData;
+
+    /// The tables of cellFile: ocv, re and rt.
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<PulseData, BlockError> {
+        PulseData::load(resources, &self.cell_file)
+    }
+
+    /// The checks a min/max cannot say ([`PulseString::validate`]).
+    fn validate(&self, data: &PulseData) -> Result<(), BlockError> {
+        self.figure_11_string().validate(data, self.max_step_s)
+    }
+
+    /// The SOC at socInitial, the capacitor at rest, and every variable there.
+    fn initialize(&mut self, data: &PulseData) {
+        self.start_at_rest(self.soc_initial);
+        self.evaluate_figure_11(data);
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate_figure_11(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate_figure_11(data);
+    }
+
+    /// The empty and full warnings, once each, at a communication point.
+    fn discrete_update(&mut self, time: f64, _: &PulseData, log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_at_limits(time, self.soc, log);
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cell;
     use crate::testing::{Harness, NP, NS, Value, WarningCount, shipped_with};
-    use fmu_runtime::Model;
 
     type B = Harness<PulseBattery>;
 
@@ -167,8 +202,7 @@ mod tests {
         let bad = shipped_with("pulse_soc_axis.json", "\"x\": [0.0, 0.05, 0.1, 0.15", "\"x\": [0.0, 0.05, 0.1, 0.05");
         let e = B::init_err_with(&[("cellFile", Value::String(bad.to_str().unwrap()))]);
         assert!(e.contains("\"ocv.x\" is not strictly increasing"), "{e}");
-        let mut b = B::init_with(&[]);
-        let e = b.instance.set_real(&[B::vr("bus.current")], &[f64::NAN]).unwrap_err().to_string();
+        let e = crate::testing::nan_input_error::<PulseBattery>("bus.current");
         assert!(e.contains("bus.current") && e.contains("finite"), "{e}");
     }
 

@@ -5,11 +5,11 @@
 //! variables in [`crate::cell`], [`crate::circuit`] and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, Documentation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Log, Resource, Resources};
 
-use crate::cell;
-use crate::cell_file::PulseData;
-use crate::pulse;
+use crate::cell_file::{self, PulseData};
+use crate::documentation::documentation;
+use crate::pulse::{self, PulseString};
 
 block_variables! {
     /// V0(SOC), Re in series, C in series with Rc, parallel to Rt (figure 12), scaled to a string.
@@ -28,11 +28,25 @@ block_variables! {
     }
 }
 
+impl PulseBatteryChargeR {
+    /// Figure 12: the charge resistor chargeResistance in series with the capacitor.
+    fn figure_12_string(&self) -> PulseString {
+        self.pulse_string(self.charge_resistance_ohm)
+    }
+
+    /// Every variable of figure 12 ([`crate::pulse`]'s `evaluate_pulse`).
+    fn evaluate_figure_12(&mut self, data: &PulseData) {
+        self.evaluate_pulse(self.figure_12_string(), data, self.temperature_k, self.current_a);
+    }
+}
+
 impl Block for PulseBatteryChargeR {
     const IDENTIFIER: &'static str = "PulseBatteryChargeR";
     const DESCRIPTION: &'static str =
         "Pulse battery with charge resistor: V0(SOC), Re(T, V0), C with Rc in series, parallel to Rt(T, V0)";
-    const DOCUMENTATION: Documentation = cell::documentation(
+    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
+    const RESOURCES: &'static [Resource] = &[cell_file::CELL_RESOURCE];
+    const DOCUMENTATION: Documentation = documentation(
         "Pulse Battery with Charge Resistor",
         "The pulse battery (V0(SOC), a series resistance Re, a capacitor C in parallel with a \
             resistance Rt) with a resistor Rc in series with the capacitor (the IMPACT summary's figure 12), which \
@@ -46,12 +60,40 @@ impl Block for PulseBatteryChargeR {
             and held in [0, 1]; reaching empty or full is said once as a warning and shown on the outputs \
             empty and full.",
         &pulse::equations(pulse::EQ_FIGURE_12),
-        pulse::limitations!(),
+        pulse::LIMITATIONS.as_str(),
     );
 
-    // Tables from cellFile, the start at socInitial at rest, the empty and
-    // full warnings, derivatives and outputs from pulse's evaluate.
-    cell::battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT);
+    type Tables = PulseData;
+
+    /// The tables of cellFile: ocv, re and rt.
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<PulseData, BlockError> {
+        PulseData::load(resources, &self.cell_file)
+    }
+
+    /// The checks a min/max cannot say ([`PulseString::validate`]).
+    fn validate(&self, data: &PulseData) -> Result<(), BlockError> {
+        self.figure_12_string().validate(data, self.max_step_s)
+    }
+
+    /// The SOC at socInitial, the capacitor at rest, and every variable there.
+    fn initialize(&mut self, data: &PulseData) {
+        self.start_at_rest(self.soc_initial);
+        self.evaluate_figure_12(data);
+    }
+
+    fn derivatives(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate_figure_12(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate_figure_12(data);
+    }
+
+    /// The empty and full warnings, once each, at a communication point.
+    fn discrete_update(&mut self, time: f64, _: &PulseData, log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_at_limits(time, self.soc, log);
+        Ok(())
+    }
 }
 
 #[cfg(test)]

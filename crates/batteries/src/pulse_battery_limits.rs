@@ -6,12 +6,13 @@
 //! limits) and [`crate::pulse`].
 
 use fmu_runtime::block_variables;
-use fmu_runtime::{Block, BlockError, Documentation, Equation};
+use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Log, Resource, Resources};
 
 use crate::cell;
-use crate::cell_file::PulseData;
+use crate::cell_file::{self, PulseData};
 use crate::circuit::{self, Window};
-use crate::pulse;
+use crate::documentation::{self, Joined, documentation, joined_len};
+use crate::pulse::{self, PulseString};
 
 block_variables! {
     /// Figure 12 scaled to a string, with its present current limits.
@@ -60,10 +61,21 @@ block_variables! {
 }
 
 impl PulseBatteryLimits {
-    /// The pulse string's checks, then the window's (those a min/max
-    /// cannot say).
+    /// Figure 12: the charge resistor chargeResistance in series with the capacitor.
+    fn figure_12_string(&self) -> PulseString {
+        self.pulse_string(self.charge_resistance_ohm)
+    }
+
+    /// Every variable of figure 12 ([`crate::pulse`]'s `evaluate_pulse`)
+    /// but the current limits.
+    fn evaluate_figure_12(&mut self, data: &PulseData) {
+        self.evaluate_pulse(self.figure_12_string(), data, self.temperature_k, self.current_a);
+    }
+
+    /// The pulse string's checks ([`PulseString::validate`]), then the
+    /// window's (those a min/max cannot say).
     fn check_window(&self, data: &PulseData) -> Result<(), BlockError> {
-        self.check(data)?;
+        self.figure_12_string().validate(data, self.max_step_s)?;
         if self.cell_voltage_min_v >= self.cell_voltage_max_v {
             return Err(BlockError::InvalidParameter {
                 name: "cellVoltageMin",
@@ -83,14 +95,14 @@ impl PulseBatteryLimits {
 
     /// Every variable of the pulse string, then the present current limits.
     fn evaluate_with_limits(&mut self, data: &PulseData) {
-        self.evaluate(data);
+        self.evaluate_figure_12(data);
         self.limits(data);
     }
 
     /// The present current limits ([`circuit::current_limits`], with the
     /// equations and their sources); allocation-free.
     fn limits(&mut self, data: &PulseData) {
-        let string = self.pulse_string();
+        let string = self.figure_12_string();
         let window = Window {
             v_min: string.size.voltage(self.cell_voltage_min_v),
             v_max: string.size.voltage(self.cell_voltage_max_v),
@@ -128,13 +140,28 @@ const EQ_CURRENT_LIMITS: Equation = Equation {
              (1971) 168-174 (Illinois method)",
 };
 
+/// One RC pair, then what the limits assume, then the limitations of every
+/// battery.
+const LIMITATION_PARTS: &[&str] = &[
+    pulse::ONE_RC_PAIR,
+    "The limits assume the temperature stays as it is over limits.horizon and hold exactly for a \
+     step of that length: a master with another step size should set limits.horizon to it. They \
+     are the circuit's limits only: no thermal or hardware current rating is included (with the \
+     default data and horizon the discharge limit is about 1500 A, 30C of the 50 A.h string, at \
+     mid charge and 25 degC). ",
+    documentation::LIMITATIONS,
+];
+const LIMITATIONS: Joined<{ joined_len(LIMITATION_PARTS) }> = Joined::new(LIMITATION_PARTS);
+
 impl Block for PulseBatteryLimits {
     const IDENTIFIER: &'static str = "PulseBatteryLimits";
     const DESCRIPTION: &'static str =
         "Pulse battery with charge resistor and its present maximum discharge and charge currents";
-    const DOCUMENTATION: Documentation = Documentation {
-        impact_name: "Pulse Battery with Current Limits",
-        purpose: "The pulse battery with charge resistor (the IMPACT summary's figure 12: V0(SOC), a series \
+    const DEFAULT_EXPERIMENT: DefaultExperiment = pulse::DEFAULT_EXPERIMENT;
+    const RESOURCES: &'static [Resource] = &[cell_file::CELL_RESOURCE];
+    const DOCUMENTATION: Documentation = documentation(
+        "Pulse Battery with Current Limits",
+        "The pulse battery with charge resistor (the IMPACT summary's figure 12: V0(SOC), a series \
             resistance Re, and a capacitor C in series with a resistor Rc, both parallel to a resistance Rt) \
             that also says how much current it can give or take right now: current.maxDischarge and \
             current.maxCharge are the largest currents which, held over the coming communication step \
@@ -146,7 +173,7 @@ impl Block for PulseBatteryLimits {
             the SOC gives; C and Rc are constants. The block holds the bus voltage: bus.current in \
             (positive discharging), bus.voltage out. At empty (full) the discharge (charge) limit is 0, \
             and reaching either is said once as a warning.",
-        equations: &[
+        &[
             cell::EQ_STRING,
             cell::EQ_OCV,
             pulse::EQ_ELEMENTS,
@@ -156,20 +183,42 @@ impl Block for PulseBatteryLimits {
             pulse::EQ_PULSE_ENERGY,
             cell::EQ_LIMITS,
         ],
-        default_data: crate::__default_data!(),
-        limitations: pulse::limitations!(
-            "The limits assume the temperature stays as it is over limits.horizon and hold exactly for a \
-             step of that length: a master with another step size should set limits.horizon to it. They \
-             are the circuit's limits only: no thermal or hardware current rating is included (with the \
-             default data and horizon the discharge limit is about 1500 A, 30C of the 50 A.h string, at \
-             mid charge and 25 degC). "
-        ),
-    };
+        LIMITATIONS.as_str(),
+    );
 
-    // Tables from cellFile, the start at socInitial at rest, the empty and
-    // full warnings, derivatives from pulse's evaluate; the window checked
-    // and the limits computed with the outputs.
-    cell::battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT; validate = check_window, outputs = evaluate_with_limits);
+    type Tables = PulseData;
+
+    /// The tables of cellFile: ocv, re and rt.
+    fn load_tables(&self, resources: &Resources<'_>) -> Result<PulseData, BlockError> {
+        PulseData::load(resources, &self.cell_file)
+    }
+
+    /// The pulse string's checks and the window's.
+    fn validate(&self, data: &PulseData) -> Result<(), BlockError> {
+        self.check_window(data)
+    }
+
+    /// The SOC at socInitial, the capacitor at rest, and every variable
+    /// there, the current limits too.
+    fn initialize(&mut self, data: &PulseData) {
+        self.start_at_rest(self.soc_initial);
+        self.evaluate_with_limits(data);
+    }
+
+    /// The circuit only: the limits are outputs, not needed by the states.
+    fn derivatives(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate_figure_12(data);
+    }
+
+    fn outputs(&mut self, _time: f64, data: &PulseData) {
+        self.evaluate_with_limits(data);
+    }
+
+    /// The empty and full warnings, once each, at a communication point.
+    fn discrete_update(&mut self, time: f64, _: &PulseData, log: &mut dyn Log) -> Result<(), BlockError> {
+        self.warn_at_limits(time, self.soc, log);
+        Ok(())
+    }
 }
 
 #[cfg(test)]

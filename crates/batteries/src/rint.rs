@@ -1,8 +1,9 @@
 //! What the two batteries of the IMPACT summary's figure 10 (Battery, BatteryThermalR)
 //! share: V0(SOC) behind one resistance, their parameters and variables
 //! declared once as groups, and the equations over them. Each block looks
-//! up its own unit resistance (`unit_resistance_ohm`: R(SOC), or R(T, SOC)).
-//! Equations in [`crate::cell`] and [`crate::circuit`].
+//! up its own unit resistance (R(SOC), or R(T, SOC)) and hands it to
+//! `evaluate_rint` with its string and current. Equations in
+//! [`crate::cell`] and [`crate::circuit`].
 
 use fmu_runtime::{DefaultExperiment, Equation};
 
@@ -53,29 +54,33 @@ fmu_runtime::variable_group! {
         use crate::cell::warnings;
     }
     impl {
-        /// Every algebraic variable and the derivative from the state and the
-        /// input; allocation-free. Equations in [`crate::cell`] and
-        /// [`crate::circuit`], with their sources.
-        fn evaluate(&mut self, data: &<Self as fmu_runtime::Block>::Tables) {
-            let s = self.string_size();
-            self.ocv_v = s.voltage(data.ocv.eval(self.soc));
-            self.resistance_ohm = s.resistance(self.unit_resistance_ohm(data));
-            let p = crate::circuit::rint(self.ocv_v, self.resistance_ohm, self.current_a);
+        /// The state at the start: the SOC at `soc_initial` (the block's
+        /// socInitial), both warnings armed.
+        fn start_rint(&mut self, soc_initial: f64) {
+            self.soc = soc_initial;
+            self.arm_warnings();
+        }
+
+        /// Every algebraic variable and the derivative from the SOC and what
+        /// the block provides: its `string` (cellsSeries, cellsParallel,
+        /// capacity), the current drawn, and the resistance of one unit at
+        /// the present state (R(soc), or R(temperature, soc)); allocation-free.
+        /// Equations in [`crate::cell`] and [`crate::circuit`], with their sources.
+        fn evaluate_rint(
+            &mut self,
+            ocv: &crate::cell::Ocv,
+            string: crate::cell::StringSize,
+            current_a: f64,
+            unit_resistance_ohm: f64,
+        ) {
+            self.ocv_v = string.voltage(ocv.eval(self.soc));
+            self.resistance_ohm = string.resistance(unit_resistance_ohm);
+            let p = crate::circuit::rint(self.ocv_v, self.resistance_ohm, current_a);
             self.voltage_v = p.voltage_v;
             self.power_loss_w = p.loss_w;
-            self.energy_j = s.stored_energy(&data.ocv, self.soc);
-            self.set_empty_full();
-            self.der_soc = s.soc_derivative(self.soc, self.current_a);
-        }
-
-        /// The check a min/max cannot say ([`crate::cell::validate_common`]).
-        fn check(&self, _: &<Self as fmu_runtime::Block>::Tables) -> Result<(), fmu_runtime::BlockError> {
-            crate::cell::validate_common(self.capacity_c)
-        }
-
-        fn start(&mut self, data: &<Self as fmu_runtime::Block>::Tables) {
-            self.start_soc();
-            self.evaluate(data);
+            self.energy_j = string.stored_energy(ocv, self.soc);
+            self.set_empty_full(self.soc);
+            self.der_soc = string.soc_derivative(self.soc, current_a);
         }
     }
 }

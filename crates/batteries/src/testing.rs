@@ -1,11 +1,11 @@
 //! Test helpers of the battery blocks: the runtime's by-name harness, the
 //! library's own resources folder, the shipped cell data as each block
-//! reads it, the default string size, and the shipped cell file with one
-//! table changed.
+//! reads it, the default string size, the shipped cell file with one
+//! table changed, and a NaN input's refusal.
 
 use std::path::{Path, PathBuf};
 
-use fmu_runtime::Block;
+use fmu_runtime::{Block, Model};
 
 use crate::cell;
 use crate::cell_file::{self, CellData, Resistances};
@@ -31,6 +31,13 @@ pub fn shipped_with(name: &str, from: &str, to: &str) -> PathBuf {
     let text = cell_file::CELL_RESOURCE.contents;
     assert!(text.contains(from), "the shipped file has no {from:?}");
     temp_file(name, &text.replacen(from, to, 1))
+}
+
+/// What fmi2SetReal says to a NaN for the Real input `name` of a fresh
+/// block `B` at its defaults.
+pub fn nan_input_error<B: Block>(name: &str) -> String {
+    let mut b = Harness::<B>::init_with(&[]);
+    b.instance.set_real(&[Harness::<B>::vr(name)], &[f64::NAN]).unwrap_err().to_string()
 }
 
 /// Drives two pulse batteries through the same current profile, `(current,
