@@ -1,11 +1,13 @@
-//! The unit (cell or module) data and the string built from it, written once
-//! for all five batteries: the cell data file and its checks, the
-//! open-circuit voltage V0(SOC) and the energy stored under it, the scaling
-//! of unit data to a string of `cellsSeries` x `cellsParallel` units, the
-//! coulomb counting of SOC, and what happens at empty and full; the
-//! variables every battery declares, as groups (`variable_group!`), and the
-//! `impl Block` methods they all have (`battery_steps!`).
-//! The circuit algebra (figures 10 to 12 of the IMPACT summary) is in [`crate::circuit`].
+//! The unit (cell or module) and the string built from it, written once
+//! for all five batteries: the open-circuit voltage V0(SOC) and the energy
+//! stored under it, the scaling of unit data to a string of `cellsSeries` x
+//! `cellsParallel` units, the coulomb counting of SOC, and what happens at
+//! empty and full; the variables every battery declares, as groups
+//! (`variable_group!`), each group's equations over its own fields.
+//! The cell data file (its schema, loading and checks) is [`crate::cell_file`];
+//! the circuit algebra (figures 10 to 12 of the IMPACT summary) is in
+//! [`crate::circuit`]; the documentation every battery shares, in
+//! [`crate::documentation`].
 //!
 //! Sources:
 //! - IMPACT Toolbox v3.00 description (the IMPACT summary), section 4 "Batteries":
@@ -20,18 +22,8 @@
 //!   their voltages and carry the same current; Np equal strings in parallel
 //!   share the current equally at the same voltage.
 
-use std::path::{Path, PathBuf};
-
-use fmu_runtime::table::{self, Table1D, Table2D};
-use fmu_runtime::{BlockError, Equation, Log, Resource, Resources};
-use serde::Deserialize;
-
-/// The file name of the shipped notional cell (the `cellFile` default).
-pub const DEFAULT_CELL_FILE: &str = "nmc_25Ah_cell.json";
-
-/// The shipped cell data, copied into every battery FMU's `resources/`.
-pub const CELL_RESOURCE: Resource =
-    Resource { file_name: DEFAULT_CELL_FILE, contents: include_str!("../resources/nmc_25Ah_cell.json") };
+use fmu_runtime::table::Table1D;
+use fmu_runtime::{BlockError, Equation, Log};
 
 /// Default string: 168 cells in series (168 x 3.0..4.2 V = 504..705.6 V,
 /// about 630 V at mid charge) ...
@@ -55,24 +47,6 @@ pub const MAX_CELLS: f64 = 100_000.0;
 /// current that alternates around an empty battery does not flood the log.
 pub const REARM_SOC: f64 = 0.01;
 
-/// The cell data file's JSON schema. Each block reads the tables it needs
-/// (`ocv` always); the others may be absent. Keys not listed are ignored
-/// (a `description`).
-#[derive(Deserialize)]
-pub struct CellFile {
-    /// V0 (V) over SOC (1).
-    ocv: Option<Table1D>,
-    /// R (Ohm) over SOC (1): the generic battery.
-    resistance: Option<Table1D>,
-    /// R (Ohm) over x = temperature (K), y = SOC (1).
-    #[serde(rename = "resistanceThermal")]
-    resistance_thermal: Option<Table2D>,
-    /// Re (Ohm) over x = temperature (K), y = V0 (V): the pulse models.
-    re: Option<Table2D>,
-    /// Rt (Ohm) over x = temperature (K), y = V0 (V): the pulse models.
-    rt: Option<Table2D>,
-}
-
 /// The open-circuit voltage of one unit over SOC, with the running integral
 /// of V0 over SOC that gives the stored energy.
 #[derive(Clone, Debug)]
@@ -86,7 +60,9 @@ pub struct Ocv {
 }
 
 impl Ocv {
-    fn new(table: Table1D) -> Self {
+    /// V0 from its table, which [`crate::cell_file`] has checked (an SOC
+    /// axis covering 0..1, at least two points).
+    pub(crate) fn new(table: Table1D) -> Self {
         let mut cumulative = Vec::with_capacity(table.x.len());
         cumulative.push(0.0);
         for i in 1..table.x.len() {
@@ -121,131 +97,6 @@ impl Ocv {
     #[inline]
     pub fn integral(&self, soc: f64) -> f64 {
         self.integral_from_axis_start(soc) - self.at_zero
-    }
-}
-
-/// A unit's data as one block needs it: OCV and the resistances `R`.
-#[derive(Clone, Debug)]
-pub struct CellData<R> {
-    /// The file the data came from (for error messages).
-    pub file: PathBuf,
-    pub ocv: Ocv,
-    pub resistance: R,
-}
-
-/// The pulse models' two resistance tables over (temperature, V0).
-#[derive(Clone, Debug)]
-pub struct PulseResistances {
-    /// Series resistance Re (Ohm).
-    pub re: Table2D,
-    /// Resistance Rt parallel to the capacitor (Ohm).
-    pub rt: Table2D,
-}
-
-/// Battery: R(SOC).
-pub type RintData = CellData<Table1D>;
-/// BatteryThermalR: R(T, SOC).
-pub type ThermalData = CellData<Table2D>;
-/// The pulse batteries: Re(T, V0), Rt(T, V0).
-pub type PulseData = CellData<PulseResistances>;
-
-fn table_error(file: &Path, reason: String) -> BlockError {
-    BlockError::Table { file: file.display().to_string(), reason }
-}
-
-fn required<T>(file: &Path, table: Option<T>, key: &str, needed_by: &str) -> Result<T, BlockError> {
-    table.ok_or_else(|| table_error(file, format!("has no \"{key}\" table, which {needed_by} needs")))
-}
-
-fn check_positive(file: &Path, name: &str, values: &[f64]) -> Result<(), BlockError> {
-    match values.iter().position(|&v| v <= 0.0) {
-        Some(i) => Err(table_error(file, format!("\"{name}[{i}]\" = {} must be > 0", values[i]))),
-        None => Ok(()),
-    }
-}
-
-fn check_2d(file: &Path, name: &str, t: &Table2D, x_is_temperature: bool) -> Result<(), BlockError> {
-    table::in_file(file, t.check(name))?;
-    if x_is_temperature {
-        // Kelvin: the temperature axis must be absolute.
-        check_positive(file, &format!("{name}.x"), &t.x)?;
-    }
-    for (i, row) in t.z.iter().enumerate() {
-        check_positive(file, &format!("{name}.z[{i}]"), row)?;
-    }
-    Ok(())
-}
-
-/// Reads the file and checks the OCV table: shape, an SOC axis covering
-/// 0..1 (the stored energy is integrated from SOC 0) and positive voltages.
-fn read(path: &Path) -> Result<(CellFile, Ocv), BlockError> {
-    let mut file: CellFile = table::load(path)?;
-    let ocv = required(path, file.ocv.take(), "ocv", "every battery")?;
-    table::in_file(path, ocv.check("ocv"))?;
-    let (x0, x1) = (ocv.x[0], ocv.x[ocv.x.len() - 1]);
-    if x0 > 0.0 || x1 < 1.0 {
-        return Err(table_error(path, format!("SOC axis \"ocv.x\" spans [{x0}, {x1}]; it must cover 0..1")));
-    }
-    check_positive(path, "ocv.y", &ocv.y)?;
-    Ok((file, Ocv::new(ocv)))
-}
-
-/// The resistance tables one block reads from the cell file, checked:
-/// R(SOC), R(T, SOC), or the pulse models' Re and Rt.
-pub trait Resistances: Sized {
-    /// Takes this block's tables out of the file read from `path`.
-    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError>;
-}
-
-/// Battery: `resistance`.
-impl Resistances for Table1D {
-    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError> {
-        let r = required(path, file.resistance, "resistance", "Battery")?;
-        table::in_file(path, r.check("resistance"))?;
-        check_positive(path, "resistance.y", &r.y)?;
-        Ok(r)
-    }
-}
-
-/// BatteryThermalR: `resistanceThermal`.
-impl Resistances for Table2D {
-    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError> {
-        let r = required(path, file.resistance_thermal, "resistanceThermal", "BatteryThermalR")?;
-        check_2d(path, "resistanceThermal", &r, true)?;
-        Ok(r)
-    }
-}
-
-/// The pulse batteries: `re` and `rt`.
-impl Resistances for PulseResistances {
-    fn take(path: &Path, file: CellFile) -> Result<Self, BlockError> {
-        let re = required(path, file.re, "re", "the pulse batteries")?;
-        let rt = required(path, file.rt, "rt", "the pulse batteries")?;
-        check_2d(path, "re", &re, true)?;
-        check_2d(path, "rt", &rt, true)?;
-        Ok(PulseResistances { re, rt })
-    }
-}
-
-impl<R: Resistances> CellData<R> {
-    /// Reads the `ocv` table and the block's resistance tables of the file
-    /// named by `cellFile`.
-    pub fn load(resources: &Resources<'_>, cell_file: &str) -> Result<Self, BlockError> {
-        Self::load_path(&resources.resolve(cell_file))
-    }
-
-    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
-        let (file, ocv) = read(path)?;
-        let resistance = R::take(path, file)?;
-        Ok(CellData { file: path.to_path_buf(), ocv, resistance })
-    }
-}
-
-impl PulseData {
-    /// The smallest Rt anywhere in the table (Ohm): it sets the fastest time
-    /// constant C (Rt + Rc) of the RC branch, for the step-size check.
-    pub fn min_rt(&self) -> f64 {
-        self.resistance.rt.z.iter().flatten().fold(f64::INFINITY, |m, &v| m.min(v))
     }
 }
 
@@ -388,7 +239,9 @@ pub const RK4_STABILITY_LIMIT: f64 = 2.0;
 
 // The variables every battery declares, as groups its declaration splices in
 // with `use crate::cell::name;` (the families' groups in [`crate::rint`] and
-// [`crate::pulse`] fill their slots), and the equations over them.
+// [`crate::pulse`] fill their slots), and the equations over them. A group's
+// methods touch only its own fields (those of the groups it uses included);
+// what else they need, they take as arguments from the block.
 
 fmu_runtime::variable_group! {
     /// The bus port's input: the current the bus draws from the battery.
@@ -442,7 +295,7 @@ fmu_runtime::variable_group! {
     pub(crate) group file_and_step(cell_file_doc, max_step, max_step_doc) {
         #[doc = $cell_file_doc]
         #[parameter(name = "cellFile")]
-        cell_file: String = crate::cell::DEFAULT_CELL_FILE,
+        cell_file: String = crate::cell_file::DEFAULT_CELL_FILE,
         #[doc = $max_step_doc]
         #[parameter(name = "integrator.maxStep", unit = "s", min = 1e-9)]
         max_step_s: f64 = $max_step,
@@ -492,9 +345,9 @@ fmu_runtime::variable_group! {
     }
     impl {
         /// empty and full from the SOC ([`crate::cell::is_empty`], [`crate::cell::is_full`]).
-        fn set_empty_full(&mut self) {
-            self.empty = crate::cell::is_empty(self.soc);
-            self.full = crate::cell::is_full(self.soc);
+        fn set_empty_full(&mut self, soc: f64) {
+            self.empty = crate::cell::is_empty(soc);
+            self.full = crate::cell::is_full(soc);
         }
     }
 }
@@ -520,19 +373,19 @@ fmu_runtime::variable_group! {
         full_warned: bool = false,
     }
     impl {
-        /// The SOC at socInitial, both warnings armed.
-        fn start_soc(&mut self) {
-            self.soc = self.soc_initial;
+        /// Both warnings armed, as at the start.
+        fn arm_warnings(&mut self) {
             self.empty_warned = false;
             self.full_warned = false;
         }
 
-        /// Says empty or full once ([`crate::cell::warn_at_limits`]).
-        fn warn_at_limits(&mut self, time: f64, log: &mut dyn fmu_runtime::Log) {
+        /// Says empty or full once at `soc`, under the block's identifier
+        /// ([`crate::cell::warn_at_limits`]).
+        fn warn_at_limits(&mut self, time: f64, soc: f64, log: &mut dyn fmu_runtime::Log) {
             crate::cell::warn_at_limits(
                 <Self as fmu_runtime::Block>::IDENTIFIER,
                 time,
-                self.soc,
+                soc,
                 &mut self.empty_warned,
                 &mut self.full_warned,
                 log,
@@ -540,58 +393,6 @@ fmu_runtime::variable_group! {
         }
     }
 }
-
-/// The `impl Block` methods every battery has, written once: `type Tables`
-/// and the shipped cell file; the tables read from `cellFile`; the start at
-/// socInitial (`start`, of the family's group); the empty and full
-/// warnings; derivatives and outputs from the family's `evaluate`. Inside
-/// a block's `impl Block`, with the family's default experiment:
-/// `crate::cell::battery_steps!(RintData, rint::DEFAULT_EXPERIMENT);`, or
-/// with the block's own `validate` and `outputs` bodies named:
-/// `battery_steps!(PulseData, pulse::DEFAULT_EXPERIMENT; validate = check_window, outputs = evaluate_with_limits);`.
-macro_rules! battery_steps {
-    ($tables:ty, $experiment:expr) => {
-        crate::cell::battery_steps!($tables, $experiment; validate = check, outputs = evaluate);
-    };
-    ($tables:ty, $experiment:expr; validate = $validate:ident, outputs = $outputs:ident) => {
-        const DEFAULT_EXPERIMENT: fmu_runtime::DefaultExperiment = $experiment;
-
-        const RESOURCES: &'static [fmu_runtime::Resource] = &[crate::cell::CELL_RESOURCE];
-
-        type Tables = $tables;
-
-        fn load_tables(&self, resources: &fmu_runtime::Resources<'_>) -> Result<$tables, fmu_runtime::BlockError> {
-            <$tables>::load(resources, &self.cell_file)
-        }
-
-        fn validate(&self, data: &$tables) -> Result<(), fmu_runtime::BlockError> {
-            self.$validate(data)
-        }
-
-        fn initialize(&mut self, data: &$tables) {
-            self.start(data);
-        }
-
-        fn discrete_update(
-            &mut self,
-            time: f64,
-            _: &$tables,
-            log: &mut dyn fmu_runtime::Log,
-        ) -> Result<(), fmu_runtime::BlockError> {
-            self.warn_at_limits(time, log);
-            Ok(())
-        }
-
-        fn derivatives(&mut self, _time: f64, data: &$tables) {
-            self.evaluate(data);
-        }
-
-        fn outputs(&mut self, _time: f64, data: &$tables) {
-            self.$outputs(data);
-        }
-    };
-}
-pub(crate) use battery_steps;
 
 // Documentation equations shared by the blocks.
 
@@ -621,88 +422,10 @@ pub const EQ_LIMITS: Equation = Equation {
     source: "IMPACT summary section 4 (finite capacity); definition",
 };
 
-/// The documentation of a battery block: its own name, purpose, equations
-/// and limitations, and the shipped cell data every battery shares.
-pub const fn documentation(
-    impact_name: &'static str,
-    purpose: &'static str,
-    equations: &'static [Equation],
-    limitations: &'static str,
-) -> fmu_runtime::Documentation {
-    fmu_runtime::Documentation { impact_name, purpose, equations, default_data: crate::__default_data!(), limitations }
-}
-
-/// The notional data and its basis, shared by every block's documentation.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! __default_data {
-    () => {
-        "NOTIONAL data, made up for this project, not measured: one generic 25 A.h NMC/graphite lithium-ion \
-         pouch cell, 3.0..4.2 V (about 3.75 V mean over SOC, 94 Wh), file nmc_25Ah_cell.json. OCV: 3.00 V \
-         at empty, a steep rise to 3.51 V at 10 %, a sloped plateau 3.56..3.87 V over 15..70 %, 4.20 V at \
-         full. Resistance (10-s DC) at 25 degC: 2.6 mOhm at empty, 1.40 mOhm at 50..70 %, 1.55 mOhm at \
-         full; over temperature scaled by the Arrhenius-type factor exp(2250 K (1/T - 1/298.15 K)), about \
-         2x at 0 degC, 8x at -40 degC and 0.45x at 60 degC. Pulse models: at 25 degC the series part Re is \
-         55 % and Rt 45 % of that resistance, Rt more sensitive to temperature (factor with 3000 K, Re with \
-         1500 K); the tables are over the cell OCV V0 at the same SOC points. Unit capacitance 20 kF (time \
-         constant C Rt about 12.6 s at mid charge and 25 degC); charge resistor 0.25 mOhm. String: 168 in \
-         series x 2 in parallel = 504..705.6 V (about 630 V), 50 A.h, about 31.5 kWh: the DC bus of \
-         several hundred volts of a notional 20 t hybrid-electric tracked vehicle."
-    };
-}
-
-/// The limitations every battery shares.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! __limitations {
-    () => {
-        "Every unit is at the same SOC and voltage (the IMPACT summary's simplification): no cell-to-cell variation, \
-         balancing or string control. Coulombic efficiency 1, no self-discharge, no hysteresis, no \
-         separate charge and discharge resistances, no thermal model (the temperature is an input where \
-         it is used). Tables are clamped at their ends, never extrapolated (also in temperature). The \
-         current is an input and cannot be refused: at empty (full) the SOC is held at 0 (1) and the OCV \
-         at V0(0) (V0(1)) while current is still drawn (fed), so the charge beyond the limit is not \
-         accounted for; the block says so once as a warning, sent at the communication point after the \
-         limit was reached."
-    };
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::temp_file;
-
-    fn shipped_path() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("resources").join(DEFAULT_CELL_FILE)
-    }
-
-    #[test]
-    fn the_shipped_file_is_the_resource_and_serves_every_block() {
-        let text = std::fs::read_to_string(shipped_path()).unwrap();
-        assert_eq!(text, CELL_RESOURCE.contents);
-        RintData::load_path(&shipped_path()).unwrap();
-        ThermalData::load_path(&shipped_path()).unwrap();
-        let p = PulseData::load_path(&shipped_path()).unwrap();
-        assert_eq!(p.min_rt(), 0.0002189);
-    }
-
-    #[test]
-    fn the_shipped_data_is_consistent_at_25_degc() {
-        let r = RintData::load_path(&shipped_path()).unwrap();
-        let t = ThermalData::load_path(&shipped_path()).unwrap();
-        let p = PulseData::load_path(&shipped_path()).unwrap();
-        for soc in [0.0, 0.03, 0.25, 0.5, 0.77, 1.0] {
-            // R(298.15 K, soc) of the thermal table is the generic R(soc).
-            assert!((t.resistance.eval(TEMPERATURE_K, soc) - r.resistance.eval(soc)).abs() < 1e-15);
-        }
-        // Re + Rt = R at the table's own points (the V0 axis is the OCV there).
-        for (k, &soc) in r.resistance.x.iter().enumerate() {
-            let v0 = p.ocv.eval(soc);
-            assert!((v0 - p.resistance.re.y[k]).abs() < 1e-12);
-            let sum = p.resistance.re.eval(TEMPERATURE_K, v0) + p.resistance.rt.eval(TEMPERATURE_K, v0);
-            assert!((sum - r.resistance.y[k]).abs() < 1e-12, "{soc}: {sum}");
-        }
-    }
+    use crate::cell_file::RintData;
 
     #[test]
     fn the_ocv_integral_is_exact_for_the_piecewise_linear_table() {
@@ -722,7 +445,7 @@ mod tests {
 
     #[test]
     fn the_shipped_string_holds_about_31_kwh_between_504_and_706_v() {
-        let d = RintData::load_path(&shipped_path()).unwrap();
+        let d = RintData::shipped();
         let s = StringSize::new(CELLS_SERIES, CELLS_PARALLEL, CAPACITY_C);
         assert_eq!(s.voltage(d.ocv.eval(0.0)), 504.0);
         assert!((s.voltage(d.ocv.eval(1.0)) - 705.6).abs() < 1e-9);
@@ -780,48 +503,6 @@ mod tests {
         }
         assert_eq!(log.0.len(), 4, "{:?}", log.0);
         assert!(log.0[2].starts_with("B: full (soc = 1) at t = 2 s"));
-    }
-
-    #[test]
-    fn bad_files_are_refused_naming_the_file_and_the_fault() {
-        let e = RintData::load_path(Path::new("/no/such/cell.json")).unwrap_err().to_string();
-        assert!(e.contains("/no/such/cell.json") && e.contains("cannot be read"), "{e}");
-        let bad = temp_file(
-            "decreasing.json",
-            r#"{"ocv": {"x": [0, 0.6, 0.5, 1], "y": [3, 3.5, 3.6, 4]},
-            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#,
-        );
-        let e = RintData::load_path(&bad).unwrap_err().to_string();
-        assert!(e.contains("decreasing.json") && e.contains("\"ocv.x\" is not strictly increasing"), "{e}");
-        let short = temp_file(
-            "short.json",
-            r#"{"ocv": {"x": [0.1, 1], "y": [3, 4]},
-            "resistance": {"x": [0, 1], "y": [0.001, 0.001]}}"#,
-        );
-        let e = RintData::load_path(&short).unwrap_err().to_string();
-        assert!(e.contains("spans [0.1, 1]; it must cover 0..1"), "{e}");
-        let no_r = temp_file("no_r.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]}}"#);
-        let e = RintData::load_path(&no_r).unwrap_err().to_string();
-        assert!(e.contains("has no \"resistance\" table, which Battery needs"), "{e}");
-        let e = PulseData::load_path(&no_r).unwrap_err().to_string();
-        assert!(e.contains("has no \"re\" table"), "{e}");
-        let zero = temp_file(
-            "zero_r.json",
-            r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
-            "resistanceThermal": {"x": [250, 300], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.0]]}}"#,
-        );
-        let e = ThermalData::load_path(&zero).unwrap_err().to_string();
-        assert!(e.contains("\"resistanceThermal.z[1][1]\" = 0 must be > 0"), "{e}");
-        let celsius = temp_file(
-            "celsius.json",
-            r#"{"ocv": {"x": [0, 1], "y": [3, 4]},
-            "resistanceThermal": {"x": [-20, 25], "y": [0, 1], "z": [[0.001, 0.001], [0.001, 0.001]]}}"#,
-        );
-        let e = ThermalData::load_path(&celsius).unwrap_err().to_string();
-        assert!(e.contains("\"resistanceThermal.x[0]\" = -20 must be > 0"), "{e}");
-        let malformed = temp_file("malformed.json", r#"{"ocv": {"x": [0, 1], "y": [3, 4]"#);
-        let e = RintData::load_path(&malformed).unwrap_err().to_string();
-        assert!(e.contains("malformed.json") && e.contains("malformed JSON"), "{e}");
     }
 
     #[test]
