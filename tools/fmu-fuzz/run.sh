@@ -31,7 +31,7 @@ py="$root/.venv/bin/python"
 [ -x "$py" ] || py=python3
 
 # ---- build: the driver, plain (fast, for the long run) and with sanitizers
-sources=("$here"/main.c "$here"/common.c "$here"/fuzz.c "$here"/harness.c)
+sources=("$here"/main.c "$here"/common.c "$here"/fuzz.c "$here"/oracle.c "$here"/values.c "$here"/ops_*.c "$here"/harness.c)
 build() { # output, flags...
     local out="$1"; shift
     if [ ! -x "$out" ] || [ -n "$(find "$here" -name '*.[ch]' -newer "$out" -print -quit)" ]; then
