@@ -30,11 +30,12 @@ cut -d' ' -f1 /proc/loadavg > "$RESULTS/loadavg"
 
 echo "fmu-bench: building the floor, the direct bench, the C harness and the C fixture" >&2
 cargo build --quiet --release -p fmu-bench -p bench-floor
-gcc -O2 -Wall -Wextra -rdynamic -o "$WORK/harness" "$BENCH_DIR/c/harness.c" -ldl -lm
-gcc -O2 -Wall -Wextra -fPIC -shared -fvisibility=hidden -o "$WORK/passthrough_c.so" \
+# The FMI 2.0 declarations are the fuzz driver's: one copy for both C tools.
+FMI2_INCLUDE="$ROOT/tools/fmu-fuzz/include"
+gcc -O2 -Wall -Wextra -I "$FMI2_INCLUDE" -rdynamic -o "$WORK/harness" "$BENCH_DIR/c/harness.c" -ldl -lm
+gcc -O2 -Wall -Wextra -I "$FMI2_INCLUDE" -fPIC -shared -fvisibility=hidden -o "$WORK/passthrough_c.so" \
     "$BENCH_DIR/c/passthrough_fmu.c" -lm
-
-gcc -O2 -Wall -Wextra -o "$WORK/same_checks" "$BENCH_DIR/c/same_checks.c" -ldl -lm
+gcc -O2 -Wall -Wextra -I "$FMI2_INCLUDE" -o "$WORK/same_checks" "$BENCH_DIR/c/same_checks.c" -ldl -lm
 
 echo "fmu-bench: plans (from each FMU's modelDescription.xml)" >&2
 "$TARGET_DIR/release/bench-plan" c-fixture "$WORK/passthrough_c.so" "$WORK/floor" > "$WORK/plan.tsv"

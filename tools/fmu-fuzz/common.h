@@ -6,7 +6,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#include "fmi2abi.h"
+#include "fmi2_functions.h"
 
 /* ---- the FMI 2.0 state machines -------------------------------------
  * Written once here from the FMI 2.0.4 standard, section 4.2.4 (the state

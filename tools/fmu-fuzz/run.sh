@@ -35,7 +35,7 @@ sources=("$here"/main.c "$here"/common.c "$here"/fuzz.c "$here"/oracle.c "$here"
 build() { # output, flags...
     local out="$1"; shift
     if [ ! -x "$out" ] || [ -n "$(find "$here" -name '*.[ch]' -newer "$out" -print -quit)" ]; then
-        gcc -std=c11 -Wall -Wextra -Werror -g "$@" -o "$out.tmp.$$" "${sources[@]}" -ldl -lm -lpthread
+        gcc -std=c11 -Wall -Wextra -Werror -g -I "$here/include" "$@" -o "$out.tmp.$$" "${sources[@]}" -ldl -lm -lpthread
         mv -f "$out.tmp.$$" "$out"
     fi
 }

@@ -38,7 +38,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "fmi2_abi.h"
+#include "fmi2_functions.h"
 
 /* ---- allocation counting ------------------------------------------------ */
 

@@ -19,7 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2_abi.h"
+#include "fmi2_functions.h"
 
 #define EXPORT __attribute__((visibility("default")))
 

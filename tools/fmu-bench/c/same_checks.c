@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2_abi.h"
+#include "fmi2_functions.h"
 
 static int failures;
 #define EXPECT(cond, what)                                                   \

@@ -1,10 +1,13 @@
-/* The FMI 2.0 C ABI as far as the fuzz driver needs it: the types of the
- * standard's fmi2TypesPlatform.h ("default" platform) and the signatures of
+/* The FMI 2.0 C ABI for the C tools, the fuzz driver (tools/fmu-fuzz) and
+ * the benchmark's harness and C fixture (tools/fmu-bench/c, built with
+ * -I tools/fmu-fuzz/include): the types of the standard's
+ * fmi2TypesPlatform.h ("default" platform) and the signatures of
  * fmi2FunctionTypes.h, written out from FMI 2.0.x section 2.1 (types) and
- * sections 2.1.x / 4.2.x (functions). Declared here rather than taken from
- * a header so the driver builds with nothing but gcc and libc. */
-#ifndef FMUFUZZ_FMI2ABI_H
-#define FMUFUZZ_FMI2ABI_H
+ * sections 2.1.x / 3.2.x / 4.2.x (functions). Declared here rather than
+ * taken from the standard's headers so that both tools build with nothing
+ * but gcc and libc; one copy, so that they cannot disagree. */
+#ifndef IMPACT_FMU_FMI2_FUNCTIONS_H
+#define IMPACT_FMU_FMI2_FUNCTIONS_H
 
 #include <stddef.h>
 
@@ -20,14 +23,11 @@ typedef const fmi2Char *fmi2String;
 typedef char fmi2Byte;
 
 /* section 2.1.3 */
-enum { fmi2OK = 0, fmi2Warning = 1, fmi2Discard = 2, fmi2Error = 3, fmi2Fatal = 4, fmi2Pending = 5 };
-typedef int fmi2Status;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
 /* section 2.1.5 */
-enum { fmi2ModelExchange = 0, fmi2CoSimulation = 1 };
-typedef int fmi2Type;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
 /* section 4.2.3 */
-enum { fmi2DoStepStatus = 0, fmi2PendingStatus = 1, fmi2LastSuccessfulTime = 2, fmi2Terminated = 3 };
-typedef int fmi2StatusKind;
+typedef enum { fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated } fmi2StatusKind;
 
 typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String instanceName, fmi2Status,
                                    fmi2String category, fmi2String message, ...);
@@ -51,8 +51,11 @@ typedef fmi2Component (*fmi2InstantiateTYPE)(fmi2String, fmi2Type, fmi2String, f
 typedef void (*fmi2FreeInstanceTYPE)(fmi2Component);
 typedef fmi2Status (*fmi2SetupExperimentTYPE)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
                                               fmi2Real);
-typedef fmi2Status (*fmi2VoidTYPE)(fmi2Component); /* Enter/ExitInitializationMode, Terminate, Reset, CancelStep,
-                                                     EnterEventMode, EnterContinuousTimeMode */
+/* Not a name of the standard: the one signature of the calls with no argument but the instance,
+ * for a caller that picks one of them. */
+typedef fmi2Status (*fmi2VoidTYPE)(fmi2Component);
+typedef fmi2VoidTYPE fmi2EnterInitializationModeTYPE, fmi2ExitInitializationModeTYPE, fmi2TerminateTYPE,
+    fmi2ResetTYPE, fmi2CancelStepTYPE;
 typedef fmi2Status (*fmi2GetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
 typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
 typedef fmi2Status (*fmi2GetBooleanTYPE)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Boolean[]);
@@ -96,7 +99,10 @@ typedef fmi2Status (*fmi2NewDiscreteStatesTYPE)(fmi2Component, fmi2EventInfo *);
 typedef fmi2Status (*fmi2CompletedIntegratorStepTYPE)(fmi2Component, fmi2Boolean, fmi2Boolean *, fmi2Boolean *);
 typedef fmi2Status (*fmi2SetTimeTYPE)(fmi2Component, fmi2Real);
 typedef fmi2Status (*fmi2SetContinuousStatesTYPE)(fmi2Component, const fmi2Real[], size_t);
-/* GetDerivatives, GetEventIndicators, GetContinuousStates, GetNominalsOfContinuousStates */
+typedef fmi2VoidTYPE fmi2EnterEventModeTYPE, fmi2EnterContinuousTimeModeTYPE;
+/* Not a name of the standard either: the one signature of the four vector getters. */
 typedef fmi2Status (*fmi2GetVectorTYPE)(fmi2Component, fmi2Real[], size_t);
+typedef fmi2GetVectorTYPE fmi2GetDerivativesTYPE, fmi2GetEventIndicatorsTYPE, fmi2GetContinuousStatesTYPE,
+    fmi2GetNominalsOfContinuousStatesTYPE;
 
 #endif
