@@ -355,10 +355,15 @@ mod tests {
             assert!(physics::find(id).is_some(), "{id}");
         }
         assert!(find_block(C_FIXTURE_IDENTIFIER).is_none());
-        // Every physics line names a block of a library (or the floor).
-        for p in physics::PHYSICS {
-            assert!(find_block(p.identifier).is_some(), "{}", p.identifier);
-        }
+    }
+
+    #[test]
+    fn physics_lines_are_the_library_blocks_and_the_floor() {
+        // build.rs reads the libraries' sources; this checks what it wrote
+        // against the compiled table, in the same order, each block once.
+        let blocks: Vec<&str> = all_blocks().iter().map(|b| b.identifier).collect();
+        let lines: Vec<&str> = physics::PHYSICS.iter().map(|p| p.identifier).collect();
+        assert_eq!(lines, blocks);
     }
 
     #[test]

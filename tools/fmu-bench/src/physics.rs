@@ -10,9 +10,9 @@
 //! finiteness checks, no state guard, no time-continuity check, no copies
 //! in or out and no dynamic dispatch.
 //!
-//! This needs the concrete type, which a `BlockEntry` does not carry: each
-//! block is one line of [`PHYSICS`]. A block without a line still gets
-//! every other column; the report says "no physics entry".
+//! This needs the concrete type, which a `BlockEntry` does not carry:
+//! [`PHYSICS`] is written at build time from the libraries' `BLOCKS`
+//! declarations, which name it (`build.rs`).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -43,70 +43,11 @@ fn runtime_run<B: Block>(plan: &Plan, steps: u64) -> Result<f64, String> {
     crate::model_run_on(&mut instance, plan, steps)
 }
 
-/// Every block with a physics line. One line per block; a block of a
-/// library that is not here is benchmarked in the other columns only.
-pub const PHYSICS: &[PhysicsEntry] = &[
-    physics::<engines::engine_speed_out::EngineSpeedOut>(),
-    physics::<engines::engine_speed_in::EngineSpeedIn>(),
-    physics::<machines::pmsm_dq::PmsmDq>(),
-    physics::<machines::pmsm_scalable::PmsmScalable>(),
-    physics::<machines::induction_dq::InductionDq>(),
-    physics::<machines::pm_sfo_torque::PmSfoTorque>(),
-    physics::<machines::pm_sfo_torque_fw::PmSfoTorqueFw>(),
-    physics::<machines::pm_sfo_dc_current::PmSfoDcCurrent>(),
-    physics::<machines::pm_sfo_dc_current_fw::PmSfoDcCurrentFw>(),
-    physics::<machines::im_rfo_torque::ImRfoTorque>(),
-    physics::<machines::im_gmta_torque::ImGmtaTorque>(),
-    physics::<machines::im_rfo_dc_current::ImRfoDcCurrent>(),
-    physics::<machines::im_gmta_dc_current::ImGmtaDcCurrent>(),
-    physics::<machines::dynamic_bus_controller::DynamicBusController>(),
-    physics::<machines::induction_dynamic::InductionDynamic>(),
-    physics::<machines::voltage_source_3ph::VoltageSource3Ph>(),
-    physics::<machines::abc_to_qd0::AbcToQd0>(),
-    physics::<machines::qd0_to_abc::Qd0ToAbc>(),
-    physics::<batteries::battery::Battery>(),
-    physics::<batteries::battery_thermal_r::BatteryThermalR>(),
-    physics::<batteries::pulse_battery::PulseBattery>(),
-    physics::<batteries::pulse_battery_charge_r::PulseBatteryChargeR>(),
-    physics::<batteries::pulse_battery_limits::PulseBatteryLimits>(),
-    physics::<loads::mechanical::speed_reducer::SpeedReducer>(),
-    physics::<loads::mechanical::torque_converter::TorqueConverter>(),
-    physics::<loads::mechanical::automatic_transmission::AutomaticTransmission>(),
-    physics::<loads::mechanical::roller_bearing::RollerBearing>(),
-    physics::<loads::mechanical::magnetic_bearing::MagneticBearing>(),
-    physics::<loads::mechanical::windage::Windage>(),
-    physics::<loads::mechanical::active_suspension::ActiveSuspension>(),
-    physics::<loads::mechanical::flywheel::Flywheel>(),
-    physics::<loads::mechanical::flywheel_reset::FlywheelReset>(),
-    physics::<loads::mechanical::flywheel_mag_bearing::FlywheelMagBearing>(),
-    physics::<loads::mechanical::flywheel_mag_bearing_reset::FlywheelMagBearingReset>(),
-    physics::<loads::electrical::controlled_converter::ControlledConverter>(),
-    physics::<loads::electrical::dc_dc_converter::DcDcConverter>(),
-    physics::<loads::electrical::ac_ac_converter::AcAcConverter>(),
-    physics::<loads::electrical::dc_dump_resistor::DcDumpResistor>(),
-    physics::<loads::electrical::ac_dump_resistor::AcDumpResistor>(),
-    physics::<loads::electrical::filter_capacitor::FilterCapacitor>(),
-    physics::<loads::electrical::diode_rectifier_3ph::DiodeRectifier3Ph>(),
-    physics::<loads::electrical::pwm_inverter::PwmInverter>(),
-    physics::<loads::electrical::line_commutated_inverter::LineCommutatedInverter>(),
-    physics::<missions::terrain::Terrain>(),
-    physics::<missions::pulsed_weapon::PulsedWeapon>(),
-    physics::<vehicles::vehicle_2dof::Vehicle2Dof>(),
-    physics::<vehicles::tracked_vehicle_turning::TrackedVehicleTurning>(),
-    physics::<vehicles::amphibious_vehicle::AmphibiousVehicle>(),
-    physics::<pulsedpower::pulsed_alternator::PulsedAlternator>(),
-    physics::<pulsedpower::pulse_forming_network::PulseFormingNetwork>(),
-    physics::<pulsedpower::high_power_microwave::HighPowerMicrowave>(),
-    physics::<pulsedpower::em_armor_dc_charger::EmArmorDcCharger>(),
-    physics::<pulsedpower::em_armor::EmArmor>(),
-    physics::<missions::mission_mobility::MissionMobility>(),
-    physics::<thermal::radiator::Radiator>(),
-    physics::<thermal::solid_liquid_hx::SolidLiquidHx>(),
-    physics::<controls::hybrid_controller::HybridController>(),
-    physics::<controls::dc_bus_junction::DcBusJunction>(),
-    physics::<thermal::insulated_sump::InsulatedSump>(),
-    physics::<bench_floor::BenchPassThrough>(),
-];
+/// Every block of every library of `fmu_pack::libraries::LIBRARIES`, then
+/// the floor, one line each: written by `build.rs` from the `entry::<T>()`
+/// lines of each library's `BLOCKS`, so a block added there is benchmarked
+/// here without a change.
+pub const PHYSICS: &[PhysicsEntry] = include!(concat!(env!("OUT_DIR"), "/physics_table.rs"));
 
 pub fn find(identifier: &str) -> Option<PhysicsEntry> {
     PHYSICS.iter().copied().find(|p| p.identifier == identifier)

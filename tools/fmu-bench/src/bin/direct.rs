@@ -85,7 +85,7 @@ fn main() -> ExitCode {
                     plan,
                     "physics",
                     subs,
-                    "no physics entry (one line in tools/fmu-bench/src/physics.rs)".into(),
+                    "no physics entry (build.rs writes one for every entry of a library's BLOCKS)".into(),
                 ));
             }
         }
