@@ -1,4 +1,4 @@
-"""The fmpy columns of the step-cost benchmark (issue 6), for every plan line
+"""The fmpy columns of the step-cost benchmark, for every plan line
 that is an extracted FMU (tools/fmu-bench/plan.py):
 
 - fmpy_slave: fmpy's FMU2Slave as the master, the same loop as the C

@@ -1,6 +1,6 @@
 """Turns the JSON lines of the benchmark's columns into the table that
 `make bench` prints and writes to docs/benchmarks.md, with the machine it
-ran on and the issue's targets, pass or fail per row.
+ran on and the step-cost targets, pass or fail per row.
 
 usage: report.py --results DIR --out docs/benchmarks.md
 (DIR holds c_abi.jsonl, rust.jsonl, fmpy.jsonl and the callgrind files
@@ -23,7 +23,8 @@ import sys
 FIXTURE = "PassThroughC"
 FLOOR = "BenchPassThrough"
 # The cheapest shipped block (a gear ratio): its step is nearly all fixed
-# cost, so it is compared with the C fixture too (issue 17).
+# cost, so it is compared with the C fixture too: the fixed cost a shipped
+# FMU pays, not only the floor.
 CHEAPEST_BLOCK = "SpeedReducer"
 TARGET = 1.5
 
@@ -228,13 +229,13 @@ def main() -> int:
     alloc_total = sum((get(i, "c_abi") or {}).get("allocations", 0) for i in fmus + [FLOOR])
     alloc_steps = sum((get(i, "c_abi") or {}).get("counted_steps", 0) for i in fmus + [FLOOR])
     alloc_errors = [i for i in fmus + [FLOOR] if (get(i, "c_abi") or {}).get("error")]
-    w("## Targets (issues 6 and 17)")
+    w("## Targets")
     w("")
     w("| target | measured | result |")
     w("|---|---|---|")
     w(f"| the runtime's floor within {TARGET}x of the minimal C FMU (same harness, same run) | "
       f"{cell(floor)} ns vs {cell(fixture)} ns: {floor_ratio} | {verdict(floor_ok)} |")
-    w(f"| {CHEAPEST_BLOCK}, a shipped FMU, within {TARGET}x of the minimal C FMU (issue 17; same harness, same run) | "
+    w(f"| {CHEAPEST_BLOCK}, a shipped FMU, within {TARGET}x of the minimal C FMU (same harness, same run) | "
       f"{cell(cheapest)} ns vs {cell(fixture)} ns: {cheapest_ratio} (minima {ratio_of_minima(cheapest, fixture)}) | "
       f"{verdict(cheapest_ok)} |")
     w(f"| no heap allocation on fmi2SetReal + fmi2DoStep + fmi2GetReal, logging off | "

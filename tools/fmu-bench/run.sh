@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# make bench: the cost of one communication step of every FMU in dist/
-# (issue 6), through the C ABI from a native harness, from Rust without the
+# make bench: the cost of one communication step of every FMU in dist/,
+# through the C ABI from a native harness, from Rust without the
 # C ABI, as the block's physics alone, and from fmpy; the runtime's floor
 # against a hand-written C FMU. Prints the table and writes
 # docs/benchmarks.md. `make bench` builds dist/ first (make fmus).
@@ -87,7 +87,7 @@ mkdir -p docs
 "$PY" "$BENCH_DIR/report.py" --results "$RESULTS" --out docs/benchmarks.md --seconds $(( $(date +%s) - started ))
 echo "fmu-bench: wrote docs/benchmarks.md" >&2
 
-# The demonstration vehicle's whole mission in the four masters (issue 15),
+# The demonstration vehicle's whole mission in the four masters,
 # docs/system_benchmarks.md; BENCH_SYSTEM_STEPS=0.01 skips the 1 ms runs (about 20 min).
 cargo build --quiet --release -p fmu-master
 "$PY" "$BENCH_DIR/system_bench.py" --out docs/system_benchmarks.md

@@ -1,4 +1,4 @@
-"""The system bench (issue 15): wall time of the demonstration vehicle's
+"""The system bench: wall time of the demonstration vehicle's
 whole mission (tools/systems/DemoVehicle.json, its experiment's stopTime)
 at h = 10 ms and 1 ms in each master, as a factor of real time, and the
 share of it spent inside our FMUs' fmi2DoStep.
@@ -37,7 +37,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 DESCRIPTION = ROOT / "tools" / "systems" / "DemoVehicle.json"
 DIST = ROOT / "dist"
 TARGET = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release"
-GOAL = 1000.0  # times faster than real time at h = 10 ms in the fastest master (issue 15)
+GOAL = 1000.0  # times faster than real time at h = 10 ms in the fastest master
 
 
 def rust(h: float, stop: float, profile: bool) -> dict:

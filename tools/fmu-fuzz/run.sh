@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The conformance and robustness run over every FMU in dist/ (issue 5).
+# The conformance and robustness run over every FMU in dist/.
 #
 #   run.sh build [--work DIR]     compile fmufuzz (plain and ASan+UBSan) and write the FMU specs
 #   run.sh [--short] [--work DIR] a few seconds per library (what `make test` runs through pytest)

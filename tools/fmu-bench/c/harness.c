@@ -1,4 +1,4 @@
-/* The native C-ABI harness of the step-cost benchmark (issue 6).
+/* The native C-ABI harness of the step-cost benchmark.
  *
  * For every line of a plan file (one FMU binary per line, written by
  * tools/fmu-bench/plan.py from each FMU's modelDescription.xml, or by the

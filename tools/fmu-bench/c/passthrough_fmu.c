@@ -1,4 +1,4 @@
-/* The benchmark's C fixture (issue 6): the least a hand-written C FMU can do
+/* The benchmark's C fixture: the least a hand-written C FMU can do
  * for the same pass-through as the Rust floor block BenchPassThrough
  * (tools/fmu-bench/floor): y1 = u1, y2 = u2, value references 0..3 in the
  * same order, and the same checks on every call that the Rust runtime makes:

@@ -1,4 +1,4 @@
-//! The step-cost benchmark of issue 6, Rust side.
+//! The step-cost benchmark, Rust side.
 //!
 //! `make bench` runs `tools/fmu-bench/run.sh`, which measures the cost of one
 //! communication step of every FMU in `dist/` in several columns:
@@ -264,7 +264,7 @@ pub fn initialize_model_exchange<M: Model + ?Sized>(m: &mut M, plan: &Plan) -> R
     call(m, FmiFunction::EnterContinuousTimeMode, |m| m.enter_continuous_time_mode())
 }
 
-/// The "Model Exchange derivatives" column (issue 16): one right-hand side
+/// The "Model Exchange derivatives" column: one right-hand side
 /// evaluation as a master's integrator asks for it, `fmi2SetTime` (which
 /// makes the outputs stale, so the block is evaluated afresh) and
 /// `fmi2GetDerivatives`, `evaluations` times on a fresh Model Exchange

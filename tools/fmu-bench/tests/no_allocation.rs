@@ -1,4 +1,4 @@
-//! Issue 6: no heap allocation on the path of fmi2SetReal, fmi2DoStep and
+//! No heap allocation on the path of fmi2SetReal, fmi2DoStep and
 //! fmi2GetReal when logging is off.
 //!
 //! A counting global allocator (per thread, so the parallel tests do not
@@ -148,7 +148,7 @@ fn an_allocation_inside_the_runtime_is_seen() {
 
 #[test]
 fn model_exchange_states_derivatives_and_indicators_never_allocate_for_any_block() {
-    // Issue 16: the calls of a Model Exchange integrator's right-hand side
+    // The calls of a Model Exchange integrator's right-hand side
     // and event detection, on every block, after the initial event.
     use fmu_runtime::component::dispatch;
     use fmu_runtime::state_machine::FmiFunction as F;

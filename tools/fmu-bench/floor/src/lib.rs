@@ -1,4 +1,4 @@
-//! The floor of the step-cost benchmark (issue 6): the least a step can
+//! The floor of the step-cost benchmark: the least a step can
 //! cost through this runtime. `BenchPassThrough` copies two Real inputs to
 //! two Real outputs and has no states, no tables and no parameters, so every
 //! nanosecond `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` take on it is
