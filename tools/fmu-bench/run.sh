@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# make bench: the cost of one communication step of every FMU in dist/
-# (issue 6), through the C ABI from a native harness, from Rust without the
+# make bench: the cost of one communication step of every FMU in dist/,
+# through the C ABI from a native harness, from Rust without the
 # C ABI, as the block's physics alone, and from fmpy; the runtime's floor
 # against a hand-written C FMU. Prints the table and writes
 # docs/benchmarks.md. `make bench` builds dist/ first (make fmus).
@@ -30,11 +30,12 @@ cut -d' ' -f1 /proc/loadavg > "$RESULTS/loadavg"
 
 echo "fmu-bench: building the floor, the direct bench, the C harness and the C fixture" >&2
 cargo build --quiet --release -p fmu-bench -p bench-floor
-gcc -O2 -Wall -Wextra -rdynamic -o "$WORK/harness" "$BENCH_DIR/c/harness.c" -ldl -lm
-gcc -O2 -Wall -Wextra -fPIC -shared -fvisibility=hidden -o "$WORK/passthrough_c.so" \
+# The FMI 2.0 declarations are the fuzz driver's: one copy for both C tools.
+FMI2_INCLUDE="$ROOT/tools/fmu-fuzz/include"
+gcc -O2 -Wall -Wextra -I "$FMI2_INCLUDE" -rdynamic -o "$WORK/harness" "$BENCH_DIR/c/harness.c" -ldl -lm
+gcc -O2 -Wall -Wextra -I "$FMI2_INCLUDE" -fPIC -shared -fvisibility=hidden -o "$WORK/passthrough_c.so" \
     "$BENCH_DIR/c/passthrough_fmu.c" -lm
-
-gcc -O2 -Wall -Wextra -o "$WORK/same_checks" "$BENCH_DIR/c/same_checks.c" -ldl -lm
+gcc -O2 -Wall -Wextra -I "$FMI2_INCLUDE" -o "$WORK/same_checks" "$BENCH_DIR/c/same_checks.c" -ldl -lm
 
 echo "fmu-bench: plans (from each FMU's modelDescription.xml)" >&2
 "$TARGET_DIR/release/bench-plan" c-fixture "$WORK/passthrough_c.so" "$WORK/floor" > "$WORK/plan.tsv"
@@ -86,7 +87,7 @@ mkdir -p docs
 "$PY" "$BENCH_DIR/report.py" --results "$RESULTS" --out docs/benchmarks.md --seconds $(( $(date +%s) - started ))
 echo "fmu-bench: wrote docs/benchmarks.md" >&2
 
-# The demonstration vehicle's whole mission in the four masters (issue 15),
+# The demonstration vehicle's whole mission in the four masters,
 # docs/system_benchmarks.md; BENCH_SYSTEM_STEPS=0.01 skips the 1 ms runs (about 20 min).
 cargo build --quiet --release -p fmu-master
 "$PY" "$BENCH_DIR/system_bench.py" --out docs/system_benchmarks.md

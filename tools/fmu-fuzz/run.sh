@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The conformance and robustness run over every FMU in dist/ (issue 5).
+# The conformance and robustness run over every FMU in dist/.
 #
 #   run.sh build [--work DIR]     compile fmufuzz (plain and ASan+UBSan) and write the FMU specs
 #   run.sh [--short] [--work DIR] a few seconds per library (what `make test` runs through pytest)
@@ -31,11 +31,11 @@ py="$root/.venv/bin/python"
 [ -x "$py" ] || py=python3
 
 # ---- build: the driver, plain (fast, for the long run) and with sanitizers
-sources=("$here"/main.c "$here"/common.c "$here"/fuzz.c "$here"/harness.c)
+sources=("$here"/main.c "$here"/common.c "$here"/fuzz.c "$here"/oracle.c "$here"/values.c "$here"/ops_*.c "$here"/harness.c)
 build() { # output, flags...
     local out="$1"; shift
     if [ ! -x "$out" ] || [ -n "$(find "$here" -name '*.[ch]' -newer "$out" -print -quit)" ]; then
-        gcc -std=c11 -Wall -Wextra -Werror -g "$@" -o "$out.tmp.$$" "${sources[@]}" -ldl -lm -lpthread
+        gcc -std=c11 -Wall -Wextra -Werror -g -I "$here/include" "$@" -o "$out.tmp.$$" "${sources[@]}" -ldl -lm -lpthread
         mv -f "$out.tmp.$$" "$out"
     fi
 }

@@ -1,4 +1,4 @@
-//! The step-cost benchmark of issue 6, Rust side.
+//! The step-cost benchmark, Rust side.
 //!
 //! `make bench` runs `tools/fmu-bench/run.sh`, which measures the cost of one
 //! communication step of every FMU in `dist/` in several columns:
@@ -264,7 +264,7 @@ pub fn initialize_model_exchange<M: Model + ?Sized>(m: &mut M, plan: &Plan) -> R
     call(m, FmiFunction::EnterContinuousTimeMode, |m| m.enter_continuous_time_mode())
 }
 
-/// The "Model Exchange derivatives" column (issue 16): one right-hand side
+/// The "Model Exchange derivatives" column: one right-hand side
 /// evaluation as a master's integrator asks for it, `fmi2SetTime` (which
 /// makes the outputs stale, so the block is evaluated afresh) and
 /// `fmi2GetDerivatives`, `evaluations` times on a fresh Model Exchange
@@ -355,10 +355,15 @@ mod tests {
             assert!(physics::find(id).is_some(), "{id}");
         }
         assert!(find_block(C_FIXTURE_IDENTIFIER).is_none());
-        // Every physics line names a block of a library (or the floor).
-        for p in physics::PHYSICS {
-            assert!(find_block(p.identifier).is_some(), "{}", p.identifier);
-        }
+    }
+
+    #[test]
+    fn physics_lines_are_the_library_blocks_and_the_floor() {
+        // build.rs reads the libraries' sources; this checks what it wrote
+        // against the compiled table, in the same order, each block once.
+        let blocks: Vec<&str> = all_blocks().iter().map(|b| b.identifier).collect();
+        let lines: Vec<&str> = physics::PHYSICS.iter().map(|p| p.identifier).collect();
+        assert_eq!(lines, blocks);
     }
 
     #[test]
