@@ -1,4 +1,4 @@
-//! Liquid to Gas Heat Exchanger: Radiator (IMPACT Toolbox v3.00 summary, 
+//! Liquid to Gas Heat Exchanger: Radiator (IMPACT Toolbox v3.00 summary,
 //! section 6): a cross-flow radiator with a single coolant loop, cooled by
 //! forced air; the coolant's loss is the air's gain. The air (and coolant)
 //! mass flows are passed on, so radiators stack: one's air outlet feeds the
