@@ -1,5 +1,5 @@
-//! DC Bus Junction (IMPACT-FMU controls library; the demonstration vehicle,
-//! issue 15): the node of a DC bus. An FMI input takes one connection, so
+//! DC Bus Junction (IMPACT-FMU controls library; the demonstration
+//! vehicle's sample control system): the node of a DC bus. An FMI input takes one connection, so
 //! the voltage-holding block of a bus (Battery, PulseBattery,
 //! FilterCapacitor: `bus.current` in, `bus.voltage` out) cannot take the
 //! currents of several loads itself; this block takes up to eight of them
