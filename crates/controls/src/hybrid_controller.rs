@@ -166,7 +166,7 @@ const EQ_DEMAND: Equation = Equation {
 
 /// The three parts at one instant: the state each would commit there, and
 /// its commands.
-struct Instant {
+struct PartsAt {
     driver: Driver,
     driven: DriverCommands,
     energy_manager: EnergyManager,
@@ -193,7 +193,7 @@ impl HybridController {
     /// and control laws at the inputs set now. The energy manager follows
     /// the bus power the other two ask for.
     #[inline]
-    fn at(&self, time: f64) -> Instant {
+    fn at(&self, time: f64) -> PartsAt {
         let elapsed_s = if self.step_started { (time - self.step_time_start_s).max(0.0) } else { 0.0 };
         let (driver, driven) = self.drive(&self.driver(), self.driver_inputs(), elapsed_s);
         let pfn_inputs = PfnChargerInputs { pfn_soc: self.pfn_soc, weapon_trigger: self.weapon_trigger };
@@ -205,12 +205,12 @@ impl HybridController {
             power_demand_w,
         };
         let (energy_manager, managed) = self.manage_energy(&self.energy_manager(), energy_inputs, elapsed_s);
-        Instant { driver, driven, energy_manager, managed, pfn_charger, charged, power_demand_w }
+        PartsAt { driver, driven, energy_manager, managed, pfn_charger, charged, power_demand_w }
     }
 
     /// Writes the outputs of the commands at one instant.
     #[inline]
-    fn write(&mut self, now: &Instant) {
+    fn write(&mut self, now: &PartsAt) {
         let (driven, managed, charged) = (&now.driven, &now.managed, &now.charged);
         self.speed_error_m_s = driven.speed_error_m_s;
         self.force_command_n = driven.force_n;
@@ -229,7 +229,9 @@ impl HybridController {
         self.power_demand_average_w = managed.power_demand_average_w;
     }
 
-    /// The parameters that must be positive, and why, in the order they are checked.
+    /// The parameters that must be positive, and why, in the order they are
+    /// checked: across the parts as the block has always checked them, so
+    /// that of several bad parameters the same one is named.
     fn positive_parameters(&self) -> [(&'static str, f64, &'static str); 20] {
         [
             (

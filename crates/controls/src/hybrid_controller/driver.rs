@@ -173,9 +173,11 @@ fmu_runtime::variable_group! {
             // output feeds through from the battery's voltage and no algebraic
             // loop closes through it), within 0..1; a proportional cut on a
             // sampled voltage would oscillate against a stiff battery.
+            let cutback_rate_per_s =
+                (self.bus_voltage_max_v - held.bus_voltage_held_v) / (self.bus_voltage_band_v * self.regen_cutback_time_s);
             let regen_acceptance = crate::pi::integrate_within(
                 held.regen_acceptance,
-                (self.bus_voltage_max_v - held.bus_voltage_held_v) / (self.bus_voltage_band_v * self.regen_cutback_time_s),
+                cutback_rate_per_s,
                 elapsed_s,
                 0.0,
                 1.0,
@@ -288,7 +290,13 @@ fmu_runtime::variable_group! {
         /// The regenerative braking force available at this speed, soc and
         /// acceptance (of the sampled bus voltage).
         #[inline]
-        fn regen_force_max_n(&self, vehicle_speed_m_s: f64, battery_soc: f64, force_max_n: f64, acceptance: f64) -> f64 {
+        fn regen_force_max_n(
+            &self,
+            vehicle_speed_m_s: f64,
+            battery_soc: f64,
+            force_max_n: f64,
+            acceptance: f64,
+        ) -> f64 {
             if battery_soc > self.battery_soc_max {
                 return 0.0;
             }

@@ -31,6 +31,8 @@ pub const ENGINE_RATED_SPEED_RAD_S: f64 = 80.0 * std::f64::consts::PI;
 /// The engine speed command at zero power: 70 % of rated (1680 rpm), where
 /// the notional diesel's map has its lowest specific fuel consumption.
 pub const ENGINE_SPEED_MIN_RAD_S: f64 = 0.7 * ENGINE_RATED_SPEED_RAD_S;
+/// Engine rated torque, ratedPower / ratedSpeed: the generator's largest generating torque.
+pub const ENGINE_RATED_TORQUE_N_M: f64 = ENGINE_RATED_POWER_W / ENGINE_RATED_SPEED_RAD_S;
 /// Engine inertia the generator's speed loop is tuned for (EngineSpeedOut's default), kg m^2.
 pub const ENGINE_INERTIA_KG_M2: f64 = 2.5;
 /// Generator speed-loop bandwidth, rad/s.
@@ -148,7 +150,7 @@ fmu_runtime::variable_group! {
         engine_drag_viscous_n_m_s_rad: f64 = 0.25,
         /// Largest generating (braking) torque command: engine.ratedPower / engine.ratedSpeed
         #[parameter(name = "generator.torqueMax", unit = "N.m", min = 0.0)]
-        generator_torque_max_n_m: f64 = crate::hybrid_controller::energy_manager::ENGINE_RATED_POWER_W / crate::hybrid_controller::energy_manager::ENGINE_RATED_SPEED_RAD_S,
+        generator_torque_max_n_m: f64 = crate::hybrid_controller::energy_manager::ENGINE_RATED_TORQUE_N_M,
         /// Largest motoring torque command (cranking the engine, holding its speed)
         #[parameter(name = "generator.crankTorque", unit = "N.m", min = 0.0)]
         generator_crank_torque_n_m: f64 = 300.0,
@@ -171,7 +173,10 @@ fmu_runtime::variable_group! {
             held: &crate::hybrid_controller::energy_manager::EnergyManager,
             now: crate::hybrid_controller::energy_manager::EnergyManagerInputs,
             elapsed_s: f64,
-        ) -> (crate::hybrid_controller::energy_manager::EnergyManager, crate::hybrid_controller::energy_manager::EnergyManagerCommands) {
+        ) -> (
+            crate::hybrid_controller::energy_manager::EnergyManager,
+            crate::hybrid_controller::energy_manager::EnergyManagerCommands,
+        ) {
             // --- the states advanced over the step with the held inputs (crate::pi, exact)
             let mut throttle_trim = if held.engine_on_held {
                 // The generator loop's integral is the torque the engine gives

@@ -94,10 +94,22 @@ fmu_runtime::variable_group! {
         /// the state to commit at this instant (a weapon trigger opens the
         /// engagement window) and the commands.
         #[inline]
-        fn charge_pfn(&self, held: &crate::hybrid_controller::pfn_charger::PfnCharger, now: crate::hybrid_controller::pfn_charger::PfnChargerInputs, time: f64) -> (crate::hybrid_controller::pfn_charger::PfnCharger, crate::hybrid_controller::pfn_charger::PfnChargerCommands) {
+        fn charge_pfn(
+            &self,
+            held: &crate::hybrid_controller::pfn_charger::PfnCharger,
+            now: crate::hybrid_controller::pfn_charger::PfnChargerInputs,
+            time: f64,
+        ) -> (
+            crate::hybrid_controller::pfn_charger::PfnCharger,
+            crate::hybrid_controller::pfn_charger::PfnChargerCommands,
+        ) {
             let enabled = self.pfn_hold_charged || now.weapon_trigger || time < held.pfn_engagement_end_s;
             let charging = enabled
-                && if held.pfn_charging_held { now.pfn_soc < self.pfn_soc_stop } else { now.pfn_soc < self.pfn_soc_start };
+                && if held.pfn_charging_held {
+                    now.pfn_soc < self.pfn_soc_stop
+                } else {
+                    now.pfn_soc < self.pfn_soc_start
+                };
             let current_a = if charging { self.pfn_current_a(now.pfn_soc) } else { 0.0 };
             let state = crate::hybrid_controller::pfn_charger::PfnCharger {
                 pfn_charging_held: charging,
@@ -126,8 +138,11 @@ fmu_runtime::variable_group! {
         #[inline]
         fn pfn_current_a(&self, pfn_soc: f64) -> f64 {
             let voltage_v = self.pfn_voltage_v(pfn_soc);
-            let power_bound_a =
-                if voltage_v > 0.0 { self.pfn_power_max_w * self.pfn_charge_efficiency / voltage_v } else { f64::INFINITY };
+            let power_bound_a = if voltage_v > 0.0 {
+                self.pfn_power_max_w * self.pfn_charge_efficiency / voltage_v
+            } else {
+                f64::INFINITY
+            };
             let missing_charge_c = self.pfn_capacitance_f * (self.pfn_voltage_rated_v - voltage_v);
             let taper_a = missing_charge_c / self.pfn_taper_time_s;
             self.pfn_current_max_a.min(power_bound_a).min(taper_a).max(0.0)
