@@ -1,5 +1,5 @@
 //! Typed errors. Each is turned into an `fmi2Status` and one logger message
-//! once, at the C boundary (`ffi.rs`); everything inside returns `Result`.
+//! once, at the C boundary (`ffi/boundary.rs`); everything inside returns `Result`.
 
 use std::fmt;
 

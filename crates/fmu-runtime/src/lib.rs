@@ -6,7 +6,10 @@
 //! ARCHITECTURE.md at the top of the repository for one `fmi2DoStep` followed
 //! through these modules.
 //!
-//! Only `ffi.rs` holds `unsafe` code.
+//! Only the `ffi` module holds `unsafe` code. Its primitives (the component
+//! and its header check, the pointer checks, the logger call) are in
+//! `ffi/boundary.rs`, and those of the FMU state box in `ffi/fmu_state.rs`;
+//! the other files only call them. README.md maps the crate's files.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 

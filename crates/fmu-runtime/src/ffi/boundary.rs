@@ -3,7 +3,8 @@
 //! comment of [`crate::ffi`]), `catch_unwind` and the guard (steps 2-3),
 //! the one mapping of a typed error to a status and a log message (step 4),
 //! the master's logger, and the checks that turn C pointers into slices and
-//! strings. The other files of `ffi` only combine these.
+//! strings. The other files of `ffi` only call these, but for the FMU
+//! state box, which `fmu_state.rs` keeps to itself.
 
 use std::ffi::{CStr, CString};
 use std::fmt;
