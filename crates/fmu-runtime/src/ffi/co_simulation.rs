@@ -13,7 +13,8 @@ use crate::state_machine::FmiFunction;
 /// `c` is NULL or a live component from [`instantiate`](super::instantiate).
 #[inline]
 pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the step's
+    // numbers are checked by the block's entry, not here.
     match unsafe { component(c) } {
         // SAFETY: `k.c` passed the header check, so it is a live component
         // of the block whose table `k.calls` is; `t` and `h` are plain numbers.
@@ -37,7 +38,8 @@ unsafe fn status_of_kind<T>(
     value: *mut T,
     answer: impl FnOnce(&dyn Model, fmi2StatusKind) -> Option<T>,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); `value` is
+    // checked for NULL inside the guard, after the state table.
     guarded(unsafe { component(c) }, function, |m, logger, _| {
         // SAFETY: `value`, if not NULL, is writable (this function's contract).
         let value = unsafe { value.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "value" })?;

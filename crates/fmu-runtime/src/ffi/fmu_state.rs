@@ -22,7 +22,8 @@ struct SavedState {
 /// `c` is NULL or a live component from [`instantiate`](super::instantiate);
 /// `state` points to an `fmi2FMUstate` that is NULL or one of ours.
 pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); `state` is
+    // dereferenced only once the guard has admitted the call.
     guarded(unsafe { component(c) }, FmiFunction::GetFMUstate, |m, _, _| {
         if state.is_null() {
             return Err(ErrorKind::NullPointer { argument: "FMUstate" }.into());
@@ -67,7 +68,8 @@ unsafe fn saved<'a>(state: fmi2FMUstate) -> Result<&'a SavedState, FmiError> {
 /// # Safety
 /// `c` as [`get_fmu_state`]; `state` is NULL or a state of this FMU.
 pub unsafe fn set_fmu_state(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the restore
+    // overwrites its instance, which the guard has checked can take one.
     guarded(unsafe { component(c) }, FmiFunction::SetFMUstate, |m, _, _| {
         // SAFETY: `state` is NULL or ours (this function's contract); it is only read.
         let saved = unsafe { saved(state) }?;
@@ -79,7 +81,8 @@ pub unsafe fn set_fmu_state(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status
 /// `c` as [`get_fmu_state`]; `state` is NULL or points to a slot holding
 /// NULL or a state of this FMU.
 pub unsafe fn free_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); freeing a
+    // state touches only the state, never the instance.
     guarded(unsafe { component(c) }, FmiFunction::FreeFMUstate, |_, _, _| {
         if state.is_null() {
             return Ok(OK);
@@ -106,9 +109,10 @@ pub unsafe fn free_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2
 /// `c` as [`get_fmu_state`]; `state` as [`set_fmu_state`]; `size` is NULL
 /// or writable.
 pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the instance
+    // itself is not read, only the state given.
     guarded(unsafe { component(c) }, FmiFunction::SerializedFMUstateSize, |_, _, _| {
-        // SAFETY: `state` is NULL or ours; it is only read.
+        // SAFETY: `state` is NULL or ours; only its snapshot's size is read.
         let saved = unsafe { saved(state) }?;
         // SAFETY: `size`, if not NULL, is writable (this function's contract).
         let size = unsafe { size.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "size" })?;
@@ -126,9 +130,10 @@ pub unsafe fn serialize_fmu_state(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the bytes go
+    // to the master's buffer, not into the instance.
     guarded(unsafe { component(c) }, FmiFunction::SerializeFMUstate, |_, _, _| {
-        // SAFETY: `state` is NULL or ours; it is only read.
+        // SAFETY: `state` is NULL or ours; its snapshot is read to be copied out.
         let saved = unsafe { saved(state) }?;
         let data = saved.snapshot.to_bytes();
         if data.len() != size {
@@ -154,7 +159,8 @@ pub unsafe fn deserialize_fmu_state(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); its GUID is
+    // what the bytes are checked against.
     guarded(unsafe { component(c) }, FmiFunction::DeSerializeFMUstate, |m, _, _| {
         // SAFETY: `bytes` holds `size` bytes, only read; fmi2Byte is the size of u8.
         let data = unsafe { slice(bytes as *const u8, size, "serializedState") }?;

@@ -19,7 +19,8 @@ pub unsafe fn enter_event_mode(c: fmi2Component) -> fmi2Status {
 /// `c` is NULL or a live component from [`instantiate`](super::instantiate);
 /// `event_info`, if not NULL, is writable.
 pub unsafe fn new_discrete_states(c: fmi2Component, event_info: *mut fmi2EventInfo) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the block's
+    // discrete update runs on it with its own logger.
     guarded(unsafe { component(c) }, FmiFunction::NewDiscreteStates, |m, logger, _| {
         // SAFETY: `event_info`, if not NULL, is the master's writable fmi2EventInfo.
         let out = unsafe { event_info.as_mut() }.ok_or(ErrorKind::NullPointer { argument: "fmi2eventInfo" })?;
@@ -52,7 +53,8 @@ pub unsafe fn completed_integrator_step(
     enter_event_mode: *mut fmi2Boolean,
     terminate_simulation: *mut fmi2Boolean,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); `_no_set_prior`
+    // is a plain flag and unused.
     guarded(unsafe { component(c) }, FmiFunction::CompletedIntegratorStep, |m, _, _| {
         // SAFETY: the two flags are distinct and, if not NULL, writable
         // (this function's contract).
@@ -76,7 +78,8 @@ pub unsafe fn set_time(c: fmi2Component, time: fmi2Real) -> fmi2Status {
 /// `c` is NULL or a live component from [`instantiate`](super::instantiate);
 /// `x` holds `nx` values.
 pub unsafe fn set_continuous_states(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); `x` is read
+    // only inside the guard.
     guarded(unsafe { component(c) }, FmiFunction::SetContinuousStates, |m, _, _| {
         // SAFETY: `x` holds `nx` values, only read (this function's contract).
         let x = unsafe { slice(x, nx, "x") }?;
@@ -99,7 +102,8 @@ unsafe fn get_vector(
     argument: &'static str,
     read: impl FnOnce(&mut (dyn Model + 'static), &mut [f64]) -> Result<(), FmiError>,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); `values` is
+    // written only once the state table admits `function`.
     guarded(unsafe { component(c) }, function, |m, _, _| {
         // SAFETY: `values` has room for `n` values (this function's contract).
         let out = unsafe { slice_mut(values, n, argument) }?;

@@ -53,7 +53,8 @@ pub unsafe fn get_string(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the strings
+    // handed out are the component's own, kept in its `strings`.
     guarded(unsafe { component(c) }, FmiFunction::GetString, |m, _, strings| {
         // SAFETY: `vr` is read and `value` written, `nvr` elements each;
         // what is written are pointers into `strings`, which the component
@@ -82,7 +83,8 @@ pub unsafe fn set_string(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    // SAFETY: `c` is NULL or live (this function's contract).
+    // SAFETY: `c` is NULL or live (this function's contract); the master's
+    // strings are copied into the block before this call returns.
     guarded(unsafe { component(c) }, FmiFunction::SetString, |m, _, _| {
         // SAFETY: both arrays are only read, `nvr` elements each.
         let (vrs, ptrs) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
