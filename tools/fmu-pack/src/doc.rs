@@ -5,9 +5,9 @@
 use std::fmt::Write;
 
 use fmu_runtime::ModelInfo;
-use fmu_runtime::model_info::VariableInfo;
-use fmu_runtime::variables::{Causality, Start, VarType};
+use fmu_runtime::variables::{Causality, VarType};
 
+use crate::view::{Model, Start, Variable};
 use crate::xml;
 
 /// The template, built into the tool so that the binary needs no source
@@ -103,7 +103,7 @@ fn python_string(s: &str) -> String {
     out
 }
 
-fn python_value(start: &Start) -> String {
+fn python_value(start: &Start<'_>) -> String {
     match start {
         Start::Real(x) => python_float(*x),
         Start::Integer(i) => i.to_string(),
@@ -115,13 +115,13 @@ fn python_value(start: &Start) -> String {
 /// An fmpy call that simulates the FMU with every parameter and input at
 /// its default, written out so a user sees the names to change, and
 /// records every output.
-pub fn fmpy_example(info: &ModelInfo, fmu_name: &str) -> String {
+pub fn fmpy_example(info: &Model<'_>, fmu_name: &str) -> String {
     let mut py = String::new();
     py.push_str("from fmpy import simulate_fmu\n\n");
     let _ = writeln!(py, "r = simulate_fmu(\n    {},", python_string(&format!("{fmu_name}.fmu")));
     let _ = writeln!(py, "    stop_time={},", python_float(info.default_experiment.stop_time));
     let _ = writeln!(py, "    output_interval={},", python_float(info.default_experiment.step_size));
-    let settable: Vec<&VariableInfo> = info
+    let settable: Vec<&Variable<'_>> = info
         .variables
         .iter()
         .filter(|v| matches!(v.spec.causality, Causality::Parameter | Causality::Input))
@@ -153,7 +153,7 @@ fn optional_real(x: f64) -> String {
     if x.is_finite() { xml::real(x) } else { String::new() }
 }
 
-fn variable_row(info: &ModelInfo, v: &VariableInfo) -> String {
+fn variable_row(info: &Model<'_>, v: &Variable<'_>) -> String {
     let start = v.start.as_ref().map(xml::start_text).unwrap_or_default();
     let (min, max) = match v.var_type {
         VarType::Real | VarType::Integer => (optional_real(v.spec.min), optional_real(v.spec.max)),
@@ -187,13 +187,13 @@ fn variable_row(info: &ModelInfo, v: &VariableInfo) -> String {
 /// `documentation/index.html` for one block of library `library`: the FMU
 /// is named after its model identifier and has both interfaces.
 pub fn render(info: &ModelInfo, library: &str) -> Result<String, String> {
-    render_as(info, library, info.identifier, "Co-Simulation and Model Exchange")
+    render_as(&Model::of(info), library, info.identifier, "Co-Simulation and Model Exchange")
 }
 
 /// The page of an FMU named `fmu_name` (`<fmu_name>.fmu`) whose model
 /// identifier may differ (a system in fmpy's container), offering
 /// `interfaces`.
-pub fn render_as(info: &ModelInfo, library: &str, fmu_name: &str, interfaces: &str) -> Result<String, String> {
+pub fn render_as(info: &Model<'_>, library: &str, fmu_name: &str, interfaces: &str) -> Result<String, String> {
     let mut equations = String::new();
     for e in info.documentation.equations {
         let _ = writeln!(
@@ -229,7 +229,7 @@ pub fn render_as(info: &ModelInfo, library: &str, fmu_name: &str, interfaces: &s
         ("description", escape(&xml::one_line(info.description))),
         ("impact_name", escape(&xml::one_line(info.documentation.impact_name))),
         ("library", escape(library)),
-        ("guid", escape(&info.guid)),
+        ("guid", escape(info.guid)),
         (
             "default_experiment",
             escape(&format!(

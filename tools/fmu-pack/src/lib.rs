@@ -14,7 +14,8 @@
 //! - [`cargo_build`] — building the cdylibs;
 //! - [`show`] — reading an FMU's interface back;
 //! - [`structure`] — the state derivatives' dependencies, measured;
-//! - [`system`] — a system description as an SSP archive and as one FMU.
+//! - [`system`] — a system description as an SSP archive and as one FMU;
+//! - [`view`] — a model as the writers read it: a block's, or a system's.
 
 #![forbid(unsafe_code)]
 
@@ -25,6 +26,7 @@ pub mod libraries;
 pub mod show;
 pub mod structure;
 pub mod system;
+pub mod view;
 pub mod xml;
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! `modelDescription.xml` (FMI 2.0 Model Exchange and Co-Simulation), written from a block's
-//! resolved declaration ([`ModelInfo`]).
+//! resolved declaration ([`ModelInfo`]), and the parts a system's container shares with it.
 //!
 //! The text is a pure function of the declaration — no date, no path, no
 //! host name — so the committed copies in `modelDescriptions/` can be
@@ -9,9 +9,11 @@
 use std::fmt::Write;
 
 use fmu_runtime::ModelInfo;
-use fmu_runtime::model_info::{LOG_CATEGORIES, VariableInfo};
+use fmu_runtime::model_info::LOG_CATEGORIES;
 use fmu_runtime::units::Unit;
-use fmu_runtime::variables::{Causality, Initial, Start, VarType, Variability};
+use fmu_runtime::variables::{Causality, Initial, VarType, Variability};
+
+use crate::view::{Model, Start, Variable};
 
 /// The version of IMPACT-FMU: `[workspace.package] version` in the
 /// workspace's Cargo.toml, shared by every crate (`version.workspace = true`),
@@ -84,7 +86,7 @@ pub fn start_text(start: &Start) -> String {
         Start::Real(x) => real(*x),
         Start::Integer(i) => i.to_string(),
         Start::Boolean(b) => b.to_string(),
-        Start::String(s) => (*s).to_string(),
+        Start::String(s) => s.to_string(),
     }
 }
 
@@ -99,7 +101,7 @@ pub fn index_of(value_reference: u32) -> u32 {
 /// causality, variability and initial are one of the combinations the
 /// tables of section 2.2.7 allow, and that its start value is present
 /// exactly when they require one.
-pub fn initial_attribute(v: &VariableInfo) -> Result<Option<Initial>, String> {
+pub fn initial_attribute(v: &Variable<'_>) -> Result<Option<Initial>, String> {
     use Causality as C;
     use Initial as I;
     use Variability as V;
@@ -155,8 +157,8 @@ pub fn initial_attribute(v: &VariableInfo) -> Result<Option<Initial>, String> {
 /// Value references of the `InitialUnknowns` (section 2.2.8), ascending:
 /// outputs with initial approx or calculated, calculated parameters, and
 /// continuous states and state derivatives with initial approx or calculated.
-pub fn initial_unknowns(info: &ModelInfo) -> Vec<u32> {
-    let is_guess_or_calculated = |v: &VariableInfo| matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
+pub fn initial_unknowns(info: &Model<'_>) -> Vec<u32> {
+    let is_guess_or_calculated = |v: &Variable<'_>| matches!(v.initial, Some(Initial::Approx | Initial::Calculated));
     let mut unknowns: Vec<u32> = info
         .variables
         .iter()
@@ -167,7 +169,7 @@ pub fn initial_unknowns(info: &ModelInfo) -> Vec<u32> {
         })
         .map(|v| v.value_reference)
         .collect();
-    for &(state, derivative) in &info.states {
+    for &(state, derivative) in info.states {
         for vr in [state, derivative] {
             if is_guess_or_calculated(&info.variables[vr as usize]) {
                 unknowns.push(vr);
@@ -181,6 +183,7 @@ pub fn initial_unknowns(info: &ModelInfo) -> Vec<u32> {
 
 /// `modelDescription.xml` for one block.
 pub fn model_description(info: &ModelInfo) -> Result<String, String> {
+    let info = &Model::of(info);
     let id = info.identifier;
     let wrap = |e: String| format!("{id}: {e}");
     for (position, v) in info.variables.iter().enumerate() {
@@ -205,7 +208,7 @@ pub fn model_description(info: &ModelInfo) -> Result<String, String> {
         "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  description=\"{}\"\n  \
          version=\"{}\"\n  generationTool=\"{}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"{}\">",
         escape(id),
-        escape(&info.guid),
+        escape(info.guid),
         escape(&one_line(info.description)),
         escape(VERSION),
         escape(GENERATION_TOOL),
@@ -289,7 +292,7 @@ pub fn write_unit_definitions(x: &mut String, units: &[&Unit]) {
 }
 
 /// One `ScalarVariable` (section 2.2.7).
-pub fn write_scalar_variable(x: &mut String, v: &VariableInfo) -> Result<(), String> {
+pub fn write_scalar_variable(x: &mut String, v: &Variable<'_>) -> Result<(), String> {
     let name = v.spec.name;
     let initial = initial_attribute(v)?;
     let _ = writeln!(x, "    <!-- index {} -->", index_of(v.value_reference));
@@ -359,9 +362,9 @@ fn index_list(value_references: &[u32]) -> String {
 
 /// `ModelStructure` (section 2.2.8). Empty lists are left out: the schema
 /// requires at least one `Unknown` in each list that is present.
-pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), String> {
+pub fn write_model_structure(x: &mut String, info: &Model<'_>) -> Result<(), String> {
     x.push_str("  <ModelStructure>\n");
-    let outputs: Vec<&VariableInfo> = info.variables.iter().filter(|v| v.spec.causality == Causality::Output).collect();
+    let outputs: Vec<&Variable<'_>> = info.variables.iter().filter(|v| v.spec.causality == Causality::Output).collect();
     if !outputs.is_empty() {
         x.push_str("    <Outputs>\n");
         for v in outputs {
@@ -372,7 +375,7 @@ pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), Str
                 x,
                 "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
                 index_of(v.value_reference),
-                index_list(&v.depends_on)
+                index_list(v.depends_on)
             );
         }
         x.push_str("    </Outputs>\n");
@@ -383,7 +386,7 @@ pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), Str
         x.push_str("    <Derivatives>\n");
         for (i, &(_, derivative)) in info.states.iter().enumerate() {
             let _ = write!(x, "      <Unknown index=\"{}\"", index_of(derivative));
-            if let Some(dependencies) = &info.derivative_dependencies {
+            if let Some(dependencies) = info.derivative_dependencies {
                 let list = dependencies.get(i).ok_or("a state has no measured dependencies")?;
                 let _ = write!(x, " dependencies=\"{}\"", index_list(list));
             }
@@ -405,6 +408,8 @@ pub fn write_model_structure(x: &mut String, info: &ModelInfo) -> Result<(), Str
 
 #[cfg(test)]
 mod tests {
+    use fmu_runtime::variables::Start;
+
     use super::*;
     use crate::test_block;
 
@@ -452,7 +457,7 @@ mod tests {
     fn initial_unknowns_are_the_set_fmi_requires() {
         let info = test_block::info();
         let names: Vec<&str> =
-            initial_unknowns(&info).iter().map(|&vr| info.variables[vr as usize].spec.name).collect();
+            initial_unknowns(&Model::of(&info)).iter().map(|&vr| info.variables[vr as usize].spec.name).collect();
         // y1 (calculated output, also a state), der(y1), y2 (approx output and
         // state), der(y2), count (calculated output), rate (calculated
         // parameter); not lag.state (exact output), nor inputs and parameters.

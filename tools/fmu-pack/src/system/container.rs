@@ -7,13 +7,13 @@ use std::fmt::Write;
 use std::io::{Cursor, Read};
 use std::path::{Path, PathBuf};
 
-use fmu_runtime::model_info::VariableInfo;
-use fmu_runtime::variables::{Causality, Initial, Start, VarType, Variability};
-use fmu_runtime::{Documentation, ModelInfo};
+use fmu_runtime::DefaultExperiment;
+use fmu_runtime::variables::{Causality, Initial, VarType, Variability};
 use serde_json::Value as Json;
 
-use super::{Endpoint, Exposed, System, Value};
+use super::{Endpoint, Exposed, System};
 use crate::fmu::{self, ZipEntry};
+use crate::view::{self, DocumentationText, Model, Spec, Start, Variable};
 use crate::xml;
 
 /// The model identifier of fmpy's container binary.
@@ -69,7 +69,7 @@ struct ContainerVariable<'s> {
     exposed: Option<&'s Exposed>,
     causality: Causality,
     targets: Vec<Endpoint>,
-    start: Option<Value>,
+    start: Option<Start<'s>>,
 }
 
 /// The container's variables, in value-reference order from 1 (its value
@@ -80,57 +80,71 @@ struct ContainerVariable<'s> {
 fn container_variables(system: &System) -> Vec<ContainerVariable<'_>> {
     let mut out = Vec::new();
     for o in &system.outputs {
-        out.push(ContainerVariable {
-            exposed: Some(o),
-            causality: Causality::Output,
-            targets: o.targets.clone(),
-            start: None,
-        });
+        let (causality, targets) = (Causality::Output, o.targets.clone());
+        out.push(ContainerVariable { exposed: Some(o), causality, targets, start: None });
     }
     for p in &system.parameters {
-        let start = system.start(p.targets[0]);
-        out.push(ContainerVariable {
-            exposed: Some(p),
-            causality: Causality::Parameter,
-            targets: p.targets.clone(),
-            start,
-        });
+        let (causality, targets, start) = (Causality::Parameter, p.targets.clone(), system.start_ref(p.targets[0]));
+        out.push(ContainerVariable { exposed: Some(p), causality, targets, start });
     }
     for (index, c) in system.components.iter().enumerate() {
         for (vr, value) in &c.bindings {
             let e = Endpoint { component: index, value_reference: *vr };
             if !system.parameters.iter().any(|p| p.targets.contains(&e)) {
-                let start = Some(value.clone());
-                out.push(ContainerVariable { exposed: None, causality: Causality::Local, targets: vec![e], start });
+                let (causality, start) = (Causality::Local, Some(value.as_start()));
+                out.push(ContainerVariable { exposed: None, causality, targets: vec![e], start });
             }
         }
     }
     out
 }
 
-/// The system container FMU's strings live as long as the process (the
-/// model-description writer takes the runtime's `&'static` declarations);
-/// the tool runs once per process, so the few bytes are never reclaimed.
-fn leak(text: &str) -> &'static str {
-    Box::leak(text.to_owned().into_boxed_str())
+/// The container's declaration. It owns what the description adds to the
+/// components' declarations (the GUID, the documentation's text); its
+/// variables borrow their names from the system and the rest from their
+/// targets' declarations.
+pub struct ContainerInfo<'s> {
+    pub guid: String,
+    /// One per exposed signal, from value reference 1.
+    pub variables: Vec<Variable<'s>>,
+    description: &'s str,
+    default_experiment: DefaultExperiment,
+    purpose: String,
+    default_data: String,
 }
 
-fn to_start(value: &Value) -> Start {
-    match value {
-        Value::Real(x) => Start::Real(*x),
-        Value::Integer(i) => Start::Integer(*i),
-        Value::Boolean(b) => Start::Boolean(*b),
-        Value::String(s) => Start::String(leak(s)),
+impl ContainerInfo<'_> {
+    /// The declaration as the model-description and documentation writers read it.
+    pub fn model(&self) -> Model<'_> {
+        Model {
+            identifier: CONTAINER_IDENTIFIER,
+            description: self.description,
+            guid: &self.guid,
+            documentation: DocumentationText {
+                // Not one IMPACT block: the catalogue lists a system apart.
+                impact_name: "",
+                purpose: &self.purpose,
+                equations: std::slice::from_ref(&EQ_COUPLING),
+                default_data: &self.default_data,
+                limitations: LIMITATIONS,
+            },
+            default_experiment: self.default_experiment,
+            resources: &[],
+            variables: self.variables.clone(),
+            states: &[],
+            event_indicators: 0,
+            derivative_dependencies: None,
+        }
     }
 }
 
 /// The container's declaration: one variable per exposed signal, with the
 /// unit, display unit and range of its (first) target.
-pub fn container_info(system: &System) -> Result<ModelInfo, String> {
+pub fn container_info(system: &System) -> Result<ContainerInfo<'_>, String> {
     let mut variables = Vec::new();
     for (i, variable) in container_variables(system).into_iter().enumerate() {
         let Some(exposed) = variable.exposed else { continue };
-        let target = system.variable(variable.targets[0]);
+        let target = Variable::of(system.variable(variable.targets[0]));
         let causality = variable.causality;
         let (variability, initial) = match causality {
             Causality::Output => match target.variability {
@@ -140,25 +154,16 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
             _ => (Variability::Fixed, Initial::Exact),
         };
         let description =
-            if exposed.description.is_empty() { target.spec.description } else { leak(&exposed.description) };
-        let spec = fmu_runtime::variables::VarSpec {
-            name: leak(&exposed.name),
-            description,
-            causality,
-            variability: Some(variability),
-            initial: Some(initial),
-            derivative_of: "",
-            ..target.spec
-        };
-        variables.push(VariableInfo {
+            if exposed.description.is_empty() { target.spec.description } else { exposed.description.as_str() };
+        variables.push(Variable {
             value_reference: i as u32 + 1,
             var_type: target.var_type,
-            spec,
+            spec: Spec { name: &exposed.name, description, causality, ..target.spec },
             variability,
             initial: Some(initial),
-            start: variable.start.as_ref().map(to_start),
+            start: variable.start,
             derivative_of: None,
-            depends_on: Vec::new(),
+            depends_on: &[],
         });
     }
     // The GUID covers the interface and everything inside: each component's
@@ -173,19 +178,17 @@ pub fn container_info(system: &System) -> Result<ModelInfo, String> {
     for (a, b) in &system.connections {
         inside += &format!("|{}:{}>{}:{}", a.component, a.value_reference, b.component, b.value_reference);
     }
-    let guid = fmu_runtime::model_info::guid_of(&inside, &variables, 0);
-    Ok(ModelInfo {
-        identifier: CONTAINER_IDENTIFIER,
-        description: leak(&system.description),
-        guid,
-        documentation: documentation(system),
-        default_experiment: system.experiment,
-        resources: &[],
+    Ok(ContainerInfo {
+        guid: view::guid_of(&inside, &variables, 0),
         variables,
-        states: Vec::new(),
-        limits: Vec::new(),
-        event_indicators: 0,
-        derivative_dependencies: None,
+        description: &system.description,
+        default_experiment: system.experiment,
+        purpose: purpose(system),
+        default_data: format!(
+            "The components' parameters as tools/systems/{}.json sets them (the same start values as the \
+             SSP's parameter bindings); every other value is the block's own default.",
+            system.name
+        ),
     })
 }
 
@@ -197,13 +200,18 @@ const EQ_COUPLING: fmu_runtime::Equation = fmu_runtime::Equation {
              differences in tools/systems/README.md",
 };
 
-/// The container's `documentation/index.html` content: what the system is,
-/// what it is made of and how it is coupled. Each block's equations are on
-/// its own page (in its FMU, and in the docs site).
-fn documentation(system: &System) -> Documentation {
+/// The limitations the container's documentation page states.
+const LIMITATIONS: &str = "Fixed-step co-simulation at the container's communication step (inputs held over a \
+    step); results differ from other masters' couplings at O(h). The nested FMUs are the blocks' own \
+    FMUs under resources/, run by fmpy's container binary.";
+
+/// The head of the container's `documentation/index.html`: what the system
+/// is and what it is made of. Each block's equations are on its own page
+/// (in its FMU, and in the docs site).
+fn purpose(system: &System) -> String {
     let components: Vec<String> =
         system.components.iter().map(|c| format!("{} ({})", c.name, c.info.identifier)).collect();
-    let purpose = format!(
+    format!(
         "{} The whole system as one FMU: {} components ({}) and {} connections, declared once in \
          tools/systems/{}.json; its outputs and parameters below are the description's exposed signals, \
          each a component's variable.",
@@ -212,25 +220,12 @@ fn documentation(system: &System) -> Documentation {
         components.join(", "),
         system.connections.len(),
         system.name
-    );
-    Documentation {
-        // Not one IMPACT block: the catalogue lists a system apart.
-        impact_name: "",
-        purpose: leak(&purpose),
-        equations: std::slice::from_ref(&EQ_COUPLING),
-        default_data: leak(&format!(
-            "The components' parameters as tools/systems/{}.json sets them (the same start values as the \
-             SSP's parameter bindings); every other value is the block's own default.",
-            system.name
-        )),
-        limitations: "Fixed-step co-simulation at the container's communication step (inputs held over a \
-            step); results differ from other masters' couplings at O(h). The nested FMUs are the blocks' own \
-            FMUs under resources/, run by fmpy's container binary.",
-    }
+    )
 }
 
 /// The container's `modelDescription.xml`.
-pub fn container_model_description(system: &System, info: &ModelInfo) -> Result<String, String> {
+pub fn container_model_description(system: &System, info: &ContainerInfo<'_>) -> Result<String, String> {
+    let model = info.model();
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
@@ -245,7 +240,7 @@ pub fn container_model_description(system: &System, info: &ModelInfo) -> Result<
          generationTool=\"{}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">",
         xml::escape(&system.name),
         xml::escape(&info.guid),
-        xml::escape(&xml::one_line(info.description)),
+        xml::escape(&xml::one_line(model.description)),
         xml::escape(xml::GENERATION_TOOL)
     );
     // What fmpy's container implements (its fmi2.rs): internal steps of the
@@ -259,7 +254,7 @@ pub fn container_model_description(system: &System, info: &ModelInfo) -> Result<
          canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
          canGetAndSetFMUstate=\"false\"\n    canSerializeFMUstate=\"false\"\n    providesDirectionalDerivative=\"false\"/>"
     );
-    xml::write_unit_definitions(&mut x, &info.units());
+    xml::write_unit_definitions(&mut x, &model.units());
     x.push_str("  <LogCategories>\n");
     for (category, description) in [
         ("logStatusError", "Errors of the container and of its components"),
@@ -269,7 +264,7 @@ pub fn container_model_description(system: &System, info: &ModelInfo) -> Result<
         let _ = writeln!(x, "    <Category name=\"{category}\" description=\"{description}\"/>");
     }
     x.push_str("  </LogCategories>\n");
-    let e = &info.default_experiment;
+    let e = &model.default_experiment;
     let _ = writeln!(
         x,
         "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
@@ -283,17 +278,17 @@ pub fn container_model_description(system: &System, info: &ModelInfo) -> Result<
         "    <ScalarVariable name=\"time\" valueReference=\"0\" description=\"Simulation time\" \
          causality=\"independent\" variability=\"continuous\">\n      <Real/>\n    </ScalarVariable>\n",
     );
-    for v in &info.variables {
+    for v in &model.variables {
         xml::write_scalar_variable(&mut x, v)?;
     }
     x.push_str("  </ModelVariables>\n");
-    xml::write_model_structure(&mut x, info)?;
+    xml::write_model_structure(&mut x, &model)?;
     x.push_str("</fmiModelDescription>\n");
     Ok(x)
 }
 
 /// The container's configuration, `resources/container.json`.
-pub fn container_configuration(system: &System, info: &ModelInfo, version: &str) -> String {
+pub fn container_configuration(system: &System, info: &ContainerInfo<'_>, version: &str) -> String {
     let variable_type = |ty: VarType| match ty {
         VarType::Real => "Float64",
         VarType::Integer => "Int32",
@@ -326,7 +321,7 @@ pub fn container_configuration(system: &System, info: &ModelInfo, version: &str)
                 "mappings": mappings,
             });
             if let Some(start) = start {
-                v["start"] = serde_json::json!([start.text()]);
+                v["start"] = serde_json::json!([xml::start_text(&start)]);
             }
             v
         })
@@ -383,7 +378,7 @@ pub fn container_archive(
     let info = container_info(system)?;
     let model_description = container_model_description(system, &info)?;
     let configuration = container_configuration(system, &info, &runtime.version);
-    let documentation = crate::doc::render_as(&info, "systems", &system.name, "Co-Simulation")?;
+    let documentation = crate::doc::render_as(&info.model(), "systems", &system.name, "Co-Simulation")?;
     let mut nested = Vec::new();
     for (identifier, bytes) in fmus {
         for (name, data, executable) in unzip(bytes).map_err(|e| format!("{identifier}.fmu: {e}"))? {

@@ -17,9 +17,9 @@
 //! against ([`crate::describe`]), and the FMUs embedded must carry those
 //! GUIDs, so a stale `dist/` is refused rather than packaged.
 //!
-//! - [`load`](mod@load): the description read and checked into a [`System`];
-//! - [`ssp`]: the SSP archive;
-//! - [`container`]: the whole-system FMU.
+//! - `load.rs`: the description read and checked into a [`System`] ([`load()`]);
+//! - `ssp.rs`: the SSP archive ([`ssp_archive`]);
+//! - `container.rs`: the whole-system FMU ([`container_archive`]).
 
 mod container;
 mod load;
@@ -30,13 +30,13 @@ mod test_systems;
 use std::path::Path;
 
 use fmu_runtime::model_info::VariableInfo;
-use fmu_runtime::variables::Start;
 use fmu_runtime::{DefaultExperiment, ModelInfo};
 
+use crate::view::Start;
 use crate::{fmu, xml};
 
 pub use container::{
-    CONTAINER_IDENTIFIER, ContainerRuntime, container_archive, container_configuration, container_info,
+    CONTAINER_IDENTIFIER, ContainerInfo, ContainerRuntime, container_archive, container_configuration, container_info,
     container_model_description,
 };
 pub use load::{LoadError, load};
@@ -52,24 +52,29 @@ pub enum Value {
 }
 
 impl Value {
-    fn of_start(start: &Start) -> Value {
+    fn of_start(start: Start<'_>) -> Value {
         match start {
-            Start::Real(x) => Value::Real(*x),
-            Start::Integer(i) => Value::Integer(*i),
-            Start::Boolean(b) => Value::Boolean(*b),
-            Start::String(s) => Value::String((*s).to_string()),
+            Start::Real(x) => Value::Real(x),
+            Start::Integer(i) => Value::Integer(i),
+            Start::Boolean(b) => Value::Boolean(b),
+            Start::String(s) => Value::String(s.to_string()),
+        }
+    }
+
+    /// The value as the writers take a start value, borrowing its text.
+    pub fn as_start(&self) -> Start<'_> {
+        match self {
+            Value::Real(x) => Start::Real(*x),
+            Value::Integer(i) => Start::Integer(*i),
+            Value::Boolean(b) => Start::Boolean(*b),
+            Value::String(s) => Start::String(s),
         }
     }
 
     /// The text XML and the container's configuration use: Reals that parse
     /// back exactly, Booleans as `true`/`false`.
     pub fn text(&self) -> String {
-        match self {
-            Value::Real(x) => xml::real(*x),
-            Value::Integer(i) => i.to_string(),
-            Value::Boolean(b) => b.to_string(),
-            Value::String(s) => s.clone(),
-        }
+        xml::start_text(&self.as_start())
     }
 }
 
@@ -123,10 +128,15 @@ impl System {
     /// The value a variable starts at in this system: the description's
     /// binding, else the block's own start (None for a calculated one).
     pub fn start(&self, e: Endpoint) -> Option<Value> {
+        self.start_ref(e).map(Value::of_start)
+    }
+
+    /// [`System::start`], borrowed from the description or the declaration.
+    pub fn start_ref(&self, e: Endpoint) -> Option<Start<'_>> {
         let c = &self.components[e.component];
         match c.bindings.iter().find(|(vr, _)| *vr == e.value_reference) {
-            Some((_, value)) => Some(value.clone()),
-            None => self.variable(e).start.as_ref().map(Value::of_start),
+            Some((_, value)) => Some(value.as_start()),
+            None => self.variable(e).start.as_ref().map(Start::of),
         }
     }
 

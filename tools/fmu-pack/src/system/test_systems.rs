@@ -23,7 +23,7 @@ pub const SMALL: &str = r#"{
   "parameters": [{"name": "engine.ratedPower", "to": [["engine", "ratedPower"]], "description": "P"}]
 }"#;
 
-/// [`load`] against every library's blocks, its error as the message a user reads.
+/// [`load()`] against every library's blocks, its error as the message a user reads.
 pub fn load_text(text: &str) -> Result<System, String> {
     load(text, &all_blocks(LIBRARIES)).map_err(|e: LoadError| e.to_string())
 }
