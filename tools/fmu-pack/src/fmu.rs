@@ -48,7 +48,7 @@ fn check_resource_name(name: &str) -> Result<(), String> {
     if bad { Err(format!("resource file name \"{name}\" must be a relative path inside resources/")) } else { Ok(()) }
 }
 
-/// One file of a zip archive written by [`zip`].
+/// One file of a zip archive written by [`zip()`].
 pub struct ZipEntry<'a> {
     /// Path inside the archive, forward slashes.
     pub path: String,
