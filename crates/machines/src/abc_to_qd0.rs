@@ -1,4 +1,4 @@
-//! Reference Frame Transformation: abc to qd0 (IMPACT Toolbox v3.00 summary, 
+//! Reference Frame Transformation: abc to qd0 (IMPACT Toolbox v3.00 summary,
 //! section 3, "Miscellaneous"): Park's transformation of three stator
 //! quantities from the fixed abc frame of the stator to a qd0 frame at a
 //! given angle (the rotor's, for the rotor reference frame). Equations in

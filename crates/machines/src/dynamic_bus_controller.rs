@@ -1,4 +1,4 @@
-//! Dynamic Electrical Controller (IMPACT Toolbox v3.00 summary,  section 3,
+//! Dynamic Electrical Controller (IMPACT Toolbox v3.00 summary, section 3,
 //! "Dynamic Electrical Controllers"): the dynamic bus current of a traction
 //! drive for a commanded torque at a given bus voltage. The drive's closed
 //! current loop is a first-order lag from the command to the shaft torque;

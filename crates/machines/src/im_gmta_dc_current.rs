@@ -1,5 +1,5 @@
 //! Global Maximum Torque Per Ampere DC Current Controller, induction
-//! machine (IMPACT Toolbox v3.00 summary,  section 3): ImGmtaTorque with the
+//! machine (IMPACT Toolbox v3.00 summary, section 3): ImGmtaTorque with the
 //! torque command derived from a DC current command through the machine's
 //! equations and the Controlled Converter's power balance, so that the
 //! chain draws exactly the commanded DC current. Equations in

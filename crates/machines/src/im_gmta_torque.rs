@@ -1,6 +1,6 @@
 //! Global Maximum Torque Per Ampere Torque Controller, induction machine
-//! (IMPACT Toolbox v3.00 summary,  section 3; Wasynczuk and Sudhoff, the
-//! IMPACT summary's reference [4]): the commanded torque with the least stator
+//! (IMPACT Toolbox v3.00 summary, section 3; Wasynczuk and Sudhoff, the
+//! IMPACT summary's reference \[4\]): the commanded torque with the least stator
 //! current over all slip frequencies; from the commanded torque and the
 //! measured shaft speed, the dq voltage commands and the frequency omegaE
 //! for InductionDq through the Controlled Converter. Closed form with the

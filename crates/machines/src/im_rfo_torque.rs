@@ -1,5 +1,5 @@
 //! Rotor Flux Orientation Torque Vector Controller, induction machine
-//! (IMPACT Toolbox v3.00 summary,  section 3): constant rotor flux (vector
+//! (IMPACT Toolbox v3.00 summary, section 3): constant rotor flux (vector
 //! current control) on the d axis of the synchronous frame; from the
 //! commanded torque and the measured shaft speed, the dq voltage commands
 //! and the frequency omegaE for InductionDq through the Controlled

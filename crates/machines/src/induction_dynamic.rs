@@ -1,4 +1,4 @@
-//! Dynamic Induction Machine (IMPACT Toolbox v3.00 summary,  section 3,
+//! Dynamic Induction Machine (IMPACT Toolbox v3.00 summary, section 3,
 //! "Dynamic Electrical Machines"): the symmetrical squirrel-cage induction
 //! machine with its full electrical dynamics, "the inputs and outputs in
 //! the fixed abc frame, the calculation of the machine variables carried out

@@ -11,6 +11,8 @@
 //! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
+#![forbid(unsafe_code)]
+
 pub mod abc_to_qd0;
 pub mod dynamic_bus_controller;
 pub mod im_gmta_dc_current;

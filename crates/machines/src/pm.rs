@@ -389,7 +389,8 @@ impl PmMachine {
         for (name, value) in
             [("statorResistance", rs_ohm), ("inductanceD", ld_h), ("inductanceQ", lq_h), ("magnetFlux", magnet_flux_wb)]
         {
-            if !(value > 0.0) {
+            // NaN is refused as well: it compares false with everything.
+            if value.is_nan() || value <= 0.0 {
                 return Err(BlockError::InvalidParameter {
                     name,
                     value,

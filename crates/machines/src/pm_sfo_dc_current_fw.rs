@@ -1,5 +1,5 @@
 //! Stator Flux Orientation DC Current Controller with Flux Weakening, PM
-//! machine (IMPACT Toolbox v3.00 summary,  section 3): PmSfoTorqueFw with the
+//! machine (IMPACT Toolbox v3.00 summary, section 3): PmSfoTorqueFw with the
 //! torque command derived from a DC current command through the machine's
 //! equations and the Controlled Converter's power balance. Equations in
 //! [`crate::pm`] and `loads::electrical::converter`; ports in [`crate::sfo`].

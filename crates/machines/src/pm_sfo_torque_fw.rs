@@ -1,5 +1,5 @@
 //! Stator Flux Orientation Torque Vector Controller with Flux Weakening, PM
-//! machine (IMPACT Toolbox v3.00 summary,  section 3): as PmSfoTorque up to the
+//! machine (IMPACT Toolbox v3.00 summary, section 3): as PmSfoTorque up to the
 //! speed where the commanded point's voltage reaches the converter's
 //! limit; above it ids goes negative to hold |vs| at the limit while iqs
 //! gives the torque. Equations in [`crate::pm`]; ports in [`crate::sfo`].

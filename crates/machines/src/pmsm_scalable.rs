@@ -1,4 +1,4 @@
-//! Scalable Three-Phase PM Synchronous Machine (IMPACT Toolbox v3.00 summary, 
+//! Scalable Three-Phase PM Synchronous Machine (IMPACT Toolbox v3.00 summary,
 //! section 3): a machine described by its system (motor + inverter)
 //! efficiency and winding-current maps, normalized by a rated torque and a
 //! rated (base) speed so that one map scales to any machine of its kind.

@@ -1,4 +1,4 @@
-//! Three-Phase Voltage Source (IMPACT Toolbox v3.00 summary,  section 3,
+//! Three-Phase Voltage Source (IMPACT Toolbox v3.00 summary, section 3,
 //! "Miscellaneous"): a balanced set of abc voltages of a given amplitude
 //! and frequency, for the dynamic induction machine and the inverters.
 //!
