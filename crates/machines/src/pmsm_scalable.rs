@@ -23,14 +23,14 @@
 //!   (`fmu_runtime::table`, as Simulink's 2-D Lookup Table with "Use End
 //!   Values").
 
-use std::path::{Path, PathBuf};
+pub mod map;
 
 use fmu_runtime::block_variables;
-use fmu_runtime::table::{self, Table2D};
 use fmu_runtime::{Block, BlockError, DefaultExperiment, Documentation, Equation, Resource, Resources};
-use serde::Deserialize;
 
 use crate::pm;
+
+pub use map::ScalableMap;
 
 /// The file name of the shipped notional map (the `mapFile` default).
 pub const DEFAULT_MAP_FILE: &str = "pm_traction_150kW.json";
@@ -53,11 +53,6 @@ pub const RATED_CURRENT_A: f64 =
     RATED_TORQUE_N_M / (1.5 * (pm::POLES as f64 / 2.0) * pm::MAGNET_FLUX_WB) / std::f64::consts::SQRT_2;
 /// Default bus voltage: the notional 600 V bus.
 pub const BUS_VOLTAGE_V: f64 = 600.0;
-
-/// How close the normalized current at (speed 1, torque 1) must be to 1.
-const NORMALIZATION_TOLERANCE: f64 = 1e-9;
-/// How far the speed axis may fall short of maxSpeed / ratedSpeed (rounding).
-const AXIS_TOLERANCE: f64 = 1e-9;
 
 block_variables! {
     /// Efficiency-map PM machine: torque limited by the envelope, bus and winding currents from normalized maps.
@@ -123,28 +118,6 @@ block_variables! {
     }
 }
 
-/// The map file's JSON schema: two [`Table2D`] over the same kind of axes,
-/// `x` = |shaft.speed| / ratedSpeed (from 0), `y` = torque / ratedTorque
-/// signed so that y > 0 is motoring (torque along the rotation) and y < 0
-/// generating (covering -1..1, with 0 on the axis). `efficiency.z` in
-/// [0, 1], > 0 where y >= 0 and x > 0; `current.z` the rms winding current
-/// over ratedCurrent, 1 at (1, 1). Other keys (a `description`) are ignored.
-#[derive(Deserialize)]
-struct MapFile {
-    efficiency: Table2D,
-    current: Table2D,
-}
-
-/// The loaded map, with the file it came from (for error messages).
-#[derive(Clone, Debug)]
-pub struct ScalableMap {
-    pub file: PathBuf,
-    /// System efficiency over (normalized speed, signed normalized torque).
-    pub efficiency: Table2D,
-    /// Rms winding current / ratedCurrent over the same axes.
-    pub current: Table2D,
-}
-
 /// The machine's ratings, as the equations use them.
 #[derive(Clone, Copy, Debug)]
 pub struct Rating {
@@ -184,85 +157,8 @@ impl Rating {
     }
 }
 
+/// The machine's equations over the map (its schema and checks are in [`map`]).
 impl ScalableMap {
-    /// Reads the map named by the `mapFile` parameter (relative names are in
-    /// the FMU's `resources/`) and checks the shape of both tables.
-    pub fn load(resources: &Resources<'_>, map_file: &str) -> Result<Self, BlockError> {
-        Self::load_path(&resources.resolve(map_file))
-    }
-
-    pub fn load_path(path: &Path) -> Result<Self, BlockError> {
-        let file: MapFile = table::load(path)?;
-        table::in_file(path, file.efficiency.check("efficiency"))?;
-        table::in_file(path, file.current.check("current"))?;
-        Ok(ScalableMap { file: path.to_path_buf(), efficiency: file.efficiency, current: file.current })
-    }
-
-    fn error(&self, reason: String) -> BlockError {
-        BlockError::Table { file: self.file.display().to_string(), reason }
-    }
-
-    /// Checks what the shape checks cannot, for a machine whose top speed is
-    /// `max_speed_ratio` = maxSpeed / ratedSpeed: speed axes from 0 to at
-    /// least the top speed, torque axes over -1..1 holding 0 (which parts
-    /// motoring from generating), efficiencies in [0, 1] and > 0 where the
-    /// motoring balance divides by them (y >= 0, x > 0), currents >= 0 and
-    /// 1 at (1, 1). Called from `validate`; allocates only to build an error.
-    pub fn check(&self, max_speed_ratio: f64) -> Result<(), BlockError> {
-        for (name, t) in [("efficiency", &self.efficiency), ("current", &self.current)] {
-            let (x0, x1) = (t.x[0], t.x[t.x.len() - 1]);
-            if x0 != 0.0 {
-                return Err(self.error(format!(
-                    "speed axis \"{name}.x\" starts at {x0}; it must start at 0 (standstill; speeds are |shaft.speed| / ratedSpeed)"
-                )));
-            }
-            if x1 < max_speed_ratio - AXIS_TOLERANCE {
-                return Err(self.error(format!(
-                    "speed axis \"{name}.x\" ends at {x1}; it must reach maxSpeed / ratedSpeed = {max_speed_ratio}"
-                )));
-            }
-            let (y0, y1) = (t.y[0], t.y[t.y.len() - 1]);
-            if y0 > -1.0 || y1 < 1.0 {
-                return Err(self.error(format!(
-                    "torque axis \"{name}.y\" spans [{y0}, {y1}]; it must cover -1..1 (generating and motoring up to ratedTorque)"
-                )));
-            }
-            if !t.y.contains(&0.0) {
-                return Err(self.error(format!(
-                    "torque axis \"{name}.y\" must hold 0 (it parts the generating half y < 0 from the motoring half y > 0)"
-                )));
-            }
-        }
-        let e = &self.efficiency;
-        for (i, row) in e.z.iter().enumerate() {
-            for (j, &v) in row.iter().enumerate() {
-                if !(0.0..=1.0).contains(&v) {
-                    return Err(self.error(format!("\"efficiency.z[{i}][{j}]\" = {v} is outside [0, 1]")));
-                }
-                if v == 0.0 && e.x[i] > 0.0 && e.y[j] >= 0.0 {
-                    return Err(self.error(format!(
-                        "\"efficiency.z[{i}][{j}]\" = 0 at speed {} and torque {}: a motoring efficiency must be > 0 \
-                         once the shaft turns (the bus power is T w / efficiency)",
-                        e.x[i], e.y[j]
-                    )));
-                }
-            }
-        }
-        for (i, row) in self.current.z.iter().enumerate() {
-            if let Some(j) = row.iter().position(|&v| v < 0.0) {
-                return Err(self.error(format!("\"current.z[{i}][{j}]\" = {} is negative", row[j])));
-            }
-        }
-        let rated = self.current.eval(1.0, 1.0);
-        if (rated - 1.0).abs() > NORMALIZATION_TOLERANCE {
-            return Err(self.error(format!(
-                "normalized current at (speed 1, torque 1) is {rated}, must be 1 (ratedCurrent is the current at \
-                 ratedTorque and ratedSpeed)"
-            )));
-        }
-        Ok(())
-    }
-
     /// The machine at commanded torque `command_n_m`, shaft speed
     /// `speed_rad_s` and bus voltage `bus_voltage_v`. Allocation-free.
     #[inline]
@@ -478,6 +374,7 @@ mod tests {
     use super::*;
     use crate::testing::{Harness, Value};
     use fmu_runtime::testing::temp_file;
+    use std::path::Path;
 
     type B = Harness<PmsmScalable>;
 
