@@ -20,7 +20,7 @@ block_variables! {
         use crate::sfo::dc_current_ports;  // busCurrent.command, shaft.speed, bus.voltage
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
         use crate::sfo::converter_efficiency;  // converterEfficiency
-        use crate::induction::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
+        use crate::induction::control::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
         use crate::sfo::dc_current_outputs;  // torque.equivalent, current.limited
     }
 }
@@ -42,9 +42,9 @@ impl Block for ImGmtaDcCurrent {
             and current.limited is set.",
         equations: &[
             induction::EQ_FRAME,
-            induction::EQ_DC_CURRENT,
+            induction::control::EQ_DC_CURRENT,
             converter::EQ_BALANCE,
-            induction::EQ_GMTA,
+            induction::control::EQ_GMTA,
             induction::EQ_VOLTAGES,
             induction::EQ_TORQUE,
         ],

@@ -15,9 +15,9 @@ use crate::induction;
 block_variables! {
     /// GMTA: the dq voltages and frequency that give an induction machine the commanded torque with the least stator current.
     pub struct ImGmtaTorque {
-        use crate::induction::torque_command;  // torque.command, shaft.speed
+        use crate::induction::control::torque_command;  // torque.command, shaft.speed
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
-        use crate::induction::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
+        use crate::induction::control::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
     }
 }
 
@@ -44,7 +44,7 @@ impl Block for ImGmtaTorque {
             them in the machine's steady-state equations, in closed form. With its defaults it drives InductionDq with \
             its defaults exactly. At light load it magnetizes less than rotor flux orientation at the rated flux, and \
             it never takes more stator current than rotor flux orientation at any flux for the same torque.",
-        equations: &[induction::EQ_FRAME, induction::EQ_GMTA, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
+        equations: &[induction::EQ_FRAME, induction::control::EQ_GMTA, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
         default_data: induction::DERIVATION,
         limitations: GMTA_LIMITATIONS,
     };

@@ -18,9 +18,9 @@ block_variables! {
     pub struct ImRfoDcCurrent {
         use crate::sfo::dc_current_ports;  // busCurrent.command, shaft.speed, bus.voltage
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
-        use crate::induction::rotor_flux;  // rotorFlux
+        use crate::induction::control::rotor_flux;  // rotorFlux
         use crate::sfo::converter_efficiency;  // converterEfficiency
-        use crate::induction::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
+        use crate::induction::control::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
         use crate::sfo::dc_current_outputs;  // torque.equivalent, current.limited
     }
 }
@@ -42,9 +42,9 @@ impl Block for ImRfoDcCurrent {
             current.limited.",
         equations: &[
             induction::EQ_FRAME,
-            induction::EQ_DC_CURRENT,
+            induction::control::EQ_DC_CURRENT,
             converter::EQ_BALANCE,
-            induction::EQ_RFO,
+            induction::control::EQ_RFO,
             induction::EQ_VOLTAGES,
             induction::EQ_TORQUE,
         ],
@@ -61,7 +61,7 @@ impl Block for ImRfoDcCurrent {
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_im()?;
-        induction::check_rotor_flux(self.rotor_flux_wb)?;
+        induction::control::check_rotor_flux(self.rotor_flux_wb)?;
         converter::check_efficiency("converterEfficiency", self.converter_efficiency)
     }
 

@@ -14,10 +14,10 @@ use crate::induction;
 block_variables! {
     /// Rotor flux orientation: the dq voltages and frequency that give an induction machine the commanded torque.
     pub struct ImRfoTorque {
-        use crate::induction::torque_command;  // torque.command, shaft.speed
+        use crate::induction::control::torque_command;  // torque.command, shaft.speed
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
-        use crate::induction::rotor_flux;  // rotorFlux
-        use crate::induction::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
+        use crate::induction::control::rotor_flux;  // rotorFlux
+        use crate::induction::control::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
     }
 }
 
@@ -35,7 +35,7 @@ impl Block for ImRfoTorque {
             commands that drive those currents in the machine's steady-state equations. With its defaults it drives \
             InductionDq with its defaults exactly: the machine's torque is the command (until the converter's voltage \
             limit saturates it).",
-        equations: &[induction::EQ_FRAME, induction::EQ_RFO, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
+        equations: &[induction::EQ_FRAME, induction::control::EQ_RFO, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
         default_data: induction::DERIVATION,
         limitations: "Steady state, linear magnetics; the machine's constants must be those of the machine driven (the \
             defaults are). No current or voltage limit in the controller: above the speed where the commanded \
@@ -50,7 +50,7 @@ impl Block for ImRfoTorque {
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_im()?;
-        induction::check_rotor_flux(self.rotor_flux_wb)
+        induction::control::check_rotor_flux(self.rotor_flux_wb)
     }
 
     fn outputs(&mut self, _time: f64, _: &()) {
