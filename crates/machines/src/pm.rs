@@ -10,10 +10,16 @@
 //! Te = 3/2 (P/2)(lds iqs - lqs ids)) with the d/dt terms dropped (steady
 //! state), and section 3.3 (qd0 transformation with the 2/3 factor: qd
 //! magnitudes are peak phase values, power 3/2 (vqs iqs + vds ids)).
-
-use std::cell::OnceCell;
+//!
+//! This file is the machine: its constants, its steady-state equations,
+//! stator flux orientation and their checks. Flux weakening under the
+//! inverter's voltage limit is in [`flux_weakening`], the bounded
+//! one-dimensional searches it runs in `search`.
 
 use fmu_runtime::{BlockError, Equation};
+
+pub mod flux_weakening;
+mod search;
 
 /// Default poles: 8 (4 pole pairs), so the notional motor's 3000 rpm base
 /// speed is 200 Hz electrical.
@@ -114,35 +120,6 @@ impl DqPoint {
     }
 }
 
-/// What a flux-weakening controller commands.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FluxWeakeningPoint {
-    pub point: DqPoint,
-    /// The torque the point gives: the command, or the largest the voltage limit allows.
-    pub torque_n_m: f64,
-    /// id was moved below idCommand to hold |vs| = vLimit.
-    pub flux_weakening: bool,
-    /// The command was beyond the voltage limit; the largest torque it allows was commanded.
-    pub torque_limited: bool,
-}
-
-/// Relative margin below vLimit of a flux-weakened point (see [`PmMachine::flux_weakening`]).
-pub const VOLTAGE_MARGIN: f64 = 1e-12;
-
-/// The voltage limit a flux-weakening point is put at: `v_limit` less the
-/// [`VOLTAGE_MARGIN`].
-#[inline]
-fn inner_voltage_limit(v_limit: f64) -> f64 {
-    v_limit * (1.0 - VOLTAGE_MARGIN)
-}
-
-/// Iterations of the golden-section searches: each shrinks the interval by
-/// 0.618, 64 of them to 4e-14 of its length.
-const GOLDEN_ITERATIONS: usize = 64;
-/// Largest number of Illinois iterations of a root search (it converges
-/// superlinearly; 100 bounds the cost of a step).
-const ILLINOIS_ITERATIONS: usize = 100;
-
 impl PmMachine {
     /// Electrical speed of the rotor frame, we = P/2 * shaft speed.
     #[inline]
@@ -223,158 +200,11 @@ impl PmMachine {
         (if den == 0.0 { 0.0 } else { 2.0 * excess / den }, true)
     }
 
-    /// |vs|^2 - vLimit^2 at the SFO point for `torque_n_m` with ids = `id_a`.
-    #[inline]
-    fn voltage_excess(&self, torque_n_m: f64, id_a: f64, omega_e: f64, v_limit: f64) -> f64 {
-        let p = self.sfo(torque_n_m, id_a, omega_e);
-        p.vq_v * p.vq_v + p.vd_v * p.vd_v - v_limit * v_limit
-    }
-
     /// The lowest ids a flux-weakening controller goes to: -lm / Ld, where
     /// the d-axis flux Ld ids + lm is cancelled.
     #[inline]
     pub fn id_floor(&self) -> f64 {
         -self.magnet_flux_wb / self.ld_h
-    }
-
-    /// At ids = `id_a`, the iqs of the torque `sign` (+1 motoring, -1
-    /// generating) that puts |vs| on vLimit: the larger (smaller) root of
-    /// (rs^2 + c^2) iq^2 + 2 (rs a - b c) iq + a^2 + b^2 - vLimit^2 = 0 with
-    /// a = we (Ld ids + lm), b = rs ids, c = we Lq; None if the voltage circle
-    /// is out of reach at this ids.
-    fn iq_on_voltage_limit(&self, id_a: f64, omega_e: f64, v_limit: f64, sign: f64) -> Option<f64> {
-        let a = omega_e * (self.ld_h * id_a + self.magnet_flux_wb);
-        let b = self.rs_ohm * id_a;
-        let c = omega_e * self.lq_h;
-        let qa = self.rs_ohm * self.rs_ohm + c * c;
-        let qb = self.rs_ohm * a - b * c;
-        let qc = a * a + b * b - v_limit * v_limit;
-        let disc = qb * qb - qa * qc;
-        (disc >= 0.0).then(|| (-qb + sign * disc.sqrt()) / qa)
-    }
-
-    /// The largest torque of sign `sign` the voltage limit allows at this
-    /// speed (no current limit): max over ids in [-lm/Ld, `id_max`] of
-    /// sign * dTe/diqs(ids) * iq_on_voltage_limit(ids), by golden section.
-    pub fn torque_limit(&self, id_max: f64, omega_e: f64, v_limit: f64, sign: f64) -> (f64, DqPoint) {
-        let torque_at = |id: f64| match self.iq_on_voltage_limit(id, omega_e, v_limit, sign) {
-            Some(iq) if sign * iq > 0.0 => sign * self.torque(iq, id),
-            _ => 0.0,
-        };
-        let id = golden_max(torque_at, self.id_floor().min(id_max), id_max);
-        let iq = self.iq_on_voltage_limit(id, omega_e, v_limit, sign).filter(|iq| sign * iq > 0.0).unwrap_or(0.0);
-        (self.torque(iq, id), self.voltages(iq, id, omega_e))
-    }
-
-    /// Stator flux orientation with flux weakening: ids = `id_command` while
-    /// |vs| <= vLimit there; above, the ids in [-lm/Ld, id_command] nearest
-    /// id_command with |vs| = vLimit (iqs giving the torque); beyond what
-    /// the voltage limit allows, its largest torque of the command's sign.
-    /// Bounded work: the ids of least |vs| (closed form for a non-salient
-    /// machine, a golden-section search for a salient one), then one Illinois
-    /// root search.
-    pub fn flux_weakening(&self, torque_n_m: f64, id_command: f64, omega_e: f64, v_limit: f64) -> FluxWeakeningPoint {
-        self.flux_weakening_within(torque_n_m, id_command, omega_e, v_limit, |sign, inner_limit| {
-            self.torque_limit(id_command, omega_e, inner_limit, sign)
-        })
-    }
-
-    /// [`Self::flux_weakening`] with the voltage limit's largest torque of a
-    /// sign given by `limit(sign, inner_limit)`, so that a search calling it
-    /// many times at one speed can find each limit once.
-    fn flux_weakening_within(
-        &self,
-        torque_n_m: f64,
-        id_command: f64,
-        omega_e: f64,
-        v_limit: f64,
-        limit: impl Fn(f64, f64) -> (f64, DqPoint),
-    ) -> FluxWeakeningPoint {
-        let held = self.sfo(torque_n_m, id_command, omega_e);
-        if held.voltage_magnitude_v() <= v_limit {
-            return FluxWeakeningPoint { point: held, torque_n_m, flux_weakening: false, torque_limited: false };
-        }
-        // The point is put a relative 1e-12 inside the limit, so that the
-        // converter, which compares |vs| with the same limit, never sees it
-        // beyond by a rounding error.
-        let v_limit = inner_voltage_limit(v_limit);
-        let excess = |id: f64| self.voltage_excess(torque_n_m, id, omega_e, v_limit);
-        let floor = self.id_floor().min(id_command);
-        // The ids of least |vs| for this torque. Non-salient (Ld = Lq = L):
-        // iqs does not depend on ids, and d|vs|^2/dids = 2 (we^2 L (L ids + lm)
-        // + rs^2 ids) = 0 gives ids = -we^2 L lm / (we^2 L^2 + rs^2), just above
-        // -lm / L, in closed form; salient: a golden-section search.
-        let id_least = if self.ld_h == self.lq_h {
-            let w2l = omega_e * omega_e * self.ld_h;
-            (-w2l * self.magnet_flux_wb / (w2l * self.ld_h + self.rs_ohm * self.rs_ohm)).clamp(floor, id_command)
-        } else {
-            golden_max(|id| -excess(id), floor, id_command)
-        };
-        if excess(id_least) <= 0.0 {
-            let id = illinois(excess, id_least, id_command);
-            return FluxWeakeningPoint {
-                point: self.sfo(torque_n_m, id, omega_e),
-                torque_n_m,
-                flux_weakening: true,
-                torque_limited: false,
-            };
-        }
-        let sign = if torque_n_m < 0.0 { -1.0 } else { 1.0 };
-        let (torque, point) = limit(sign, v_limit);
-        FluxWeakeningPoint { point, torque_n_m: torque, flux_weakening: true, torque_limited: true }
-    }
-
-    /// The torque whose flux-weakening point takes the machine power
-    /// `power_w`, on the motoring branch, and whether it is reachable:
-    /// P(T) = T wm + copper loss is convex in T with its least value (the
-    /// most power the machine can give back) at T_e of the generating sign;
-    /// the root lies between T = 0 and the voltage limit's torque on the
-    /// side of the power's sign. Bounded: a golden-section search for T_e
-    /// when generating, then one Illinois search.
-    pub fn fw_torque_for_power(
-        &self,
-        power_w: f64,
-        id_command: f64,
-        shaft_speed_rad_s: f64,
-        v_limit: f64,
-    ) -> (f64, bool) {
-        let w = shaft_speed_rad_s;
-        let omega_e = self.electrical_speed(w);
-        // The voltage limit's largest torque of each sign, found once here
-        // (under the margin flux_weakening applies) rather than again at
-        // every evaluation of the searches that lands beyond it.
-        // Each is found when first needed (a point inside the limit needs neither).
-        let inner_limit = inner_voltage_limit(v_limit);
-        let (positive, negative) = (OnceCell::new(), OnceCell::new());
-        let limit = |sign: f64| {
-            let cell = if sign > 0.0 { &positive } else { &negative };
-            *cell.get_or_init(|| self.torque_limit(id_command, omega_e, inner_limit, sign))
-        };
-        let residual = |t: f64| {
-            let f = self.flux_weakening_within(t, id_command, omega_e, v_limit, |sign, v| {
-                // The cached limits are at the same inner limit.
-                debug_assert_eq!(v.to_bits(), inner_limit.to_bits());
-                limit(sign)
-            });
-            f.torque_n_m * w + self.copper_loss(f.point.iq_a, f.point.id_a) - power_w
-        };
-        // The motoring side is the torque of the speed's sign.
-        let motoring = if w < 0.0 { -1.0 } else { 1.0 };
-        if residual(0.0) <= 0.0 {
-            // More power than at zero torque: between 0 and the limit on the motoring side.
-            let (t_max, _) = limit(motoring);
-            if residual(t_max) < 0.0 {
-                return (t_max, false);
-            }
-            return (illinois(residual, 0.0, t_max), true);
-        }
-        // Less power than at zero torque: the machine gives back power.
-        let (t_min, _) = limit(-motoring);
-        let t_e = golden_max(|t| -residual(t), t_min.min(0.0), t_min.max(0.0));
-        if residual(t_e) > 0.0 {
-            return (t_e, false);
-        }
-        (illinois(residual, t_e, 0.0), true)
     }
 
     /// The constants a machine needs: poles >= 2 and even, rs, Ld, Lq, lm > 0.
@@ -416,75 +246,6 @@ impl PmMachine {
     }
 }
 
-/// The argument of the largest `f` on [lo, hi], `f` unimodal there: golden
-/// section (J. Kiefer, Proc. AMS 4 (1953) 502-506), a fixed number of steps.
-pub(crate) fn golden_max(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
-    const INV_PHI: f64 = 0.618_033_988_749_894_8;
-    let (mut a, mut b) = (lo, hi);
-    let mut c = b - INV_PHI * (b - a);
-    let mut d = a + INV_PHI * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..GOLDEN_ITERATIONS {
-        if fc >= fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - INV_PHI * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + INV_PHI * (b - a);
-            fd = f(d);
-        }
-    }
-    // The ends too: the largest value may sit on the boundary.
-    let mid = 0.5 * (a + b);
-    [(lo, f(lo)), (hi, f(hi)), (mid, f(mid))]
-        .into_iter()
-        .fold((mid, f64::NEG_INFINITY), |best, x| if x.1 > best.1 { x } else { best })
-        .0
-}
-
-/// A root of `f` between `a` and `b`, where f(a) and f(b) differ in sign
-/// (or one is 0): the Illinois variant of regula falsi (M. Dowell and
-/// P. Jarratt, BIT 11 (1971) 168-174), to the last bits of the bracket.
-pub(crate) fn illinois(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-    let (mut a, mut b) = (a, b);
-    let (mut fa, mut fb) = (f(a), f(b));
-    if fa == 0.0 {
-        return a;
-    }
-    if fb == 0.0 {
-        return b;
-    }
-    let mut side = 0;
-    for _ in 0..ILLINOIS_ITERATIONS {
-        let c = (a * fb - b * fa) / (fb - fa);
-        let fc = f(c);
-        if fc == 0.0 || (b - a).abs() <= 4.0 * f64::EPSILON * c.abs().max(1e-300) {
-            return c;
-        }
-        if (fc > 0.0) == (fb > 0.0) {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    (a * fb - b * fa) / (fb - fa)
-}
-
 pub const EQ_FRAME: Equation = Equation {
     text: "qd0 transformation with the 2/3 factor (qd magnitudes are peak phase values), rotor reference frame \
            (q axis leading the magnet's d axis); we = poles/2 * shaft.speed; motor convention",
@@ -512,16 +273,6 @@ pub const EQ_SFO: Equation = Equation {
              current component held, the other varied for the torque); Krause, Wasynczuk, Sudhoff 2002, \
              section 7.2 and chapter 15 (brushless dc drives)",
 };
-pub const EQ_FLUX_WEAKENING: Equation = Equation {
-    text: "vLimit = modulationMax * bus.voltage / sqrt(3); while |vs| at ids = idCommand exceeds vLimit: the ids in \
-           [-lambda_m/Ld, idCommand] nearest idCommand with |vs| = vLimit, iqs for the torque (golden-section search \
-           for the ids of least |vs|, then an Illinois root search, both bounded); if even the least |vs| exceeds \
-           vLimit, the largest torque on the voltage circle (rs^2 + c^2) iq^2 + 2 (rs a - b c) iq + a^2 + b^2 = \
-           vLimit^2 (a = we (Ld ids + lambda_m), b = rs ids, c = we Lq) is commanded and torque.limited is set",
-    source: "IMPACT summary section 3 (flux weakening: above the speed where the back EMF reaches its limit, ids goes negative \
-             to hold it); Krause, Wasynczuk, Sudhoff 2002, section 15.8 (the voltage limit of the inverter-fed PM \
-             machine); Kiefer (1953) golden section; Dowell and Jarratt, BIT 11 (1971) 168-174",
-};
 pub const EQ_DC_CURRENT: Equation = Equation {
     text: "P_dc = bus.voltage * busCurrent.command; machine power P = converterEfficiency * P_dc (P_dc > 0) or \
            P_dc / converterEfficiency; torque.equivalent = the torque whose controlled point takes P: \
@@ -535,7 +286,7 @@ pub const EQ_DC_CURRENT: Equation = Equation {
 mod tests {
     use super::*;
 
-    fn motor() -> PmMachine {
+    pub(super) fn motor() -> PmMachine {
         PmMachine::check(POLES, STATOR_RESISTANCE_OHM, INDUCTANCE_H, INDUCTANCE_H, MAGNET_FLUX_WB).unwrap()
     }
 
@@ -571,23 +322,6 @@ mod tests {
     }
 
     #[test]
-    fn the_closed_form_least_voltage_ids_is_the_searched_one() {
-        // Non-salient: the closed form against a golden-section search of |vs|^2.
-        let m = motor();
-        for (t, rpm) in [(300.0, 6000.0), (-150.0, 9000.0), (50.0, 4000.0)] {
-            let we = m.electrical_speed(rpm * std::f64::consts::PI / 30.0);
-            let v2 = |id: f64| {
-                let p = m.sfo(t, id, we);
-                p.vq_v * p.vq_v + p.vd_v * p.vd_v
-            };
-            let searched = golden_max(|id| -v2(id), m.id_floor(), 0.0);
-            let w2l = we * we * m.ld_h;
-            let closed = -w2l * m.magnet_flux_wb / (w2l * m.ld_h + m.rs_ohm * m.rs_ohm);
-            assert!((searched - closed).abs() < 1e-6 * closed.abs(), "{searched} vs {closed}");
-        }
-    }
-
-    #[test]
     fn the_sfo_power_root_is_the_power() {
         let m = motor();
         for (p, w) in [(1.2e5, 400.0), (-8e4, 600.0), (3e3, 0.0), (-5e4, -300.0)] {
@@ -601,14 +335,5 @@ mod tests {
         // More than the machine can give back at 10 rad/s: the vertex.
         let (t, ok) = m.sfo_torque_for_power(-1e6, 0.0, 10.0);
         assert!(!ok && t < 0.0);
-    }
-
-    #[test]
-    fn golden_and_illinois_find_what_they_promise() {
-        let x = golden_max(|x| -(x - 0.3) * (x - 0.3), -2.0, 5.0);
-        assert!((x - 0.3).abs() < 1e-7);
-        assert_eq!(golden_max(|x| x, 0.0, 1.0), 1.0);
-        let r = illinois(|x| x * x * x - 2.0, 0.0, 3.0);
-        assert!((r - 2f64.cbrt()).abs() < 1e-14);
     }
 }

@@ -45,7 +45,7 @@ impl Block for PmSfoDcCurrentFw {
             converter::EQ_BALANCE,
             converter::EQ_VOLTAGE_LIMIT,
             pm::EQ_SFO,
-            pm::EQ_FLUX_WEAKENING,
+            pm::flux_weakening::EQ_FLUX_WEAKENING,
             pm::EQ_VOLTAGES,
             pm::EQ_TORQUE,
         ],

@@ -50,7 +50,7 @@ impl Block for PmSfoTorqueFw {
             pm::EQ_VOLTAGES,
             pm::EQ_TORQUE,
             converter::EQ_VOLTAGE_LIMIT,
-            pm::EQ_FLUX_WEAKENING,
+            pm::flux_weakening::EQ_FLUX_WEAKENING,
         ],
         default_data: pm::DERIVATION,
         limitations: "Steady state; the machine's constants must be those of the machine driven (the defaults are), \
