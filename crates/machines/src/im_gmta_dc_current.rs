@@ -63,7 +63,8 @@ impl Block for ImGmtaDcCurrent {
 
     fn outputs(&mut self, _time: f64, _: &()) {
         let m = self.im();
-        let equivalent = m.gmta_torque_for_power(self.commanded_machine_power_w(), self.shaft_speed_rad_s);
+        let equivalent =
+            m.gmta_torque_for_power(self.commanded_machine_power_w(self.converter_efficiency), self.shaft_speed_rad_s);
         self.torque_equivalent_n_m = equivalent.torque_n_m;
         self.current_limited = equivalent.limited || !self.bus_can_carry();
         let point = m.gmta(equivalent.torque_n_m, m.electrical_speed(self.shaft_speed_rad_s));

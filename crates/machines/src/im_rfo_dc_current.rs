@@ -67,8 +67,11 @@ impl Block for ImRfoDcCurrent {
 
     fn outputs(&mut self, _time: f64, _: &()) {
         let m = self.im();
-        let equivalent =
-            m.rfo_torque_for_power(self.commanded_machine_power_w(), self.rotor_flux_wb, self.shaft_speed_rad_s);
+        let equivalent = m.rfo_torque_for_power(
+            self.commanded_machine_power_w(self.converter_efficiency),
+            self.rotor_flux_wb,
+            self.shaft_speed_rad_s,
+        );
         self.torque_equivalent_n_m = equivalent.torque_n_m;
         self.current_limited = equivalent.limited || !self.bus_can_carry();
         let point = m.rfo(equivalent.torque_n_m, self.rotor_flux_wb, m.electrical_speed(self.shaft_speed_rad_s));

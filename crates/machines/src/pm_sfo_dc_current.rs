@@ -62,8 +62,11 @@ impl Block for PmSfoDcCurrent {
     fn outputs(&mut self, _time: f64, _: &()) {
         let machine = self.pm();
         let omega_e = machine.electrical_speed(self.shaft_speed_rad_s);
-        let (torque, reachable) =
-            machine.sfo_torque_for_power(self.commanded_machine_power_w(), self.id_command_a, self.shaft_speed_rad_s);
+        let (torque, reachable) = machine.sfo_torque_for_power(
+            self.commanded_machine_power_w(self.converter_efficiency),
+            self.id_command_a,
+            self.shaft_speed_rad_s,
+        );
         self.torque_equivalent_n_m = torque;
         self.current_limited = !(reachable && self.bus_can_carry());
         self.command(machine.sfo(torque, self.id_command_a, omega_e), omega_e);

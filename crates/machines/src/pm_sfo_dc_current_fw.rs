@@ -69,9 +69,9 @@ impl Block for PmSfoDcCurrentFw {
     fn outputs(&mut self, _time: f64, _: &()) {
         let machine = self.pm();
         let omega_e = machine.electrical_speed(self.shaft_speed_rad_s);
-        let v_limit = self.voltage_limit_v();
+        let v_limit = self.voltage_limit_v(self.bus_voltage_v);
         let (torque, reachable) = machine.fw_torque_for_power(
-            self.commanded_machine_power_w(),
+            self.commanded_machine_power_w(self.converter_efficiency),
             self.id_command_a,
             self.shaft_speed_rad_s,
             v_limit,

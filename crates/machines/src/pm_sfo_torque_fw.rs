@@ -71,7 +71,12 @@ impl Block for PmSfoTorqueFw {
     fn outputs(&mut self, _time: f64, _: &()) {
         let machine = self.pm();
         let omega_e = machine.electrical_speed(self.shaft_speed_rad_s);
-        let f = machine.flux_weakening(self.torque_command_n_m, self.id_command_a, omega_e, self.voltage_limit_v());
+        let f = machine.flux_weakening(
+            self.torque_command_n_m,
+            self.id_command_a,
+            omega_e,
+            self.voltage_limit_v(self.bus_voltage_v),
+        );
         self.command(f.point, omega_e);
         self.flux_weakening = f.flux_weakening;
         self.torque_limited = f.torque_limited;

@@ -3,6 +3,12 @@
 //! command outputs and flags, and the writing of a controlled point onto
 //! them. The equations are [`crate::pm`]'s; the DC-current variants invert
 //! the converter balance of `loads::electrical::converter`.
+//!
+//! The contract of every group here (as of those in [`crate::pm`] and
+//! [`crate::induction`]): its methods read and write only the group's own
+//! fields and those of the groups it nests; what else they need (the
+//! converter efficiency, the bus voltage) the block passes as an argument,
+//! so a group works in any block that declares it.
 
 fmu_runtime::variable_group! {
     /// The machine's constants (the same names and defaults as PmsmDq's) and
@@ -90,12 +96,13 @@ fmu_runtime::variable_group! {
     }
     impl {
         /// The machine-side power that draws the commanded DC current through
-        /// the converter: the inverse of its balance.
+        /// a converter of `converter_efficiency` (the block's parameter, from
+        /// [`converter_efficiency`]): the inverse of its balance.
         #[inline]
-        pub(crate) fn commanded_machine_power_w(&self) -> f64 {
+        pub(crate) fn commanded_machine_power_w(&self, converter_efficiency: f64) -> f64 {
             loads::electrical::converter::machine_power_w(
                 self.bus_voltage_v.max(0.0) * self.bus_current_command_a,
-                self.converter_efficiency,
+                converter_efficiency,
             )
         }
 
@@ -140,10 +147,10 @@ fmu_runtime::variable_group! {
         modulation_max: f64 = loads::electrical::converter::MODULATION_MAX,
     }
     impl {
-        /// vLimit at the present bus voltage.
+        /// vLimit at the bus voltage `bus_voltage_v` (the block's input).
         #[inline]
-        pub(crate) fn voltage_limit_v(&self) -> f64 {
-            loads::electrical::converter::voltage_limit_v(self.modulation_max, self.bus_voltage_v)
+        pub(crate) fn voltage_limit_v(&self, bus_voltage_v: f64) -> f64 {
+            loads::electrical::converter::voltage_limit_v(self.modulation_max, bus_voltage_v)
         }
     }
 }
