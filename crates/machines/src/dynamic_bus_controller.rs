@@ -162,8 +162,7 @@ impl Block for DynamicBusController {
             the speed and the bus voltage are held over each step, so the power limit follows the speed at the \
             communication points. integrator.maxStep must be at most 2 timeConstant (RK4 on the lag).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

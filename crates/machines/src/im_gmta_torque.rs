@@ -48,8 +48,7 @@ impl Block for ImGmtaTorque {
         default_data: induction::DERIVATION,
         limitations: GMTA_LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

@@ -54,8 +54,7 @@ impl Block for ImRfoDcCurrent {
             beyond what the bus voltage allows the Controlled Converter saturates and the current falls short. With \
             bus.voltage = 0 the equivalent torque is that of zero DC power.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

@@ -43,8 +43,7 @@ impl Block for ImRfoTorque {
             and the torque falls short. Constant rotor flux: no flux weakening above base speed (lower rotorFlux \
             for higher speeds).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

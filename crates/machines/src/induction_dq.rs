@@ -84,8 +84,7 @@ impl Block for InductionDq {
             windage or stray loss: add a RollerBearing or Windage on the shaft). The voltages and omegaE must come \
             from one controller, in one frame. Mechanical dynamics belong to the shaft's other side.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

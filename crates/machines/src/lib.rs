@@ -39,7 +39,14 @@ mod chain;
 #[cfg(test)]
 mod testing;
 
-use fmu_runtime::{BlockEntry, entry};
+use fmu_runtime::{BlockEntry, DefaultExperiment, entry};
+
+/// The default experiment of every block of the library but the two that
+/// follow 50 Hz waveforms (InductionDynamic, VoltageSource3Ph, which give
+/// their own): one second in steps of 10 ms, the communication step of the
+/// demonstration vehicle (tools/systems/DemoVehicle.json).
+pub(crate) const DEFAULT_EXPERIMENT: DefaultExperiment =
+    DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[

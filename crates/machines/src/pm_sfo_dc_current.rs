@@ -49,8 +49,7 @@ impl Block for PmSfoDcCurrent {
             converter driven (the defaults are). No voltage limit: see PmSfoDcCurrentFw. With bus.voltage = 0 no \
             current can be drawn: the equivalent torque is that of zero DC power.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

@@ -55,8 +55,7 @@ impl Block for PmSfoDcCurrentFw {
             controllers: each evaluation nests the flux-weakening search inside the torque search (bounded, a few \
             tens of microseconds).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

@@ -58,8 +58,7 @@ impl Block for PmSfoTorqueFw {
             torque and speed are what the machine equations need, whatever the winding's rating. The ids search is \
             bounded at -lambda_m / Ld (the d-axis flux cancelled).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

@@ -69,8 +69,7 @@ impl Block for PmsmDq {
             the voltages must come from a controller (with no voltage the magnets brake a turning shaft through \
             the short-circuited stator). Mechanical dynamics belong to the shaft's other side.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

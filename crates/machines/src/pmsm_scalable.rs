@@ -322,8 +322,7 @@ impl Block for PmsmScalable {
         default_data: DEFAULT_DATA,
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
     const RESOURCES: &'static [Resource] = &[MAP_RESOURCE];
 
     type Tables = ScalableMap;
