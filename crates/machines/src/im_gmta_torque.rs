@@ -67,7 +67,7 @@ impl Block for ImGmtaTorque {
 mod tests {
     use super::*;
     use crate::im_rfo_torque::ImRfoTorque;
-    use crate::induction::chain::{Random, drive_induction, drive_induction_with, real};
+    use crate::induction::chain::{Random, assert_torque_command_given, drive_induction_with, real};
     use crate::induction_dq::InductionDq;
     use crate::testing::{Harness, Value};
 
@@ -88,11 +88,7 @@ mod tests {
     #[test]
     fn the_chain_gives_the_commanded_torque() {
         for (t, w) in [(300.0, 200.0), (-300.0, 200.0), (477.5, 100.0), (20.0, 0.0), (-150.0, -150.0), (0.0, 50.0)] {
-            let mut c = B::init(&[("torque.command", t), ("shaft.speed", w)]);
-            let d = drive_induction(&mut c, w, 600.0);
-            assert!(!d.saturated, "{t} N.m at {w}: {d:?}");
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} N.m at {w}: {d:?}");
-            assert!((d.iqs_a - c.get("iqs.command")).abs() < 1e-9 * d.iqs_a.abs().max(1.0));
+            let (mut c, _) = assert_torque_command_given::<ImGmtaTorque>(t, w);
             // Equal magnetizing and torque currents, slip frequency rr / Lr.
             assert!((c.get("ids.command") - c.get("iqs.command").abs()).abs() < 1e-12 * c.get("ids.command").max(1.0));
             let lr = induction::MAGNETIZING_INDUCTANCE_H + induction::ROTOR_LEAKAGE_INDUCTANCE_H;

@@ -62,7 +62,7 @@ impl Block for ImRfoTorque {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::induction::chain::{Random, drive_induction, drive_induction_with, real};
+    use crate::induction::chain::{Random, assert_torque_command_given, drive_induction, drive_induction_with, real};
     use crate::testing::{Harness, Value};
     use std::f64::consts::PI;
 
@@ -71,11 +71,7 @@ mod tests {
     #[test]
     fn the_chain_gives_the_commanded_torque_at_the_rotor_flux() {
         for (t, w) in [(477.5, 314.16), (-477.5, 314.16), (200.0, 0.0), (50.0, 150.0), (-300.0, -200.0), (0.0, 100.0)] {
-            let mut c = B::init(&[("torque.command", t), ("shaft.speed", w)]);
-            let d = drive_induction(&mut c, w, 600.0);
-            assert!(!d.saturated, "{t} N.m at {w}: {d:?}");
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} N.m at {w}: {d:?}");
-            assert!((d.iqs_a - c.get("iqs.command")).abs() < 1e-9 * d.iqs_a.abs().max(1.0));
+            let (mut c, d) = assert_torque_command_given::<ImRfoTorque>(t, w);
             assert!((d.ids_a - c.get("ids.command")).abs() < 1e-9 * d.ids_a.abs().max(1.0));
             // The rotor flux is rotorFlux, on the d axis.
             let (lm, lr) = (

@@ -447,6 +447,22 @@ pub(crate) mod chain {
         }
     }
 
+    /// The torque controller `C` at `torque_n_m` and `speed_rad_s`, its
+    /// defaults otherwise, through [`drive_induction`] on a 600 V bus: the
+    /// two torque controllers' first check, written once. Asserts that the
+    /// converter does not saturate, that the machine gives the commanded
+    /// torque to 1e-9 and draws the commanded iqs; returns the controller
+    /// and what the machine did, for the controller's own checks.
+    pub fn assert_torque_command_given<C: Block>(torque_n_m: f64, speed_rad_s: f64) -> (Harness<C>, Driven) {
+        let (t, w) = (torque_n_m, speed_rad_s);
+        let mut c = Harness::<C>::init(&[("torque.command", t), ("shaft.speed", w)]);
+        let d = drive_induction(&mut c, w, 600.0);
+        assert!(!d.saturated, "{t} N.m at {w}: {d:?}");
+        assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} N.m at {w}: {d:?}");
+        assert!((d.iqs_a - c.get("iqs.command")).abs() < 1e-9 * d.iqs_a.abs().max(1.0));
+        (c, d)
+    }
+
     /// A small deterministic generator (xorshift64*) for random constants.
     pub struct Random(pub u64);
 
