@@ -67,7 +67,7 @@ impl Block for ImGmtaTorque {
 mod tests {
     use super::*;
     use crate::im_rfo_torque::ImRfoTorque;
-    use crate::induction::chain::{Random, assert_torque_command_given, drive_induction_with, real};
+    use crate::induction::chain::{Random, assert_torque_command_given, assert_torque_given_with, real};
     use crate::induction_dq::InductionDq;
     use crate::testing::{Harness, Value};
 
@@ -107,10 +107,7 @@ mod tests {
             let (t, w) = (600.0 * (rng.next() - 0.5), 500.0 * (rng.next() - 0.3));
             let mut values = constants.to_vec();
             values.extend([("torque.command", Value::Real(t)), ("shaft.speed", Value::Real(w))]);
-            let mut c = B::init_with(&values);
-            let d = drive_induction_with(&mut c, &constants, w, 1e5);
-            assert!(!d.saturated);
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+            let (mut c, d) = assert_torque_given_with::<ImGmtaTorque>(&values, &constants, t, w);
             // Closed form: ids = |iqs| = sqrt(|T| / (3/2 P/2 Lm^2/Lr)), ws = sign(T) rr / Lr.
             let (poles, lm) = (real(&constants, "poles"), real(&constants, "magnetizingInductance"));
             let lr = lm + real(&constants, "rotorLeakageInductance");

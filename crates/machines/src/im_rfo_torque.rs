@@ -62,7 +62,9 @@ impl Block for ImRfoTorque {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::induction::chain::{Random, assert_torque_command_given, drive_induction, drive_induction_with, real};
+    use crate::induction::chain::{
+        Random, assert_torque_command_given, assert_torque_given_with, drive_induction, real,
+    };
     use crate::testing::{Harness, Value};
     use std::f64::consts::PI;
 
@@ -95,11 +97,7 @@ mod tests {
                 ("torque.command", Value::Real(t)),
                 ("shaft.speed", Value::Real(w)),
             ]);
-            let mut c = B::init_with(&values);
-            // A bus high enough never to saturate: the equations alone.
-            let d = drive_induction_with(&mut c, &constants, w, 1e5);
-            assert!(!d.saturated);
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+            let (mut c, d) = assert_torque_given_with::<ImRfoTorque>(&values, &constants, t, w);
             // Closed form: ids = flux / Lm, iqs = T / (3/2 P/2 Lm/Lr flux), idr = 0.
             let (poles, lm) = (real(&constants, "poles"), real(&constants, "magnetizingInductance"));
             let lr = lm + real(&constants, "rotorLeakageInductance");

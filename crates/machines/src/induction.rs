@@ -463,6 +463,25 @@ pub(crate) mod chain {
         (c, d)
     }
 
+    /// [`assert_torque_command_given`] for a controller given `values`
+    /// (among them the machine's `constants`, which the machine is given
+    /// too) on a bus too high to saturate (1e5 V: the equations alone), at
+    /// command `torque_n_m` and `speed_rad_s`: asserts no saturation and the
+    /// commanded torque to 1e-9.
+    pub fn assert_torque_given_with<C: Block>(
+        values: &[(&str, Value<'_>)],
+        constants: &[(&str, Value<'_>)],
+        torque_n_m: f64,
+        speed_rad_s: f64,
+    ) -> (Harness<C>, Driven) {
+        let t = torque_n_m;
+        let mut c = Harness::<C>::init_with(values);
+        let d = drive_induction_with(&mut c, constants, speed_rad_s, 1e5);
+        assert!(!d.saturated);
+        assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+        (c, d)
+    }
+
     /// A small deterministic generator (xorshift64*) for random constants.
     pub struct Random(pub u64);
 
