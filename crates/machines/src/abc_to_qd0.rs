@@ -1,4 +1,4 @@
-//! Reference Frame Transformation: abc to qd0 (IMPACT Toolbox v3.00 summary, 
+//! Reference Frame Transformation: abc to qd0 (IMPACT Toolbox v3.00 summary,
 //! section 3, "Miscellaneous"): Park's transformation of three stator
 //! quantities from the fixed abc frame of the stator to a qd0 frame at a
 //! given angle (the rotor's, for the rotor reference frame). Equations in
@@ -60,8 +60,7 @@ impl Block for AbcToQd0 {
         default_data: "No parameters: a transformation.",
         limitations: LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 

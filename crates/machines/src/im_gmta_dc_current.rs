@@ -1,5 +1,5 @@
 //! Global Maximum Torque Per Ampere DC Current Controller, induction
-//! machine (IMPACT Toolbox v3.00 summary,  section 3): ImGmtaTorque with the
+//! machine (IMPACT Toolbox v3.00 summary, section 3): ImGmtaTorque with the
 //! torque command derived from a DC current command through the machine's
 //! equations and the Controlled Converter's power balance, so that the
 //! chain draws exactly the commanded DC current. Equations in
@@ -20,7 +20,7 @@ block_variables! {
         use crate::sfo::dc_current_ports;  // busCurrent.command, shaft.speed, bus.voltage
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
         use crate::sfo::converter_efficiency;  // converterEfficiency
-        use crate::induction::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
+        use crate::induction::control::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
         use crate::sfo::dc_current_outputs;  // torque.equivalent, current.limited
     }
 }
@@ -42,17 +42,16 @@ impl Block for ImGmtaDcCurrent {
             and current.limited is set.",
         equations: &[
             induction::EQ_FRAME,
-            induction::EQ_DC_CURRENT,
+            induction::control::EQ_DC_CURRENT,
             converter::EQ_BALANCE,
-            induction::EQ_GMTA,
+            induction::control::EQ_GMTA,
             induction::EQ_VOLTAGES,
             induction::EQ_TORQUE,
         ],
         default_data: induction::DERIVATION,
         limitations: GMTA_LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
@@ -63,7 +62,8 @@ impl Block for ImGmtaDcCurrent {
 
     fn outputs(&mut self, _time: f64, _: &()) {
         let m = self.im();
-        let equivalent = m.gmta_torque_for_power(self.commanded_machine_power_w(), self.shaft_speed_rad_s);
+        let equivalent =
+            m.gmta_torque_for_power(self.commanded_machine_power_w(self.converter_efficiency), self.shaft_speed_rad_s);
         self.torque_equivalent_n_m = equivalent.torque_n_m;
         self.current_limited = equivalent.limited || !self.bus_can_carry();
         let point = m.gmta(equivalent.torque_n_m, m.electrical_speed(self.shaft_speed_rad_s));

@@ -1,6 +1,6 @@
 //! Global Maximum Torque Per Ampere Torque Controller, induction machine
-//! (IMPACT Toolbox v3.00 summary,  section 3; Wasynczuk and Sudhoff, the
-//! IMPACT summary's reference [4]): the commanded torque with the least stator
+//! (IMPACT Toolbox v3.00 summary, section 3; Wasynczuk and Sudhoff, the
+//! IMPACT summary's reference \[4\]): the commanded torque with the least stator
 //! current over all slip frequencies; from the commanded torque and the
 //! measured shaft speed, the dq voltage commands and the frequency omegaE
 //! for InductionDq through the Controlled Converter. Closed form with the
@@ -15,9 +15,9 @@ use crate::induction;
 block_variables! {
     /// GMTA: the dq voltages and frequency that give an induction machine the commanded torque with the least stator current.
     pub struct ImGmtaTorque {
-        use crate::induction::torque_command;  // torque.command, shaft.speed
+        use crate::induction::control::torque_command;  // torque.command, shaft.speed
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
-        use crate::induction::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
+        use crate::induction::control::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
     }
 }
 
@@ -44,12 +44,11 @@ impl Block for ImGmtaTorque {
             them in the machine's steady-state equations, in closed form. With its defaults it drives InductionDq with \
             its defaults exactly. At light load it magnetizes less than rotor flux orientation at the rated flux, and \
             it never takes more stator current than rotor flux orientation at any flux for the same torque.",
-        equations: &[induction::EQ_FRAME, induction::EQ_GMTA, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
+        equations: &[induction::EQ_FRAME, induction::control::EQ_GMTA, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
         default_data: induction::DERIVATION,
         limitations: GMTA_LIMITATIONS,
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
@@ -68,7 +67,7 @@ impl Block for ImGmtaTorque {
 mod tests {
     use super::*;
     use crate::im_rfo_torque::ImRfoTorque;
-    use crate::induction::chain::{Random, drive_induction, drive_induction_with, real};
+    use crate::induction::chain::{Random, assert_torque_command_given, assert_torque_given_with, real};
     use crate::induction_dq::InductionDq;
     use crate::testing::{Harness, Value};
 
@@ -89,11 +88,7 @@ mod tests {
     #[test]
     fn the_chain_gives_the_commanded_torque() {
         for (t, w) in [(300.0, 200.0), (-300.0, 200.0), (477.5, 100.0), (20.0, 0.0), (-150.0, -150.0), (0.0, 50.0)] {
-            let mut c = B::init(&[("torque.command", t), ("shaft.speed", w)]);
-            let d = drive_induction(&mut c, w, 600.0);
-            assert!(!d.saturated, "{t} N.m at {w}: {d:?}");
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} N.m at {w}: {d:?}");
-            assert!((d.iqs_a - c.get("iqs.command")).abs() < 1e-9 * d.iqs_a.abs().max(1.0));
+            let (mut c, _) = assert_torque_command_given::<ImGmtaTorque>(t, w);
             // Equal magnetizing and torque currents, slip frequency rr / Lr.
             assert!((c.get("ids.command") - c.get("iqs.command").abs()).abs() < 1e-12 * c.get("ids.command").max(1.0));
             let lr = induction::MAGNETIZING_INDUCTANCE_H + induction::ROTOR_LEAKAGE_INDUCTANCE_H;
@@ -112,10 +107,7 @@ mod tests {
             let (t, w) = (600.0 * (rng.next() - 0.5), 500.0 * (rng.next() - 0.3));
             let mut values = constants.to_vec();
             values.extend([("torque.command", Value::Real(t)), ("shaft.speed", Value::Real(w))]);
-            let mut c = B::init_with(&values);
-            let d = drive_induction_with(&mut c, &constants, w, 1e5);
-            assert!(!d.saturated);
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+            let (mut c, d) = assert_torque_given_with::<ImGmtaTorque>(&values, &constants, t, w);
             // Closed form: ids = |iqs| = sqrt(|T| / (3/2 P/2 Lm^2/Lr)), ws = sign(T) rr / Lr.
             let (poles, lm) = (real(&constants, "poles"), real(&constants, "magnetizingInductance"));
             let lr = lm + real(&constants, "rotorLeakageInductance");

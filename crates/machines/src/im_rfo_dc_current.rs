@@ -18,9 +18,9 @@ block_variables! {
     pub struct ImRfoDcCurrent {
         use crate::sfo::dc_current_ports;  // busCurrent.command, shaft.speed, bus.voltage
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
-        use crate::induction::rotor_flux;  // rotorFlux
+        use crate::induction::control::rotor_flux;  // rotorFlux
         use crate::sfo::converter_efficiency;  // converterEfficiency
-        use crate::induction::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
+        use crate::induction::control::controller_outputs { depends: (bus_current_command_a, shaft_speed_rad_s, bus_voltage_v) };
         use crate::sfo::dc_current_outputs;  // torque.equivalent, current.limited
     }
 }
@@ -42,9 +42,9 @@ impl Block for ImRfoDcCurrent {
             current.limited.",
         equations: &[
             induction::EQ_FRAME,
-            induction::EQ_DC_CURRENT,
+            induction::control::EQ_DC_CURRENT,
             converter::EQ_BALANCE,
-            induction::EQ_RFO,
+            induction::control::EQ_RFO,
             induction::EQ_VOLTAGES,
             induction::EQ_TORQUE,
         ],
@@ -54,21 +54,23 @@ impl Block for ImRfoDcCurrent {
             beyond what the bus voltage allows the Controlled Converter saturates and the current falls short. With \
             bus.voltage = 0 the equivalent torque is that of zero DC power.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_im()?;
-        induction::check_rotor_flux(self.rotor_flux_wb)?;
+        induction::control::check_rotor_flux(self.rotor_flux_wb)?;
         converter::check_efficiency("converterEfficiency", self.converter_efficiency)
     }
 
     fn outputs(&mut self, _time: f64, _: &()) {
         let m = self.im();
-        let equivalent =
-            m.rfo_torque_for_power(self.commanded_machine_power_w(), self.rotor_flux_wb, self.shaft_speed_rad_s);
+        let equivalent = m.rfo_torque_for_power(
+            self.commanded_machine_power_w(self.converter_efficiency),
+            self.rotor_flux_wb,
+            self.shaft_speed_rad_s,
+        );
         self.torque_equivalent_n_m = equivalent.torque_n_m;
         self.current_limited = equivalent.limited || !self.bus_can_carry();
         let point = m.rfo(equivalent.torque_n_m, self.rotor_flux_wb, m.electrical_speed(self.shaft_speed_rad_s));

@@ -1,5 +1,5 @@
 //! Rotor Flux Orientation Torque Vector Controller, induction machine
-//! (IMPACT Toolbox v3.00 summary,  section 3): constant rotor flux (vector
+//! (IMPACT Toolbox v3.00 summary, section 3): constant rotor flux (vector
 //! current control) on the d axis of the synchronous frame; from the
 //! commanded torque and the measured shaft speed, the dq voltage commands
 //! and the frequency omegaE for InductionDq through the Controlled
@@ -14,10 +14,10 @@ use crate::induction;
 block_variables! {
     /// Rotor flux orientation: the dq voltages and frequency that give an induction machine the commanded torque.
     pub struct ImRfoTorque {
-        use crate::induction::torque_command;  // torque.command, shaft.speed
+        use crate::induction::control::torque_command;  // torque.command, shaft.speed
         use crate::induction::im_constants;  // InductionDq's constants, same names and defaults
-        use crate::induction::rotor_flux;  // rotorFlux
-        use crate::induction::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
+        use crate::induction::control::rotor_flux;  // rotorFlux
+        use crate::induction::control::controller_outputs { depends: (torque_command_n_m, shaft_speed_rad_s) };
     }
 }
 
@@ -35,7 +35,7 @@ impl Block for ImRfoTorque {
             commands that drive those currents in the machine's steady-state equations. With its defaults it drives \
             InductionDq with its defaults exactly: the machine's torque is the command (until the converter's voltage \
             limit saturates it).",
-        equations: &[induction::EQ_FRAME, induction::EQ_RFO, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
+        equations: &[induction::EQ_FRAME, induction::control::EQ_RFO, induction::EQ_VOLTAGES, induction::EQ_TORQUE],
         default_data: induction::DERIVATION,
         limitations: "Steady state, linear magnetics; the machine's constants must be those of the machine driven (the \
             defaults are). No current or voltage limit in the controller: above the speed where the commanded \
@@ -43,14 +43,13 @@ impl Block for ImRfoTorque {
             and the torque falls short. Constant rotor flux: no flux weakening above base speed (lower rotorFlux \
             for higher speeds).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
     fn validate(&self, _: &()) -> Result<(), BlockError> {
         self.check_im()?;
-        induction::check_rotor_flux(self.rotor_flux_wb)
+        induction::control::check_rotor_flux(self.rotor_flux_wb)
     }
 
     fn outputs(&mut self, _time: f64, _: &()) {
@@ -63,7 +62,9 @@ impl Block for ImRfoTorque {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::induction::chain::{Random, drive_induction, drive_induction_with, real};
+    use crate::induction::chain::{
+        Random, assert_torque_command_given, assert_torque_given_with, drive_induction, real,
+    };
     use crate::testing::{Harness, Value};
     use std::f64::consts::PI;
 
@@ -72,11 +73,7 @@ mod tests {
     #[test]
     fn the_chain_gives_the_commanded_torque_at_the_rotor_flux() {
         for (t, w) in [(477.5, 314.16), (-477.5, 314.16), (200.0, 0.0), (50.0, 150.0), (-300.0, -200.0), (0.0, 100.0)] {
-            let mut c = B::init(&[("torque.command", t), ("shaft.speed", w)]);
-            let d = drive_induction(&mut c, w, 600.0);
-            assert!(!d.saturated, "{t} N.m at {w}: {d:?}");
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} N.m at {w}: {d:?}");
-            assert!((d.iqs_a - c.get("iqs.command")).abs() < 1e-9 * d.iqs_a.abs().max(1.0));
+            let (mut c, d) = assert_torque_command_given::<ImRfoTorque>(t, w);
             assert!((d.ids_a - c.get("ids.command")).abs() < 1e-9 * d.ids_a.abs().max(1.0));
             // The rotor flux is rotorFlux, on the d axis.
             let (lm, lr) = (
@@ -100,11 +97,7 @@ mod tests {
                 ("torque.command", Value::Real(t)),
                 ("shaft.speed", Value::Real(w)),
             ]);
-            let mut c = B::init_with(&values);
-            // A bus high enough never to saturate: the equations alone.
-            let d = drive_induction_with(&mut c, &constants, w, 1e5);
-            assert!(!d.saturated);
-            assert!((d.torque_n_m - t).abs() <= 1e-9 * t.abs().max(1.0), "{t} vs {d:?}");
+            let (mut c, d) = assert_torque_given_with::<ImRfoTorque>(&values, &constants, t, w);
             // Closed form: ids = flux / Lm, iqs = T / (3/2 P/2 Lm/Lr flux), idr = 0.
             let (poles, lm) = (real(&constants, "poles"), real(&constants, "magnetizingInductance"));
             let lr = lm + real(&constants, "rotorLeakageInductance");

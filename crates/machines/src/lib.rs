@@ -11,6 +11,8 @@
 //! 3/2 (vqs iqs + vds ids); motor convention (positive torque and power
 //! when motoring); `shaft.speed` mechanical, `omegaE` electrical.
 
+#![forbid(unsafe_code)]
+
 pub mod abc_to_qd0;
 pub mod dynamic_bus_controller;
 pub mod im_gmta_dc_current;
@@ -37,7 +39,14 @@ mod chain;
 #[cfg(test)]
 mod testing;
 
-use fmu_runtime::{BlockEntry, entry};
+use fmu_runtime::{BlockEntry, DefaultExperiment, entry};
+
+/// The default experiment of every block of the library but the two that
+/// follow 50 Hz waveforms (InductionDynamic, VoltageSource3Ph, which give
+/// their own): one second in steps of 10 ms, the communication step of the
+/// demonstration vehicle (tools/systems/DemoVehicle.json).
+pub(crate) const DEFAULT_EXPERIMENT: DefaultExperiment =
+    DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
 
 /// Every block of the library, one line each.
 pub const BLOCKS: &[BlockEntry] = &[

@@ -49,8 +49,7 @@ impl Block for PmSfoDcCurrent {
             converter driven (the defaults are). No voltage limit: see PmSfoDcCurrentFw. With bus.voltage = 0 no \
             current can be drawn: the equivalent torque is that of zero DC power.",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
@@ -62,8 +61,11 @@ impl Block for PmSfoDcCurrent {
     fn outputs(&mut self, _time: f64, _: &()) {
         let machine = self.pm();
         let omega_e = machine.electrical_speed(self.shaft_speed_rad_s);
-        let (torque, reachable) =
-            machine.sfo_torque_for_power(self.commanded_machine_power_w(), self.id_command_a, self.shaft_speed_rad_s);
+        let (torque, reachable) = machine.sfo_torque_for_power(
+            self.commanded_machine_power_w(self.converter_efficiency),
+            self.id_command_a,
+            self.shaft_speed_rad_s,
+        );
         self.torque_equivalent_n_m = torque;
         self.current_limited = !(reachable && self.bus_can_carry());
         self.command(machine.sfo(torque, self.id_command_a, omega_e), omega_e);

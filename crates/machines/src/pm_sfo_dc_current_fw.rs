@@ -1,5 +1,5 @@
 //! Stator Flux Orientation DC Current Controller with Flux Weakening, PM
-//! machine (IMPACT Toolbox v3.00 summary,  section 3): PmSfoTorqueFw with the
+//! machine (IMPACT Toolbox v3.00 summary, section 3): PmSfoTorqueFw with the
 //! torque command derived from a DC current command through the machine's
 //! equations and the Controlled Converter's power balance. Equations in
 //! [`crate::pm`] and `loads::electrical::converter`; ports in [`crate::sfo`].
@@ -45,7 +45,7 @@ impl Block for PmSfoDcCurrentFw {
             converter::EQ_BALANCE,
             converter::EQ_VOLTAGE_LIMIT,
             pm::EQ_SFO,
-            pm::EQ_FLUX_WEAKENING,
+            pm::flux_weakening::EQ_FLUX_WEAKENING,
             pm::EQ_VOLTAGES,
             pm::EQ_TORQUE,
         ],
@@ -55,8 +55,7 @@ impl Block for PmSfoDcCurrentFw {
             controllers: each evaluation nests the flux-weakening search inside the torque search (bounded, a few \
             tens of microseconds).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
@@ -69,9 +68,9 @@ impl Block for PmSfoDcCurrentFw {
     fn outputs(&mut self, _time: f64, _: &()) {
         let machine = self.pm();
         let omega_e = machine.electrical_speed(self.shaft_speed_rad_s);
-        let v_limit = self.voltage_limit_v();
+        let v_limit = self.voltage_limit_v(self.bus_voltage_v);
         let (torque, reachable) = machine.fw_torque_for_power(
-            self.commanded_machine_power_w(),
+            self.commanded_machine_power_w(self.converter_efficiency),
             self.id_command_a,
             self.shaft_speed_rad_s,
             v_limit,

@@ -1,5 +1,5 @@
 //! Stator Flux Orientation Torque Vector Controller with Flux Weakening, PM
-//! machine (IMPACT Toolbox v3.00 summary,  section 3): as PmSfoTorque up to the
+//! machine (IMPACT Toolbox v3.00 summary, section 3): as PmSfoTorque up to the
 //! speed where the commanded point's voltage reaches the converter's
 //! limit; above it ids goes negative to hold |vs| at the limit while iqs
 //! gives the torque. Equations in [`crate::pm`]; ports in [`crate::sfo`].
@@ -50,7 +50,7 @@ impl Block for PmSfoTorqueFw {
             pm::EQ_VOLTAGES,
             pm::EQ_TORQUE,
             converter::EQ_VOLTAGE_LIMIT,
-            pm::EQ_FLUX_WEAKENING,
+            pm::flux_weakening::EQ_FLUX_WEAKENING,
         ],
         default_data: pm::DERIVATION,
         limitations: "Steady state; the machine's constants must be those of the machine driven (the defaults are), \
@@ -58,8 +58,7 @@ impl Block for PmSfoTorqueFw {
             torque and speed are what the machine equations need, whatever the winding's rating. The ids search is \
             bounded at -lambda_m / Ld (the d-axis flux cancelled).",
     };
-    const DEFAULT_EXPERIMENT: DefaultExperiment =
-        DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.01 };
+    const DEFAULT_EXPERIMENT: DefaultExperiment = crate::DEFAULT_EXPERIMENT;
 
     fmu_runtime::no_tables!();
 
@@ -71,7 +70,12 @@ impl Block for PmSfoTorqueFw {
     fn outputs(&mut self, _time: f64, _: &()) {
         let machine = self.pm();
         let omega_e = machine.electrical_speed(self.shaft_speed_rad_s);
-        let f = machine.flux_weakening(self.torque_command_n_m, self.id_command_a, omega_e, self.voltage_limit_v());
+        let f = machine.flux_weakening(
+            self.torque_command_n_m,
+            self.id_command_a,
+            omega_e,
+            self.voltage_limit_v(self.bus_voltage_v),
+        );
         self.command(f.point, omega_e);
         self.flux_weakening = f.flux_weakening;
         self.torque_limited = f.torque_limited;
