@@ -1,6 +1,6 @@
 """The demonstration vehicle (tools/systems/DemoVehicle.json) over
 its mission: what it records, its energy bookkeeping and its summary
-figures, for `make demo`, tests/test_demo_vehicle.py and the design sweep
+figures, for `make demo`, tests/system/test_demo_vehicle.py and the design sweep
 (tools/demo/sweep.py), all through vehicle_system's fixed-step Jacobi master
 over fmpy.
 

@@ -4,7 +4,7 @@ FMU's own modelDescription.xml as a master would, after extracting the FMU
 into a folder of its own.
 
 Every Real input is driven at the midpoint of its declared [min, max], or at
-1.0 when a bound is missing (the rule of tests/test_fmi_conformance.py); the
+1.0 when a bound is missing (the rule of tests/fmi/test_fmi_conformance.py); the
 experiment is the FMU's DefaultExperiment.
 
 usage: plan.py --unzip DIR --out PLAN FMU...

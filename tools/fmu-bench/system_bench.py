@@ -6,7 +6,7 @@ share of it spent inside our FMUs' fmi2DoStep.
 - Rust master: `fmu-master system` (its stepping loop's own wall time), and
   once more with `--profile`, which times every fmi2DoStep: the time inside
   the FMUs. The other masters call the same FMUs the same number of times
-  on the same trajectory (they agree to 1e-4, tests/test_demo_masters.py),
+  on the same trajectory (they agree to 1e-4, tests/system/test_demo_masters.py),
   so that time is theirs too, and the rest of their wall time is the
   master's (transfers, observers, its own loop).
 - ecos and libcosim: the SSP, stepped to the end in one call.

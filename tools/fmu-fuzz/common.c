@@ -60,7 +60,7 @@ const FnInfo FN[F_COUNT] = {
     [F_SetRealInputDerivatives] = {"fmi2SetRealInputDerivatives", IM | SC | SF | T_, IF_CS},
     [F_GetRealOutputDerivatives] = {"fmi2GetRealOutputDerivatives", IM | SC | SF | T_, IF_CS},
 #ifdef FMUFUZZ_SELFTEST_WRONG_TABLE
-    /* a deliberately wrong row: tests/test_robustness.py checks the oracle notices */
+    /* a deliberately wrong row: tests/fmi/test_robustness.py checks the oracle notices */
     [F_DoStep] = {"fmi2DoStep", SC | IM, IF_CS},
 #else
     [F_DoStep] = {"fmi2DoStep", SC, IF_CS},

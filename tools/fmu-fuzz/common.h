@@ -16,7 +16,7 @@
  * each function belongs to one interface or both), with this project's rule that after fmi2Error
  * only the getters, fmi2Reset, fmi2FreeFMUstate, the status queries and
  * fmi2FreeInstance remain, and after fmi2Fatal only fmi2FreeInstance.
- * tests/test_robustness.py checks that it says exactly what
+ * tests/fmi/test_robustness.py checks that it says exactly what
  * crates/fmu-runtime/src/state_machine.rs (FmiFunction::allowed_in and ::interfaces) says. The numbers are those
  * of the runtime's ModelState, which a serialized state holds. */
 enum State { ST_I, ST_IM, ST_SC, ST_SF, ST_T, ST_E, ST_F, ST_EM, ST_CT, ST_COUNT };
@@ -174,7 +174,7 @@ static inline double rng_unit(Rng *r) { return (double)(rng_next(r) >> 11) * 0x1
 static inline int rng_chance(Rng *r, double p) { return rng_unit(r) < p; }
 
 /* ---- helpers for the harness modes ------------------------------------ */
-/* The inputs the generic pytest suite drives with (tests/test_fmi_conformance.py
+/* The inputs the generic pytest suite drives with (tests/fmi/test_fmi_conformance.py
  * drive_inputs): every Real input at the middle of its declared range, or
  * 1.0 without one, every Boolean input true. `k` of `n` spreads instances
  * over the range instead (k = -1: the middle). */

@@ -1,4 +1,4 @@
-//! Generic Battery (IMPACT Toolbox v3.00 summary,  section 4, figure 10): the
+//! Generic Battery (IMPACT Toolbox v3.00 summary, section 4, figure 10): the
 //! open-circuit voltage V0(SOC) behind a resistance R(SOC), unit data scaled
 //! to a string, SOC by coulomb counting; the current drawn from the battery
 //! in, the terminal voltage out. Shared physics and variables in

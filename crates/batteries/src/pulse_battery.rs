@@ -1,4 +1,4 @@
-//! Pulse Battery (IMPACT Toolbox v3.00 summary,  section 4, figure 11): V0(SOC),
+//! Pulse Battery (IMPACT Toolbox v3.00 summary, section 4, figure 11): V0(SOC),
 //! a series resistance Re(T, V0), and a capacitor C in parallel with
 //! Rt(T, V0); unit data scaled to a string; SOC by coulomb counting and the
 //! capacitor's charge as the two states. Shared physics and variables in

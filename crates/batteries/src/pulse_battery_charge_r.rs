@@ -1,4 +1,4 @@
-//! Pulse Battery with Charge Resistor (IMPACT Toolbox v3.00 summary,  section 4,
+//! Pulse Battery with Charge Resistor (IMPACT Toolbox v3.00 summary, section 4,
 //! figure 12): the pulse battery of figure 11 with a resistor Rc in series
 //! with the capacitor, so that a current step sees Re + Rt Rc / (Rt + Rc)
 //! at once and the RC branch relaxes with C (Rt + Rc). Shared physics and

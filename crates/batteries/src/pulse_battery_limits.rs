@@ -1,4 +1,4 @@
-//! Pulse Battery with Current Limits (IMPACT Toolbox v3.00 summary,  section 4,
+//! Pulse Battery with Current Limits (IMPACT Toolbox v3.00 summary, section 4,
 //! figure 12): the pulse battery with charge resistor, plus the present
 //! largest discharge and charge currents that keep the terminal voltage
 //! and the SOC within their limits over the coming communication step.

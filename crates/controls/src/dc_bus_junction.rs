@@ -5,7 +5,7 @@
 //! currents of several loads itself; this block takes up to eight of them
 //! and hands on their sum (Kirchhoff's current law). Every bus block's
 //! `bus.current` (positive drawing, negative feeding, the convention of
-//! shared/blocks.md) goes to one `loadN.current`; an unconnected input stays
+//! docs/conventions.md) goes to one `loadN.current`; an unconnected input stays
 //! at its start value 0. The bus voltage is not passed through: every block
 //! on the bus takes it straight from the block that holds it (an output may
 //! feed any number of inputs).
@@ -56,7 +56,7 @@ const EQ_KCL: Equation = Equation {
     text: "bus.current = load1.current + load2.current + ... + load8.current (each positive drawing from the bus, \
            negative feeding it; an unconnected input is 0)",
     source: "Kirchhoff's current law at a node (C. Alexander, M. Sadiku, Fundamentals of Electric Circuits, 5th ed. \
-             (2013), section 2.4); the bus convention of shared/blocks.md",
+             (2013), section 2.4); the bus convention of docs/conventions.md",
 };
 
 impl DcBusJunction {

@@ -335,7 +335,7 @@ impl Block for HybridController {
             within the charger's current and power, tapering to full. Every state is advanced exactly \
             over each communication step with the inputs held (no continuous state, no integrator.maxStep).",
         equations: &[EQ_DRIVER, EQ_SPLIT, EQ_DEMAND, EQ_ENERGY, EQ_ENGINE, EQ_PFN],
-        default_data: "Notional ~20 t series-hybrid tracked vehicle (shared/blocks.md): two 150 kW traction motors \
+        default_data: "Notional ~20 t series-hybrid tracked vehicle (docs/conventions.md): two 150 kW traction motors \
             (PmsmScalable's defaults: 477 N.m to 3000 rpm) through reducers of ratio 10 to sprockets of 0.3 m (31.8 \
             kN at the sprockets at low speed), 120 kN of brake, a 300 kW / 2400 rpm diesel (EngineSpeedOut's \
             defaults) on a generator of 1194 N.m, the 600 V bus's battery held between soc 0.6 and 0.75 (up to \

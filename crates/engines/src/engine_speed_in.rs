@@ -1,4 +1,4 @@
-//! Scalable Engine with Speed Input (IMPACT Toolbox v3.00 summary,  section 2):
+//! Scalable Engine with Speed Input (IMPACT Toolbox v3.00 summary, section 2):
 //! throttle, on/off and shaft speed in; net shaft torque, SFC and fuel mass
 //! out. No inertia state: the driven side (a coupling or generator model)
 //! integrates the shaft speed and sends it back. The variables and

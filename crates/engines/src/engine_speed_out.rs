@@ -1,7 +1,7 @@
-//! Scalable Engine with Speed Output (IMPACT Toolbox v3.00 summary,  section 2):
+//! Scalable Engine with Speed Output (IMPACT Toolbox v3.00 summary, section 2):
 //! throttle, on/off and the torque the driven side applies to the shaft in
 //! (negative while it loads the engine: the one sign rule of every shaft
-//! port, ../shared/blocks.md); shaft speed
+//! port, docs/conventions.md); shaft speed
 //! (integrated over the engine's own inertia), developed torque, SFC and
 //! fuel mass out. The variables and equations shared with the speed-input
 //! engine are in [`crate::engine`] (physics in [`crate::map`]); this file

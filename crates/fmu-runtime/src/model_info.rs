@@ -190,31 +190,81 @@ pub fn describe<B: Block>() -> Result<ModelInfo, String> {
 /// changes whenever the interface changes and never otherwise. FNV-1a is
 /// defined by Fowler, Noll and Vo (IETF draft-eastlake-fnv); it is used here
 /// because it is stable across Rust versions, unlike `DefaultHasher`.
-/// Public for fmu-pack's system FMU, whose GUID is made the same way.
+/// Public for fmu-pack's system FMU, whose GUID is made the same way
+/// through [`guid_of_entries`].
 pub fn guid_of(identifier: &str, variables: &[VariableInfo], event_indicators: usize) -> String {
+    guid_of_entries(
+        identifier,
+        event_indicators,
+        variables.iter().map(|v| GuidEntry {
+            value_reference: v.value_reference,
+            name: v.spec.name,
+            type_name: v.var_type.xml_name(),
+            causality: v.spec.causality.xml_name(),
+            variability: &v.variability,
+            initial: &v.initial,
+            unit: v.spec.unit,
+            display_unit: v.spec.display_unit,
+            min: v.spec.min,
+            max: v.spec.max,
+            start: &v.start,
+            derivative_of: &v.derivative_of,
+            depends_on: &v.depends_on,
+        }),
+    )
+}
+
+/// One variable as the GUID hashes it: every attribute the model
+/// description shows, the enumerations and options by their `Debug` text,
+/// so that a model described with borrowed text (fmu-pack's system FMU)
+/// hashes exactly as a block's declaration does.
+pub struct GuidEntry<'a> {
+    pub value_reference: u32,
+    pub name: &'a str,
+    pub type_name: &'a str,
+    pub causality: &'a str,
+    pub variability: &'a dyn std::fmt::Debug,
+    pub initial: &'a dyn std::fmt::Debug,
+    pub unit: &'a str,
+    pub display_unit: &'a str,
+    pub min: f64,
+    pub max: f64,
+    pub start: &'a dyn std::fmt::Debug,
+    pub derivative_of: &'a dyn std::fmt::Debug,
+    pub depends_on: &'a dyn std::fmt::Debug,
+}
+
+/// The GUID over an identifier, the number of event indicators and each
+/// variable's entry (see [`guid_of`] for the hash).
+pub fn guid_of_entries<'a>(
+    identifier: &str,
+    event_indicators: usize,
+    entries: impl IntoIterator<Item = GuidEntry<'a>>,
+) -> String {
     use std::fmt::Write;
     let mut text = String::new();
     text.push_str(identifier);
     let _ = write!(text, "|z:{event_indicators}");
-    for v in variables {
+    for v in entries {
         let _ = write!(
             text,
             "|{}:{}:{}:{}:{:?}:{:?}:{}:{}:{:e}:{:e}:{:?}:{:?}:{:?}",
             v.value_reference,
-            v.spec.name,
-            v.var_type.xml_name(),
-            v.spec.causality.xml_name(),
+            v.name,
+            v.type_name,
+            v.causality,
             v.variability,
             v.initial,
-            v.spec.unit,
-            v.spec.display_unit,
-            v.spec.min,
-            v.spec.max,
+            v.unit,
+            v.display_unit,
+            v.min,
+            v.max,
             v.start,
             v.derivative_of,
             v.depends_on
         );
     }
+    // FNV-1a, 64-bit, over two offset bases: 128 bits for the GUID's digits.
     let lane = |basis: u64| text.bytes().fold(basis, |h, byte| (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3));
     let a = lane(0xcbf2_9ce4_8422_2325);
     let b = lane(0x6c62_272e_07bb_0142);

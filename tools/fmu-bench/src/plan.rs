@@ -28,7 +28,7 @@ pub struct Plan {
 
 /// The value every Real input is driven at: the midpoint of its declared
 /// [min, max], or 1.0 when either bound is missing — the rule of the generic
-/// tests (tests/test_fmi_conformance.py), and of `plan.py`.
+/// tests (tests/fmi/test_fmi_conformance.py), and of `plan.py`.
 pub fn input_value(spec: &VarSpec) -> f64 {
     if spec.min.is_finite() && spec.max.is_finite() { 0.5 * (spec.min + spec.max) } else { 1.0 }
 }

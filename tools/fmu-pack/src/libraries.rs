@@ -24,7 +24,7 @@ impl Library {
     }
 }
 
-/// Every library, in catalogue order (shared/blocks.md).
+/// Every library, in catalogue order (the README's table of blocks).
 pub const LIBRARIES: &[Library] = &[
     Library { name: "engines", blocks: engines::BLOCKS, cdylib_package: "engines-fmu" },
     Library { name: "machines", blocks: machines::BLOCKS, cdylib_package: "machines-fmu" },

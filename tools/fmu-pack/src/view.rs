@@ -149,46 +149,28 @@ impl Start<'_> {
     }
 }
 
-/// The GUID of a model with these variables: the text and hash of
-/// [`fmu_runtime::model_info::guid_of`], which takes the runtime's
-/// declarations (`'static` text) and so cannot hash a system's exposed
-/// signals. The test below holds the two to the same result for every
-/// block, so a system's GUID changes only when what it hashes does.
+/// The GUID of a model with these variables, hashed as the runtime hashes
+/// a block's declaration ([`fmu_runtime::model_info::guid_of_entries`]);
+/// the test below holds the two to the same result for every block.
 pub fn guid_of(identifier: &str, variables: &[Variable<'_>], event_indicators: usize) -> String {
-    use std::fmt::Write;
-    let mut text = String::new();
-    text.push_str(identifier);
-    let _ = write!(text, "|z:{event_indicators}");
-    for v in variables {
-        let _ = write!(
-            text,
-            "|{}:{}:{}:{}:{:?}:{:?}:{}:{}:{:e}:{:e}:{:?}:{:?}:{:?}",
-            v.value_reference,
-            v.spec.name,
-            v.var_type.xml_name(),
-            v.spec.causality.xml_name(),
-            v.variability,
-            v.initial,
-            v.spec.unit,
-            v.spec.display_unit,
-            v.spec.min,
-            v.spec.max,
-            v.start,
-            v.derivative_of,
-            v.depends_on
-        );
-    }
-    // FNV-1a, 64-bit, over two offset bases: 128 bits for the GUID's digits.
-    let lane = |basis: u64| text.bytes().fold(basis, |h, byte| (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3));
-    let a = lane(0xcbf2_9ce4_8422_2325);
-    let b = lane(0x6c62_272e_07bb_0142);
-    format!(
-        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
-        a >> 32,
-        (a >> 16) & 0xffff,
-        a & 0xffff,
-        b >> 48,
-        b & 0xffff_ffff_ffff
+    fmu_runtime::model_info::guid_of_entries(
+        identifier,
+        event_indicators,
+        variables.iter().map(|v| fmu_runtime::model_info::GuidEntry {
+            value_reference: v.value_reference,
+            name: v.spec.name,
+            type_name: v.var_type.xml_name(),
+            causality: v.spec.causality.xml_name(),
+            variability: &v.variability,
+            initial: &v.initial,
+            unit: v.spec.unit,
+            display_unit: v.spec.display_unit,
+            min: v.spec.min,
+            max: v.spec.max,
+            start: &v.start,
+            derivative_of: &v.derivative_of,
+            depends_on: &v.depends_on,
+        }),
     )
 }
 

@@ -1,4 +1,4 @@
-//! AC to AC Converter (IMPACT Toolbox v3.00 summary,  section 7): a solid-state
+//! AC to AC Converter (IMPACT Toolbox v3.00 summary, section 7): a solid-state
 //! converter or iron transformer changing the voltage between two balanced
 //! three-phase AC buses, modelled as a power transformer with an efficiency
 //! that accounts for the direction of power flow, both buses at unity power

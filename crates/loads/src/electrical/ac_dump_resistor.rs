@@ -1,4 +1,4 @@
-//! Three-Phase AC Dump Resistor (IMPACT Toolbox v3.00 summary,  section 7,
+//! Three-Phase AC Dump Resistor (IMPACT Toolbox v3.00 summary, section 7,
 //! electrical loads): a power sink on a three-phase AC bus for regenerative
 //! braking, three equal resistors in wye behind AC switches. The requested
 //! rms current is achieved up to the largest the resistors pass with the

@@ -1,4 +1,4 @@
-//! Controlled Converter (IMPACT Toolbox v3.00 summary,  section 7): the
+//! Controlled Converter (IMPACT Toolbox v3.00 summary, section 7): the
 //! full-bridge inverter/rectifier between the DC bus and a machine's dq
 //! terminals, with a constant efficiency. It applies the controller's dq
 //! voltage commands up to what the bus voltage allows and draws from the

@@ -1,4 +1,4 @@
-//! DC to DC Converter (IMPACT Toolbox v3.00 summary,  section 7): a solid-state
+//! DC to DC Converter (IMPACT Toolbox v3.00 summary, section 7): a solid-state
 //! converter between two DC buses, modelled as a power transformer with an
 //! efficiency that accounts for the direction of power flow. The power to
 //! move is commanded; the currents on each bus follow from the power

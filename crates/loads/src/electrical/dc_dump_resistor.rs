@@ -1,4 +1,4 @@
-//! DC Dump Resistor (IMPACT Toolbox v3.00 summary,  section 7, electrical
+//! DC Dump Resistor (IMPACT Toolbox v3.00 summary, section 7, electrical
 //! loads): a power sink that dumps energy from a DC bus through a resistor
 //! switched by a chopper. The requested average current is achieved up to
 //! the largest the resistor can pass, bus.voltage / resistance at a duty

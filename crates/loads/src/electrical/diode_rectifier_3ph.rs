@@ -1,4 +1,4 @@
-//! Three-Phase Diode Rectifier (IMPACT Toolbox v3.00 summary,  section 7): a
+//! Three-Phase Diode Rectifier (IMPACT Toolbox v3.00 summary, section 7): a
 //! full bridge of ideal diodes from three phase voltages to a DC voltage.
 //! The DC voltage is the highest phase voltage minus the lowest; the DC
 //! current enters at the highest phase and leaves at the lowest, so the AC

@@ -1,4 +1,4 @@
-//! Filter Capacitor (IMPACT Toolbox v3.00 summary,  section 7, electrical
+//! Filter Capacitor (IMPACT Toolbox v3.00 summary, section 7, electrical
 //! loads): a capacitor with a parallel resistor that holds the voltage of a
 //! low-impedance DC bus from the net current everything else draws from it.
 //!

@@ -1,4 +1,4 @@
-//! Active Suspension (IMPACT Toolbox v3.00 summary,  section 7): the
+//! Active Suspension (IMPACT Toolbox v3.00 summary, section 7): the
 //! approximate electric power load of an active electromagnetic suspension
 //! as a function of vehicle speed and terrain, from table data, drawn from
 //! the DC bus as a current.

@@ -1,4 +1,4 @@
-//! Automatic Transmission (IMPACT Toolbox v3.00 summary,  section 7): a set of
+//! Automatic Transmission (IMPACT Toolbox v3.00 summary, section 7): a set of
 //! gear ratios with shifting determined by the engine speed and the throttle
 //! setting. Each gear is the gear pair of [`super::coupling`]; the gear is a
 //! discrete state that changes only at communication points, between an

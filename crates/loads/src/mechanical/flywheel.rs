@@ -1,4 +1,4 @@
-//! Flywheel (IMPACT Toolbox v3.00 summary,  section 7): a rotor with internal
+//! Flywheel (IMPACT Toolbox v3.00 summary, section 7): a rotor with internal
 //! viscous drag, driven by the net torque applied to its shaft, answering
 //! with its speed and reporting its stored energy. Its variables and
 //! equations are in [`super::rotor`], shared with the reset and

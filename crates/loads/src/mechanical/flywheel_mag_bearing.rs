@@ -1,4 +1,4 @@
-//! Flywheel with Magnetic Bearings (IMPACT Toolbox v3.00 summary,  section 7):
+//! Flywheel with Magnetic Bearings (IMPACT Toolbox v3.00 summary, section 7):
 //! the flywheel of [`super::flywheel`] carried by active magnetic bearings,
 //! whose rotating losses ([`super::magnetic_losses`], the same equations as
 //! the MagneticBearing block) drag on the rotor on top of its viscous drag,

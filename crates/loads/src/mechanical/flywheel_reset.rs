@@ -1,4 +1,4 @@
-//! Flywheel with Reset Speed (IMPACT Toolbox v3.00 summary,  section 7): the
+//! Flywheel with Reset Speed (IMPACT Toolbox v3.00 summary, section 7): the
 //! flywheel of [`super::flywheel`] whose stored energy changes by a given
 //! amount within one communication step when triggered, the way a pulsed
 //! alternator gives up the energy of a shot. Its variables and equations,

@@ -1,4 +1,4 @@
-//! Active Magnetic Bearing (IMPACT Toolbox v3.00 summary,  section 7): shaft
+//! Active Magnetic Bearing (IMPACT Toolbox v3.00 summary, section 7): shaft
 //! speed and bearing force in; drag torque, rotating loss and electric loss
 //! out. The loss model is [`super::magnetic_losses`], shared with the
 //! flywheels on magnetic bearings.
@@ -12,7 +12,7 @@ const EQ_POWERS: Equation = Equation {
     text: "shaft.torque = -T_bearing (the drag applied to the shaft, opposing its rotation); power.loss = P_rot = \
            -shaft.torque * shaft.speed; power.electric = P_el",
     source: "P = T w (definition); IMPACT summary section 7 (electric and rotating losses); the one sign rule of every shaft \
-             port (../shared/blocks.md)",
+             port (docs/conventions.md)",
 };
 
 block_variables! {

@@ -1,4 +1,4 @@
-//! Roller Bearing (IMPACT Toolbox v3.00 summary,  section 7): drag torque from
+//! Roller Bearing (IMPACT Toolbox v3.00 summary, section 7): drag torque from
 //! the thrust load, the radial load and viscous drag.
 //!
 //! Sources: SKF General Catalogue, "Friction" (the simplified friction

@@ -1,4 +1,4 @@
-//! Speed Reducer (IMPACT Toolbox v3.00 summary,  section 7): two shafts
+//! Speed Reducer (IMPACT Toolbox v3.00 summary, section 7): two shafts
 //! connected through a gear ratio with a constant efficiency, no
 //! compliance, normal causality. The gear-pair relations and the shaft
 //! variables are in [`super::coupling`], shared with the automatic

@@ -1,4 +1,4 @@
-//! Torque Converter (IMPACT Toolbox v3.00 summary,  section 7): a hydrodynamic
+//! Torque Converter (IMPACT Toolbox v3.00 summary, section 7): a hydrodynamic
 //! pump and turbine; the capacity factor and the torque ratio, tabulated
 //! over the speed ratio, give both shafts' torques from both shafts' speeds.
 //! No explicit efficiency or compliance: the tables carry the variable

@@ -1,4 +1,4 @@
-//! Windage (IMPACT Toolbox v3.00 summary,  section 7): the gas friction loss of
+//! Windage (IMPACT Toolbox v3.00 summary, section 7): the gas friction loss of
 //! a rotor spinning in its housing at a constant (vacuum) pressure.
 //!
 //! The law chosen: the enclosed rotating disk, whose friction moment is
@@ -25,7 +25,7 @@ const EQ_MOMENT: Equation = Equation {
     text: "shaft.torque = -0.5 * momentCoefficient * gasDensity * rotorRadius^5 * w * |w| (applied to the shaft, \
            opposing its rotation)",
     source: "enclosed rotating disk friction moment M = C_M rho w^2 r^5 / 2 (Daily & Nece, ASME J. Basic Eng. 82, \
-             1960), opposing the rotation; the one sign rule of every shaft port (../shared/blocks.md)",
+             1960), opposing the rotation; the one sign rule of every shaft port (docs/conventions.md)",
 };
 const EQ_LOSS: Equation = Equation {
     text: "power.loss = -shaft.torque * w = 0.5 * momentCoefficient * gasDensity * rotorRadius^5 * |w|^3 (~ pressure * w^3)",

@@ -2,7 +2,7 @@
 //! (rust-fmi): load an FMU, set start values by name, step with a fixed
 //! communication step, read the Real outputs. No `unsafe` here: the
 //! importer owns the C calls. Used by `tests/every_fmu.rs` and by the
-//! `fmu-master` command that tests/test_masters.py compares with fmpy.
+//! `fmu-master` command that tests/fmi/test_masters.py compares with fmpy.
 //! [`system`] runs a whole system description with fixed-step Jacobi.
 
 pub mod system;
