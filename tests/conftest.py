@@ -1,14 +1,12 @@
 """Every test that takes `fmu` runs once for each FMU in dist/, so a newly
 packaged block is covered the moment `make fmus` has built it."""
 
-import pathlib
-import sys
+import shutil
+import subprocess
 
 import pytest
 
-sys.path.insert(0, str(pathlib.Path(__file__).parent))
-
-from fmi_harness import Slave, cleanup, fmu_paths, unpack  # noqa: E402
+from helpers import ROOT, Slave, cleanup, fmu_paths, unpack
 
 
 def pytest_generate_tests(metafunc):
@@ -35,6 +33,17 @@ def slaves():
     yield make
     for s in made:
         s.free()
+
+
+@pytest.fixture(scope="session")
+def rust_master():
+    """Builds tools/fmu-fuzz/master (the `fmi` crate's importer) once."""
+    if not shutil.which("cargo"):
+        pytest.skip("cargo is not installed")
+    subprocess.run(["cargo", "build", "--quiet", "--release", "-p", "fmu-master"], cwd=ROOT, check=True, timeout=3600)
+    exe = ROOT / "target" / "release" / "fmu-master"
+    assert exe.exists()
+    return exe
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -5,7 +5,7 @@ induction machine tests."""
 
 import math
 
-from fmi_harness import Slave
+from helpers import Slave
 
 
 class Chain:

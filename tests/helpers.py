@@ -1,0 +1,226 @@
+"""Helpers that drive the FMUs in dist/ through fmpy as the master.
+
+Every FMU is extracted once per test session; `Slave` wraps fmpy's FMU2Slave
+with a logger that keeps every message, so tests can check what an FMU said.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import pathlib
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CoSimulation
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+DIST = ROOT / "dist"
+SYSTEMS = ROOT / "tools" / "systems"
+DEMO = ROOT / "tools" / "demo"
+# What pytest.ini's `pythonpath` puts on the path, for a Python subprocess
+# that imports these helpers (PYTHONPATH, not sys.path edits).
+SUBPROCESS_PYTHONPATH = os.pathsep.join(str(p) for p in (ROOT / "tests", DEMO))
+VENV_BIN = pathlib.Path(os.environ.get("VIRTUAL_ENV", ROOT / ".venv")) / "bin"
+
+# The logger callbacks are the demo masters' too: one module, imported by one
+# name, so one dispatcher for the process (tools/demo/fmi_callbacks.py, on the
+# path through pytest.ini's `pythonpath`).
+from fmi_callbacks import Log, callbacks_with  # noqa: E402, F401  (the tests import both from here)
+
+
+def fmu_paths() -> list[pathlib.Path]:
+    """The blocks' FMUs in dist/. A system packaged by `fmu-pack system`
+    (dist/<name>.fmu beside tools/systems/<name>.json) is left out: its
+    binary is fmpy's FMU container, not our runtime, which is what the
+    generic tests (FMU states, the state table, fuzzing) are about;
+    tests/test_demo_masters.py tests it."""
+    return sorted(p for p in DIST.glob("*.fmu") if not (SYSTEMS / f"{p.stem}.json").exists())
+
+
+def every_fmu_path() -> list[pathlib.Path]:
+    """Every FMU in dist/, the blocks' and the systems' (what the wheel and
+    the docs site ship)."""
+    return sorted(DIST.glob("*.fmu"))
+
+
+@dataclass
+class Unpacked:
+    """An extracted FMU and its model description."""
+
+    path: pathlib.Path
+    directory: str
+    md: object
+    vr: dict = field(default_factory=dict)
+    var: dict = field(default_factory=dict)
+
+    @property
+    def identifier(self) -> str:
+        return self.md.coSimulation.modelIdentifier
+
+    def variables(self, causality: str, type_: str = "Real"):
+        return [v for v in self.md.modelVariables if v.causality == causality and v.type == type_]
+
+
+_cache: dict[pathlib.Path, Unpacked] = {}
+_tmp = tempfile.mkdtemp(prefix="impact-fmu-tests-")
+
+
+def unpack(path: pathlib.Path) -> Unpacked:
+    if path not in _cache:
+        md = read_model_description(str(path))
+        directory = extract(str(path), unzipdir=str(pathlib.Path(_tmp) / path.stem))
+        u = Unpacked(path, directory, md)
+        u.vr = {v.name: v.valueReference for v in md.modelVariables}
+        u.var = {v.name: v for v in md.modelVariables}
+        _cache[path] = u
+    return _cache[path]
+
+
+class Slave:
+    """One instance of an FMU, with its own logger."""
+
+    def __init__(self, u: Unpacked, name: str = "instance", guid: str | None = None, instantiate: bool = True):
+        self.u = u
+        self.log = Log()
+        self.callbacks = callbacks_with(self.log)
+        self.fmu = FMU2Slave(
+            guid=guid or u.md.guid,
+            unzipDirectory=u.directory,
+            modelIdentifier=u.identifier,
+            instanceName=name,
+        )
+        self.time = 0.0
+        if instantiate:
+            self.fmu.instantiate(callbacks=self.callbacks)
+
+    def raw_instantiate(self, kind=fmi2CoSimulation, guid=None, resources=None):
+        """Calls fmi2Instantiate directly and returns the component (None if refused)."""
+        location = resources if resources is not None else pathlib.Path(self.u.directory, "resources").as_uri()
+        return self.fmu.fmi2Instantiate(
+            b"raw",
+            kind,
+            (guid or self.u.md.guid).encode(),
+            location.encode() if isinstance(location, str) else location,
+            ctypes.byref(self.callbacks),
+            0,
+            0,
+        )
+
+    def initialize(self, start_values: dict | None = None, start_time: float = 0.0, stop_time=None):
+        self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+        self.fmu.enterInitializationMode()
+        if start_values:
+            self.set(start_values)
+        self.fmu.exitInitializationMode()
+        self.time = start_time
+        return self
+
+    def set(self, values: dict):
+        for name, value in values.items():
+            v = self.u.var[name]
+            vr = [v.valueReference]
+            if v.type == "Real":
+                self.fmu.setReal(vr, [float(value)])
+            elif v.type == "Integer":
+                self.fmu.setInteger(vr, [int(value)])
+            elif v.type == "Boolean":
+                self.fmu.setBoolean(vr, [bool(value)])
+            else:
+                self.fmu.setString(vr, [str(value)])
+
+    def get(self, name: str):
+        v = self.u.var[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return self.fmu.getReal(vr)[0]
+        if v.type == "Integer":
+            return self.fmu.getInteger(vr)[0]
+        if v.type == "Boolean":
+            return self.fmu.getBoolean(vr)[0]
+        return self.fmu.getString(vr)[0].decode()
+
+    def outputs(self) -> list[float]:
+        """Every Real output, in value-reference order."""
+        vrs = [v.valueReference for v in self.u.variables("output")]
+        return list(self.fmu.getReal(vrs)) if vrs else []
+
+    def step(self, h: float, n: int = 1):
+        for _ in range(n):
+            self.fmu.doStep(self.time, h)
+            self.time += h
+        return self
+
+    def free(self):
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        self.fmu.freeInstance()
+
+
+def default_step(u: Unpacked) -> float:
+    de = u.md.defaultExperiment
+    return float(de.stepSize) if de and de.stepSize else 1e-2
+
+
+def drive_inputs(unpacked) -> dict:
+    """Non-trivial inputs: every Real input at the middle of its range (or 1),
+    every Boolean input true."""
+    values = {}
+    for v in unpacked.md.modelVariables:
+        if v.causality != "input":
+            continue
+        if v.type == "Real":
+            lo = float(v.min) if v.min is not None else None
+            hi = float(v.max) if v.max is not None else None
+            values[v.name] = 0.5 * (lo + hi) if lo is not None and hi is not None else 1.0
+        elif v.type == "Boolean":
+            values[v.name] = True
+    return values
+
+
+def finite(values) -> bool:
+    return all(math.isfinite(x) for x in values)
+
+
+def cleanup():
+    shutil.rmtree(_tmp, ignore_errors=True)
+
+
+def interp(xs, ys, x):
+    """Clamped linear interpolation, written independently of the Rust one
+    (the tests read the shipped tables with it)."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
+    w = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return (1 - w) * ys[i] + w * ys[i + 1]
+
+
+# --------------------------------------------------------------------- other masters
+
+
+def fmutool():
+    exe = shutil.which("fmutool", path=str(VENV_BIN)) or shutil.which("fmutool")
+    if not exe:
+        pytest.skip("fmu-manipulation-toolbox is not installed (tests/requirements.txt)")
+    return exe
+
+
+def ecospy():
+    try:
+        import ecospy  # noqa: F401  (loads libecosc.so, which needs libtbb.so.12)
+    except ImportError as e:
+        pytest.skip(f"ecospy is not importable: {e}")
+    except OSError as e:
+        pytest.fail(f"ecospy is installed but cannot load its engine ({e}); install Debian's libtbb12")
+    import ecospy as module
+
+    return module
