@@ -6,12 +6,14 @@ import subprocess
 
 import pytest
 
-from helpers import ROOT, Slave, cleanup, fmu_paths, unpack
+from helpers import DIST, ROOT, Slave, cleanup, fmu_paths, unpack
 
 
 def pytest_generate_tests(metafunc):
     if "fmu" in metafunc.fixturenames:
         paths = fmu_paths()
+        if not paths:
+            pytest.fail(f"no FMU in {DIST} (run `make fmus`)", pytrace=False)
         metafunc.parametrize("fmu", paths, ids=[p.stem for p in paths])
 
 

@@ -14,7 +14,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, unpack
+from helpers import DIST, require_built, unpack
 
 # tools/demo's modules, on the path through pytest.ini's `pythonpath`.
 import fmi_callbacks  # noqa: E402
@@ -30,9 +30,7 @@ def refusal(value_text: str) -> str:
 
 
 def needs(identifiers):
-    missing = [i for i in identifiers if not (DIST / f"{i}.fmu").exists()]
-    if missing:
-        pytest.skip(f"not built: {missing} (make fmus)")
+    require_built(*identifiers)
 
 
 def test_two_harness_slaves_each_keep_their_own_refusal(slaves):

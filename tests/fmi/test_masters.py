@@ -32,7 +32,7 @@ import zipfile
 
 import pytest
 
-from helpers import DIST, ROOT, Slave, default_step, drive_inputs, ecospy, fmu_paths, fmutool, unpack
+from helpers import DIST, ROOT, Slave, default_step, drive_inputs, ecospy, fmu_paths, fmutool, require_built, unpack
 
 RELATIVE_TOLERANCE = 1e-12
 ABSOLUTE_TOLERANCE = 1e-12
@@ -130,9 +130,7 @@ COUPLED_STEPS = 200
 
 def coupling_fmus(components: dict[str, str]) -> dict[str, pathlib.Path]:
     paths = {c: DIST / f"{ident}.fmu" for c, ident in components.items()}
-    missing = [str(p.name) for p in paths.values() if not p.exists()]
-    if missing:
-        pytest.skip(f"{', '.join(missing)} not in dist/ yet")
+    require_built(*components.values())
     return paths
 
 

@@ -78,7 +78,7 @@ def test_a_fresh_target_directory_builds_the_same_fmu(tmp_path):
     target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     fmu_pack = target / "release" / "fmu-pack"
     if not fmu_pack.exists():
-        pytest.skip("fmu-pack is not built (make fmus builds it)")
+        pytest.fail(f"{fmu_pack} is not built (run `make fmus`)", pytrace=False)
     env = {**os.environ, "CARGO_TARGET_DIR": str(tmp_path / "target")}
     pack(tmp_path / "dist", FRESH_BUILD_BLOCK, command=[str(fmu_pack)], env=env)
     name = f"{FRESH_BUILD_BLOCK}.fmu"

@@ -26,7 +26,7 @@ import subprocess
 
 import pytest
 
-from helpers import DIST, ROOT, ecospy, fmutool, unpack  # rust_master is a fixture of tests/conftest.py
+from helpers import DIST, ROOT, ecospy, fmutool, require_built, unpack  # rust_master is a fixture of tests/conftest.py
 
 DESCRIPTION_FILE = ROOT / "tools" / "systems" / "DemoVehicle.json"
 DESCRIPTION = json.loads(DESCRIPTION_FILE.read_text())
@@ -42,8 +42,7 @@ MASTERS = ["fmpy-container", "libcosim-ssp", "ecos-ssp", "rust-master"]
 
 
 def needs_system():
-    if not (CONTAINER.exists() and SSP.exists()):
-        pytest.skip("dist/DemoVehicle.fmu and .ssp are not built (make fmus)")
+    require_built(CONTAINER.name, SSP.name)
 
 
 def value_reference(output: str) -> int:

@@ -22,7 +22,7 @@ import pytest
 
 import vehicle_mission
 import vehicle_system
-from helpers import DIST, ROOT, unpack
+from helpers import DIST, ROOT, require_built, unpack
 
 DESCRIPTION = json.loads(vehicle_system.DEMO_VEHICLE.read_text())
 MISSION = json.loads((ROOT / "crates" / "missions" / "resources" / "mission_combat_notional.json").read_text())
@@ -36,9 +36,7 @@ RESIDUAL_BOUND = 2e-4  # 6.1e-5 of the sources (about 425 MJ)
 
 
 def needs_fmus():
-    missing = sorted({c["fmu"] for c in DESCRIPTION["components"]} - {p.stem for p in DIST.glob("*.fmu")})
-    if missing:
-        pytest.skip(f"not built: {missing}")
+    require_built(*sorted({c["fmu"] for c in DESCRIPTION["components"]}))
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import pytest
 
 import sweep
 import vehicle_system
-from helpers import DIST
+from helpers import require_built
 
 distributed = pytest.importorskip("dask.distributed")
 STOP_TIME_S = 150.0
@@ -19,8 +19,7 @@ STOP_TIME_S = 150.0
 
 def test_a_sweep_on_a_local_cluster_equals_the_same_runs_done_serially():
     identifiers = {c["fmu"] for c in vehicle_system.load(vehicle_system.DEMO_VEHICLE)["components"]}
-    if not all((DIST / f"{i}.fmu").exists() for i in identifiers):
-        pytest.skip("the vehicle's FMUs are not built")
+    require_built(*sorted(identifiers))
     design = sweep.points([3, 5], [250e3, 350e3], ["mission_combat_notional.json"])
     assert len(design) == 4
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

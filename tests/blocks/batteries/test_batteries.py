@@ -15,35 +15,26 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, interp, unpack
+from helpers import Slave, fmu_named, interp, start
 
 ALL = ["Battery", "BatteryThermalR", "PulseBattery", "PulseBatteryChargeR", "PulseBatteryLimits"]
 PULSE = ["PulseBattery", "PulseBatteryChargeR", "PulseBatteryLimits"]
 WITH_TEMPERATURE = ["BatteryThermalR"] + PULSE
 
 
-def fmu(name):
-    return unpack(DIST / f"{name}.fmu")
-
-
 @pytest.fixture(scope="module", params=ALL)
 def any_battery(request):
-    return fmu(request.param)
+    return fmu_named(request.param)
 
 
 @pytest.fixture(scope="module", params=PULSE)
 def pulse_battery(request):
-    return fmu(request.param)
-
-
-def start(u, name):
-    return float(u.var[name].start)
+    return fmu_named(request.param)
 
 
 def cell_data(u):
     path = pathlib.Path(u.directory, "resources", u.var["cellFile"].start)
     return json.loads(path.read_text())
-
 
 
 def bilinear(table, x, y):
@@ -202,7 +193,7 @@ def test_the_pulse_models_relax_with_the_time_constant_of_their_rc_branch(pulse_
 
 
 def test_the_charge_resistor_changes_the_response_exactly_as_its_circuit_says():
-    pulse, charge_r = fmu("PulseBattery"), fmu("PulseBatteryChargeR")
+    pulse, charge_r = fmu_named("PulseBattery"), fmu_named("PulseBatteryChargeR")
     sp, sc = String(pulse), String(charge_r)
     soc, t_k, i = 0.55, 283.15, 250.0
     values = {"socInitial": soc, "temperature": t_k, "capacity": 1e15, "bus.current": i}
@@ -298,7 +289,7 @@ def test_terminal_energy_plus_losses_equals_the_drop_of_stored_energy(any_batter
 
 @pytest.fixture(scope="module")
 def limits():
-    return fmu("PulseBatteryLimits")
+    return fmu_named("PulseBatteryLimits")
 
 
 @pytest.mark.parametrize("soc, t_k, h", [(0.2, 253.15, 0.1), (0.1, 298.15, 0.5), (0.45, 233.15, 1.0)])
@@ -455,5 +446,5 @@ def test_a_missing_table_file_or_table_is_refused(any_battery, tmp_path):
 
 def test_temperature_inputs_declare_their_range():
     for name in WITH_TEMPERATURE:
-        v = fmu(name).var["temperature"]
+        v = fmu_named(name).var["temperature"]
         assert (float(v.min), float(v.max), v.unit) == (233.15, 333.15, "K")

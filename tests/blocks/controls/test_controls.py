@@ -14,27 +14,16 @@ import math
 
 import pytest
 
-from helpers import DIST, Slave, unpack
+from helpers import Slave, fmu_named, start
 
 IDENTIFIERS = ["DcBusJunction", "HybridController"]
 H = 0.01
 LOADS = [f"load{k}.current" for k in range(1, 9)]
 
 
-def fmu(name):
-    path = DIST / f"{name}.fmu"
-    if not path.exists():
-        pytest.skip(f"{path} is not built")
-    return unpack(path)
-
-
-def start(u, name):
-    return float(u.var[name].start)
-
-
 def test_the_first_input_of_every_block_is_a_real():
     for name in IDENTIFIERS:
-        u = fmu(name)
+        u = fmu_named(name)
         inputs = [v for v in u.md.modelVariables if v.causality == "input"]
         assert inputs[0].type == "Real", name
 
@@ -43,20 +32,18 @@ def test_the_first_input_of_every_block_is_a_real():
 
 
 def test_junction_ports_are_eight_loads_and_one_bus_current_with_the_bus_units():
-    u = fmu("DcBusJunction")
+    u = fmu_named("DcBusJunction")
     inputs = [v.name for v in u.md.modelVariables if v.causality == "input"]
     outputs = [v.name for v in u.md.modelVariables if v.causality == "output"]
     assert inputs == LOADS and outputs == ["bus.current"]
     assert all(u.var[n].unit == "A" and float(u.var[n].start) == 0.0 for n in LOADS + []) and u.var["bus.current"].unit == "A"
     # The one output wires into the voltage-holding block's one input of the same name and unit.
-    battery = DIST / "Battery.fmu"
-    if battery.exists():
-        b = unpack(battery)
-        assert b.var["bus.current"].causality == "input" and b.var["bus.current"].unit == "A"
+    b = fmu_named("Battery")
+    assert b.var["bus.current"].causality == "input" and b.var["bus.current"].unit == "A"
 
 
 def test_junction_sums_any_currents_at_every_point_without_delay():
-    s = Slave(fmu("DcBusJunction")).initialize()
+    s = Slave(fmu_named("DcBusJunction")).initialize()
     assert s.get("bus.current") == 0.0
     for k in range(200):
         currents = [250.0 * math.sin(0.37 * k + j) - 40.0 * j for j in range(8)]
@@ -70,11 +57,8 @@ def test_junction_sums_any_currents_at_every_point_without_delay():
 
 
 def test_a_battery_behind_a_junction_supplies_exactly_what_the_loads_draw():
-    battery = DIST / "Battery.fmu"
-    if not battery.exists():
-        pytest.skip("Battery.fmu is not built")
-    b = unpack(battery)
-    j = Slave(fmu("DcBusJunction")).initialize()
+    b = fmu_named("Battery")
+    j = Slave(fmu_named("DcBusJunction")).initialize()
     bat = Slave(b).initialize()
     drawn_charge = 0.0
     for k in range(500):
@@ -120,17 +104,10 @@ CONTROLLER_OUTPUTS = [
 ]
 
 
-def other(name):
-    path = DIST / f"{name}.fmu"
-    if not path.exists():
-        pytest.skip(f"{path} is not built")
-    return unpack(path)
-
-
 def test_controller_ports_wire_to_the_blocks_they_drive_without_glue():
-    c = fmu("HybridController")
+    c = fmu_named("HybridController")
     for mine, block, theirs in CONTROLLER_INPUTS + CONTROLLER_OUTPUTS:
-        u = other(block)
+        u = fmu_named(block)
         a, b = c.var[mine], u.var[theirs]
         expected = "input" if (mine, block, theirs) in CONTROLLER_OUTPUTS else "output"
         assert b.causality == expected, (mine, block, theirs)
@@ -145,7 +122,7 @@ def test_controller_ports_wire_to_the_blocks_they_drive_without_glue():
 
 
 def test_controller_pi_step_response_through_fmpy_is_the_closed_form():
-    c = fmu("HybridController")
+    c = fmu_named("HybridController")
     m, wn, zeta = start(c, "vehicle.mass"), start(c, "driver.naturalFrequency"), start(c, "driver.damping")
     k, ti = 2 * zeta * wn * m, 2 * zeta / wn
     e = 0.2
@@ -162,11 +139,11 @@ class Drive:
     as in shared/blocks.md, Gauss-Seidel at each communication point."""
 
     def __init__(self, controller_starts=None, vehicle_starts=None):
-        self.c = Slave(fmu("HybridController"), "controller").initialize(
+        self.c = Slave(fmu_named("HybridController"), "controller").initialize(
             {"pfn.soc": 1.0, "battery.soc": 0.7, **(controller_starts or {})})
-        self.motors = [Slave(other("PmsmScalable"), f"motor{k}").initialize() for k in range(2)]
-        self.reducers = [Slave(other("SpeedReducer"), f"reducer{k}").initialize() for k in range(2)]
-        self.vehicle = Slave(other("TrackedVehicleTurning"), "vehicle").initialize(vehicle_starts or {})
+        self.motors = [Slave(fmu_named("PmsmScalable"), f"motor{k}").initialize() for k in range(2)]
+        self.reducers = [Slave(fmu_named("SpeedReducer"), f"reducer{k}").initialize() for k in range(2)]
+        self.vehicle = Slave(fmu_named("TrackedVehicleTurning"), "vehicle").initialize(vehicle_starts or {})
         self.parts = [self.c, *self.motors, *self.reducers, self.vehicle]
 
     def step(self, reference, h=H):
@@ -217,9 +194,9 @@ def test_the_driver_follows_a_speed_profile_through_the_real_drive_line():
 
 
 def test_the_pfn_is_charged_ahead_of_the_weapon_event_and_between_its_shots():
-    c = Slave(fmu("HybridController"), "controller").initialize({"battery.soc": 0.7})
-    pfn = Slave(other("PulseFormingNetwork"), "pfn").initialize()
-    weapon = Slave(other("PulsedWeapon"), "weapon").initialize()
+    c = Slave(fmu_named("HybridController"), "controller").initialize({"battery.soc": 0.7})
+    pfn = Slave(fmu_named("PulseFormingNetwork"), "pfn").initialize()
+    weapon = Slave(fmu_named("PulsedWeapon"), "weapon").initialize()
     shots, t = [], 0.0
     trigger_at = 10.0
     peak_bus_w, peak_soc = 0.0, 0.0
@@ -246,8 +223,8 @@ def test_the_pfn_is_charged_ahead_of_the_weapon_event_and_between_its_shots():
 
 
 def test_the_energy_manager_cranks_the_engine_and_holds_it_on_its_speed_line():
-    e_u, g_u = other("EngineSpeedOut"), other("PmsmScalable")
-    c = Slave(fmu("HybridController"), "controller").initialize({"pfn.soc": 1.0, "battery.soc": 0.55})
+    e_u, g_u = fmu_named("EngineSpeedOut"), fmu_named("PmsmScalable")
+    c = Slave(fmu_named("HybridController"), "controller").initialize({"pfn.soc": 1.0, "battery.soc": 0.55})
     engine = Slave(e_u, "engine").initialize({"speedInitial": 0.0})
     w_rated = start(e_u, "ratedSpeed")
     generator = Slave(g_u, "generator").initialize(
@@ -276,7 +253,7 @@ def test_the_energy_manager_cranks_the_engine_and_holds_it_on_its_speed_line():
 
 
 def test_controller_bad_parameters_are_refused_naming_them():
-    c = fmu("HybridController")
+    c = fmu_named("HybridController")
     for values, text in [({"soc.low": 0.9}, '"soc.low"'), ({"pfn.taperTime": 0.0}, '"pfn.taperTime"'),
                          ({"driver.naturalFrequency": 0.0}, '"driver.naturalFrequency"')]:
         s = Slave(c)

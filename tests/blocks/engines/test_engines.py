@@ -8,7 +8,7 @@ import pathlib
 
 import pytest
 
-from helpers import DIST, Slave, unpack
+from helpers import DIST, Slave, start, unpack
 
 EPS = 2.2204e-16
 
@@ -21,10 +21,6 @@ def speed_in():
 @pytest.fixture(scope="module")
 def speed_out():
     return unpack(DIST / "EngineSpeedOut.fmu")
-
-
-def start(u, name):
-    return float(u.var[name].start)
 
 
 def shipped_map(u):

@@ -16,7 +16,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, unpack
+from helpers import DIST, Slave, start, unpack
 
 IDENTIFIERS = ["DcDcConverter", "AcAcConverter", "DcDumpResistor", "AcDumpResistor", "FilterCapacitor"]
 SQRT3 = math.sqrt(3.0)
@@ -26,10 +26,6 @@ BALANCE = 1e-9  # relative, the issue's tolerance
 @pytest.fixture(scope="module")
 def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
-
-
-def start(u, name):
-    return float(u.var[name].start)
 
 
 def test_every_identifier_is_in_dist():

@@ -17,7 +17,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, interp, unpack
+from helpers import DIST, Slave, interp, start, unpack
 
 IDENTIFIERS = [
     "SpeedReducer", "TorqueConverter", "AutomaticTransmission", "RollerBearing", "MagneticBearing",
@@ -30,14 +30,9 @@ def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
 
 
-def start(u, name):
-    return float(u.var[name].start)
-
-
 def resource(u, parameter):
     """The shipped data file a String parameter names, parsed."""
     return json.loads(pathlib.Path(u.directory, "resources", u.var[parameter].start).read_text())
-
 
 
 def test_every_identifier_is_in_dist():

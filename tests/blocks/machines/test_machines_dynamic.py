@@ -32,7 +32,7 @@ CONSTANTS = ["poles", "statorResistance", "rotorResistance", "statorLeakageInduc
 
 @pytest.fixture(scope="module")
 def fmus():
-    return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS if (DIST / f"{name}.fmu").exists()}
+    return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
 
 
 def test_every_identifier_is_in_dist():

@@ -24,8 +24,7 @@ import random
 
 import pytest
 
-import machine_chain
-from helpers import DIST, Slave, unpack
+from helpers import DIST, Slave, chains, start, unpack
 
 RPM = math.pi / 30
 TORQUE = ["ImRfoTorque", "ImGmtaTorque"]
@@ -43,15 +42,10 @@ def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
 
 
-def start(u, name):
-    v = u.var[name]
-    return int(v.start) if v.type == "Integer" else float(v.start)
-
-
 @pytest.fixture
 def chain(fmus):
     """Controller -> ControlledConverter -> InductionDq, each a fresh instance."""
-    yield from machine_chain.chains(fmus, "InductionDq")
+    yield from chains(fmus, "InductionDq")
 
 
 def phasors(p, vq, vd, we, w):

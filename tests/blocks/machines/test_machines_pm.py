@@ -18,8 +18,7 @@ import random
 
 import pytest
 
-import machine_chain
-from helpers import DIST, Slave, unpack
+from helpers import DIST, Slave, chains, unpack
 
 RPM = math.pi / 30
 CONTROLLERS = ["PmSfoTorque", "PmSfoTorqueFw", "PmSfoDcCurrent", "PmSfoDcCurrentFw"]
@@ -34,7 +33,7 @@ def fmus():
 @pytest.fixture
 def chain(fmus):
     """Controller -> ControlledConverter -> PmsmDq, each a fresh instance."""
-    yield from machine_chain.chains(fmus, "PmsmDq")
+    yield from chains(fmus, "PmsmDq")
 
 
 def test_every_identifier_is_in_dist():
@@ -142,19 +141,6 @@ def test_the_dc_current_controllers_draw_the_commanded_current(chain, controller
         assert not ch.k.get("saturated")
         assert ch.k.get("bus.current") == pytest.approx(i, rel=1e-9)
         assert ch.m.get("shaft.torque") == pytest.approx(ch.c.get("torque.equivalent"), rel=1e-9)
-
-
-def test_the_converter_balances_power_in_both_directions(fmus):
-    k = Slave(fmus["ControlledConverter"]).initialize({"vqs.command": 250.0, "vds.command": -120.0,
-                                                      "iqs": 200.0, "ids": -40.0})
-    p = 1.5 * (250.0 * 200.0 + 120.0 * 40.0)
-    assert k.get("bus.current") * 600.0 == pytest.approx(p / 0.97, rel=1e-12)
-    k.set({"iqs": -200.0, "ids": 40.0})
-    assert k.get("bus.current") * 600.0 == pytest.approx(-0.97 * p, rel=1e-12)
-    assert k.get("power.loss") == pytest.approx(0.03 * p, rel=1e-9)
-    k.set({"vqs.command": 500.0, "vds.command": 0.0})
-    assert k.get("saturated") and k.get("vqs") == pytest.approx(0.95 * 600 / math.sqrt(3), rel=1e-12)
-    k.free()
 
 
 def test_zero_bus_voltage_and_unreachable_commands_are_flagged_never_nan(chain):

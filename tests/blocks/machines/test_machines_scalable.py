@@ -13,16 +13,12 @@ import random
 
 import pytest
 
-from helpers import DIST, Slave, unpack
+from helpers import DIST, Slave, start, unpack
 
 
 @pytest.fixture(scope="module")
 def machine():
     return unpack(DIST / "PmsmScalable.fmu")
-
-
-def start(u, name):
-    return float(u.var[name].start)
 
 
 def shipped_map(u):

@@ -10,16 +10,9 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, unpack
+from helpers import Slave, fmu_named
 
 IDENTIFIERS = ["Terrain", "PulsedWeapon", "MissionMobility"]
-
-
-def fmu(name):
-    path = DIST / f"{name}.fmu"
-    if not path.exists():
-        pytest.skip(f"{path} is not built")
-    return unpack(path)
 
 
 def resource(u, parameter):
@@ -64,7 +57,7 @@ POSITIONS = [(0.0, 0.0), (2650.0, 0.0), (2733.3, 150.0), (3000.0, -77.0), (3310.
 
 
 def test_terrain_is_bilinear_in_the_shipped_map():
-    u = fmu("Terrain")
+    u = fmu_named("Terrain")
     m = resource(u, "terrainFile")
     s = Slave(u).initialize()
     for x, y in POSITIONS:
@@ -84,7 +77,7 @@ def test_terrain_is_bilinear_in_the_shipped_map():
 
 
 def test_terrain_reads_a_replaced_map(tmp_path):
-    u = fmu("Terrain")
+    u = fmu_named("Terrain")
     m = {"x": [-100.0, 0.0, 250.0], "y": [0.0, 40.0, 100.0],
          "grade": [[0.01, 0.02, 0.03], [0.0, -0.05, 0.1], [0.2, 0.0, -0.2]],
          "rollingResistance": [[0.02, 0.03, 0.04], [0.05, 0.06, 0.07], [0.08, 0.09, 0.1]]}
@@ -113,12 +106,12 @@ def test_terrain_reads_a_replaced_map(tmp_path):
 def test_a_bad_terrain_file_is_an_error_naming_the_file_and_the_fault(tmp_path, text, expected):
     path = tmp_path / "bad_terrain.json"
     path.write_text(text)
-    refused_at_init(fmu("Terrain"), {"terrainFile": str(path)}, str(path))
-    refused_at_init(fmu("Terrain"), {"terrainFile": str(path)}, expected)
+    refused_at_init(fmu_named("Terrain"), {"terrainFile": str(path)}, str(path))
+    refused_at_init(fmu_named("Terrain"), {"terrainFile": str(path)}, expected)
 
 
 def test_a_missing_terrain_file_is_an_error_naming_it():
-    refused_at_init(fmu("Terrain"), {"terrainFile": "no_such_terrain.json"}, "no_such_terrain.json\": cannot be read")
+    refused_at_init(fmu_named("Terrain"), {"terrainFile": "no_such_terrain.json"}, "no_such_terrain.json\": cannot be read")
 
 
 # --- PulsedWeapon -----------------------------------------------------------
@@ -127,7 +120,7 @@ def test_a_missing_terrain_file_is_an_error_naming_it():
 def weapon_with(tmp_path, offsets, energies, name="shots.json"):
     path = tmp_path / name
     path.write_text(json.dumps({"offset": offsets, "energy": energies}))
-    return Slave(fmu("PulsedWeapon")).initialize({"shotFile": str(path)})
+    return Slave(fmu_named("PulsedWeapon")).initialize({"shotFile": str(path)})
 
 
 def run_weapon(s, h, n, triggers=()):
@@ -173,7 +166,7 @@ def test_weapon_restarts_its_sequence_on_a_new_trigger(tmp_path):
 
 
 def test_weapon_fires_its_shipped_burst_from_a_mission_trigger():
-    u = fmu("PulsedWeapon")
+    u = fmu_named("PulsedWeapon")
     shots = resource(u, "shotFile")
     s = Slave(u).initialize()
     h = 0.1
@@ -195,12 +188,12 @@ def test_weapon_fires_its_shipped_burst_from_a_mission_trigger():
 def test_a_bad_shot_file_is_an_error_naming_the_file_and_the_fault(tmp_path, text, expected):
     path = tmp_path / "bad_shots.json"
     path.write_text(text)
-    refused_at_init(fmu("PulsedWeapon"), {"shotFile": str(path)}, f'table file "{path}": ')
-    refused_at_init(fmu("PulsedWeapon"), {"shotFile": str(path)}, expected)
+    refused_at_init(fmu_named("PulsedWeapon"), {"shotFile": str(path)}, f'table file "{path}": ')
+    refused_at_init(fmu_named("PulsedWeapon"), {"shotFile": str(path)}, expected)
 
 
 def test_a_missing_shot_file_is_an_error_naming_it():
-    refused_at_init(fmu("PulsedWeapon"), {"shotFile": "/no/such/shots.json"}, "/no/such/shots.json\": cannot be read")
+    refused_at_init(fmu_named("PulsedWeapon"), {"shotFile": "/no/such/shots.json"}, "/no/such/shots.json\": cannot be read")
 
 
 # --- MissionMobility --------------------------------------------------------
@@ -211,7 +204,7 @@ def mission_with(tmp_path, legs, name="mission.json", start=None):
     path.write_text(json.dumps({"legs": legs}))
     values = {"missionFile": str(path)}
     values.update(start or {})
-    return Slave(fmu("MissionMobility")).initialize(values)
+    return Slave(fmu_named("MissionMobility")).initialize(values)
 
 
 def read_mission(s):
@@ -300,7 +293,7 @@ def test_weapon_trigger_lasts_one_step_and_drives_pulsed_weapon(tmp_path):
     m = mission_with(tmp_path, legs)
     shots = tmp_path / "two_shots.json"
     shots.write_text(json.dumps({"offset": [0.0, 0.5], "energy": [1.0e6, 1.0e6]}))
-    w = Slave(fmu("PulsedWeapon"), name="weapon").initialize({"shotFile": str(shots)})
+    w = Slave(fmu_named("PulsedWeapon"), name="weapon").initialize({"shotFile": str(shots)})
     h = 0.1
     triggers, fires = [], []
     for k in range(70):
@@ -322,7 +315,7 @@ def test_weapon_trigger_lasts_one_step_and_drives_pulsed_weapon(tmp_path):
     ("mission_epa_hwfet.json", "epa_hwfet.csv", 765, 10.26),
 ])
 def test_the_epa_cycle_missions_follow_their_csv_at_every_sample(mission, csv, duration, miles):
-    u = fmu("MissionMobility")
+    u = fmu_named("MissionMobility")
     rows = [line.split(",") for line in pathlib.Path(u.directory, "resources", csv).read_text().splitlines()
             if line and not line.startswith("#") and not line.startswith("time")]
     trace = [(float(t), float(v)) for t, v in rows]
@@ -342,7 +335,7 @@ def test_the_epa_cycle_missions_follow_their_csv_at_every_sample(mission, csv, d
 
 
 def test_the_notional_combat_mission_runs_about_an_hour_with_three_weapon_events():
-    u = fmu("MissionMobility")
+    u = fmu_named("MissionMobility")
     m = resource(u, "missionFile")
     assert sum(1 for leg in m["legs"] if leg.get("weapon")) == 3
     s = Slave(u).initialize()
@@ -369,12 +362,12 @@ def test_the_notional_combat_mission_runs_about_an_hour_with_three_weapon_events
 def test_a_bad_mission_is_an_error_naming_the_file_and_the_fault(tmp_path, mission, expected):
     path = tmp_path / "bad_mission.json"
     path.write_text(json.dumps(mission))
-    refused_at_init(fmu("MissionMobility"), {"missionFile": str(path)}, f'table file "{path}": ')
-    refused_at_init(fmu("MissionMobility"), {"missionFile": str(path)}, expected)
+    refused_at_init(fmu_named("MissionMobility"), {"missionFile": str(path)}, f'table file "{path}": ')
+    refused_at_init(fmu_named("MissionMobility"), {"missionFile": str(path)}, expected)
 
 
 def test_a_malformed_or_missing_mission_or_cycle_file_is_an_error_naming_it(tmp_path):
-    u = fmu("MissionMobility")
+    u = fmu_named("MissionMobility")
     path = tmp_path / "truncated.json"
     path.write_text('{"legs": [{"duration": 5, "speed": 3.0}')
     refused_at_init(u, {"missionFile": str(path)}, f'table file "{path}": malformed JSON')

@@ -19,7 +19,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, unpack
+from helpers import DIST, Slave, start, unpack
 
 IDENTIFIERS = ["PulsedAlternator", "PulseFormingNetwork", "HighPowerMicrowave", "EmArmorDcCharger", "EmArmor"]
 H = 0.01
@@ -28,10 +28,6 @@ H = 0.01
 @pytest.fixture(scope="module")
 def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
-
-
-def start(u, name):
-    return float(u.var[name].start)
 
 
 def test_every_identifier_is_in_dist():

@@ -18,18 +18,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, interp, unpack
-
-
-def fmu(name):
-    path = DIST / f"{name}.fmu"
-    if not path.exists():
-        pytest.skip(f"{path} is not built")
-    return unpack(path)
-
-
-def start(u, name):
-    return float(u.var[name].start)
+from helpers import Slave, fmu_named, interp, start
 
 
 def refused(u, values, text, at="init"):
@@ -63,7 +52,7 @@ OPERATING_POINTS = [
 
 
 def test_radiator_coolant_loss_equals_air_gain_and_follows_epsilon_ntu():
-    u = fmu("Radiator")
+    u = fmu_named("Radiator")
     ha, cpc, cpa = start(u, "hA"), start(u, "coolant.specificHeat"), start(u, "air.specificHeat")
     s = Slave(u).initialize()
     for mc, ma, tc, ta in OPERATING_POINTS:
@@ -84,7 +73,7 @@ def test_radiator_coolant_loss_equals_air_gain_and_follows_epsilon_ntu():
 
 def test_two_radiators_stacked_in_the_air_stream():
     """Radiator 1's air outlet is radiator 2's air inlet (IMPACT summary section 6: stacked arrangements)."""
-    u = fmu("Radiator")
+    u = fmu_named("Radiator")
     cpc, cpa = start(u, "coolant.specificHeat"), start(u, "air.specificHeat")
     upstream = Slave(u, name="charge-air cooler").initialize({"hA": 2500.0})
     downstream = Slave(u, name="main radiator").initialize()
@@ -114,7 +103,7 @@ def test_two_radiators_stacked_in_the_air_stream():
 
 
 def test_radiator_zero_flows_are_a_defined_limit():
-    u = fmu("Radiator")
+    u = fmu_named("Radiator")
     s = Slave(u).initialize({"coolant.massFlow": 0.0})
     s.step(0.1)
     assert s.get("heat") == 0.0
@@ -137,11 +126,11 @@ def test_radiator_zero_flows_are_a_defined_limit():
     ("air.specificHeat", 0.0, '"air.specificHeat" = 0 is invalid'),
 ])
 def test_radiator_bad_parameters_are_refused_naming_them(name, value, text):
-    refused(fmu("Radiator"), {name: value}, text)
+    refused(fmu_named("Radiator"), {name: value}, text)
 
 
 def test_radiator_reverse_flow_is_an_error_naming_the_input():
-    s = Slave(fmu("Radiator")).initialize()
+    s = Slave(fmu_named("Radiator")).initialize()
     s.set({"coolant.massFlow": -0.5})
     with pytest.raises(FMICallException):
         s.step(0.1)
@@ -150,7 +139,6 @@ def test_radiator_reverse_flow_is_an_error_naming_the_input():
 
 
 # --- SolidLiquidHx ----------------------------------------------------------
-
 
 
 def hx_convection(u, solid_k, inlet_k, flow, table):
@@ -174,7 +162,7 @@ def hx_convection(u, solid_k, inlet_k, flow, table):
 
 
 def test_hx_at_steady_state_gives_the_coolant_all_the_heat_put_into_the_solid():
-    u = fmu("SolidLiquidHx")
+    u = fmu_named("SolidLiquidHx")
     table = json.loads(pathlib.Path(u.directory, "resources", u.var["viscosityFile"].start).read_text())
     cp = start(u, "coolant.specificHeat")
     for heat, inlet, flow in [(5000.0, 333.15, 0.5), (12000.0, 318.15, 0.9), (2000.0, 350.0, 0.2)]:
@@ -195,7 +183,7 @@ def test_hx_at_steady_state_gives_the_coolant_all_the_heat_put_into_the_solid():
 def test_hx_with_a_constant_viscosity_follows_the_lumped_closed_form(tmp_path):
     flat = tmp_path / "flat_viscosity.json"
     flat.write_text(json.dumps({"temperature": [250.0, 450.0], "viscosity": [8e-4, 8e-4]}))
-    u = fmu("SolidLiquidHx")
+    u = fmu_named("SolidLiquidHx")
     cs, ha, m, cp, heat, tin, t0 = 30000.0, 1200.0, 0.4, 4180.0, 6000.0, 325.0, 300.0
     s = Slave(u).initialize({"viscosityFile": str(flat), "solid.heatCapacity": cs, "hA.reference": ha,
                              "massFlow.reference": m, "coolant.massFlow": m, "heat": heat,
@@ -220,7 +208,7 @@ def test_hx_with_a_constant_viscosity_follows_the_lumped_closed_form(tmp_path):
 
 
 def test_hx_zero_flow_removes_nothing():
-    u = fmu("SolidLiquidHx")
+    u = fmu_named("SolidLiquidHx")
     cs, heat = start(u, "solid.heatCapacity"), start(u, "heat")
     s = Slave(u).initialize({"coolant.massFlow": 0.0})
     s.step(1.0, 20)
@@ -238,7 +226,7 @@ def test_hx_zero_flow_removes_nothing():
     ("hA.reference", -10.0, '"hA.reference" set to -10: outside its range'),
 ])
 def test_hx_bad_parameters_are_refused_naming_them(name, value, text):
-    refused(fmu("SolidLiquidHx"), {name: value}, text)
+    refused(fmu_named("SolidLiquidHx"), {name: value}, text)
 
 
 @pytest.mark.parametrize("text, expected", [
@@ -250,9 +238,9 @@ def test_hx_bad_parameters_are_refused_naming_them(name, value, text):
 def test_hx_bad_viscosity_file_is_an_error_naming_the_file_and_the_fault(tmp_path, text, expected):
     path = tmp_path / "bad_viscosity.json"
     path.write_text(text)
-    refused(fmu("SolidLiquidHx"), {"viscosityFile": str(path)}, f'table file "{path}": ')
-    refused(fmu("SolidLiquidHx"), {"viscosityFile": str(path)}, expected)
-    refused(fmu("SolidLiquidHx"), {"viscosityFile": "no_such_viscosity.json"}, "cannot be read")
+    refused(fmu_named("SolidLiquidHx"), {"viscosityFile": str(path)}, f'table file "{path}": ')
+    refused(fmu_named("SolidLiquidHx"), {"viscosityFile": str(path)}, expected)
+    refused(fmu_named("SolidLiquidHx"), {"viscosityFile": "no_such_viscosity.json"}, "cannot be read")
 
 
 # --- InsulatedSump ----------------------------------------------------------
@@ -281,7 +269,7 @@ def simpson(f, a, b, n=20000):
     (0.2, 365.0, 0.6, 0.1, 300.0, 0.3),     # draining
 ])
 def test_sump_with_constant_flows_follows_its_closed_form_and_balances_energy(flows):
-    u = fmu("InsulatedSump")
+    u = fmu_named("InsulatedSump")
     in1, temp1, out1, in2, temp2, out2 = flows
     m0, t0, cp = start(u, "massInitial"), start(u, "temperatureInitial"), start(u, "specificHeat")
     rho, area = start(u, "density"), start(u, "area")
@@ -306,7 +294,7 @@ def test_sump_with_constant_flows_follows_its_closed_form_and_balances_energy(fl
 
 
 def test_sump_that_runs_dry_is_held_at_empty_with_a_warning():
-    u = fmu("InsulatedSump")
+    u = fmu_named("InsulatedSump")
     s = Slave(u).initialize({"massInitial": 6.0, "loop1.massFlowOut": 1.1})
     warned = []
     for k in range(20):
@@ -331,15 +319,15 @@ def test_sump_that_runs_dry_is_held_at_empty_with_a_warning():
     ("density", 0.0, '"density" = 0 is invalid'),
 ])
 def test_sump_bad_parameters_are_refused_naming_them(name, value, text):
-    refused(fmu("InsulatedSump"), {name: value}, text)
+    refused(fmu_named("InsulatedSump"), {name: value}, text)
 
 
 def test_a_motor_loop_closes_through_exchanger_radiator_and_sump():
     """SolidLiquidHx -> Radiator -> InsulatedSump -> back to SolidLiquidHx, one loop at 0.5 kg/s: at steady
     state the radiator rejects the motor's heat and every block balances."""
-    hx = Slave(fmu("SolidLiquidHx"), name="motor").initialize({"heat": 8000.0})
-    rad = Slave(fmu("Radiator"), name="radiator").initialize({"coolant.massFlow": 0.5, "hA": 1500.0})
-    sump = Slave(fmu("InsulatedSump"), name="sump").initialize(
+    hx = Slave(fmu_named("SolidLiquidHx"), name="motor").initialize({"heat": 8000.0})
+    rad = Slave(fmu_named("Radiator"), name="radiator").initialize({"coolant.massFlow": 0.5, "hA": 1500.0})
+    sump = Slave(fmu_named("InsulatedSump"), name="sump").initialize(
         {"loop1.massFlowIn": 0.5, "loop1.massFlowOut": 0.5, "loop2.massFlowIn": 0.0, "loop2.massFlowOut": 0.0})
     h = 2.0
     for _ in range(3000):
@@ -350,6 +338,6 @@ def test_a_motor_loop_closes_through_exchanger_radiator_and_sump():
             s.step(h)
     assert hx.get("heat.toCoolant") == pytest.approx(8000.0, rel=1e-6)
     assert rad.get("heat") == pytest.approx(8000.0, rel=1e-6)
-    assert sump.get("mass") == start(fmu("InsulatedSump"), "massInitial")
+    assert sump.get("mass") == start(fmu_named("InsulatedSump"), "massInitial")
     for s in (hx, rad, sump):
         s.free()

@@ -16,7 +16,7 @@ import pathlib
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from helpers import DIST, Slave, interp, unpack
+from helpers import DIST, Slave, interp, start, unpack
 
 IDENTIFIERS = ["Vehicle2Dof", "TrackedVehicleTurning", "AmphibiousVehicle"]
 G = 9.80665
@@ -26,10 +26,6 @@ H = 0.1  # communication step, s
 @pytest.fixture(scope="module")
 def fmus():
     return {name: unpack(DIST / f"{name}.fmu") for name in IDENTIFIERS}
-
-
-def start(u, name):
-    return float(u.var[name].start)
 
 
 def mass(u, fuel=None):
@@ -45,7 +41,6 @@ def drive(u, torque):
 
 def run(s, duration):
     s.step(H, int(round(duration / H)))
-
 
 
 def test_every_identifier_is_in_dist():
