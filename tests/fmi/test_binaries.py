@@ -1,4 +1,4 @@
-"""The binaries inside every FMU in dist/ (issue 17): only the FMI 2.0
+"""The binaries inside every FMU in dist/: only the FMI 2.0
 functions exported, stripped, built with no trace of the directory they were
 built in, and each FMU under 600 KB.
 
@@ -33,7 +33,7 @@ MODEL_EXCHANGE = {
     "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates",
 }  # fmt: skip
 
-# The issue's bound on a whole .fmu (binary, model description, data files,
+# The bound on a whole .fmu (binary, model description, data files,
 # documentation), in bytes.
 MAX_FMU_BYTES = 600_000
 

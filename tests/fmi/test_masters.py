@@ -1,5 +1,5 @@
 """Every FMU in dist/ under masters other than fmpy, each compared with
-fmpy for the same FMU, inputs and step (issue 5):
+fmpy for the same FMU, inputs and step:
 
 - fmu-manipulation-toolbox's checker, `fmutool -input X.fmu -check`;
 - ecos (ecospy, needs Debian's libtbb12): every FMU alone;

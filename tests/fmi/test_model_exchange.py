@@ -1,4 +1,4 @@
-"""FMI 2.0 Model Exchange (issue 16): every FMU in dist/ is a Model Exchange
+"""FMI 2.0 Model Exchange: every FMU in dist/ is a Model Exchange
 FMU as well as a Co-Simulation one, from the same binary.
 
 - the model description declares both, with the derivatives and the event

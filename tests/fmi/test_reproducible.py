@@ -1,4 +1,4 @@
-"""Building twice from the same commit gives byte-identical FMUs (issue 17).
+"""Building twice from the same commit gives byte-identical FMUs.
 
 Two things make an FMU: the zip archive (fmu-pack's writer: entries in a
 fixed order, one fixed time stamp, fixed permissions, no build date in the

@@ -1,4 +1,4 @@
-"""Robustness of every FMU in dist/ (issue 5), through the real exported C
+"""Robustness of every FMU in dist/, through the real exported C
 functions: the fuzz driver tools/fmu-fuzz (a few seconds per library here;
 `make fuzz` runs 10^6 sequences per library), leaks and invalid accesses
 under valgrind, 64 instances on 8 threads, FMU states carried across

@@ -1,4 +1,4 @@
-"""The demonstration vehicle (issue 15) in four masters, all from the one
+"""The demonstration vehicle in four masters, all from the one
 description tools/systems/DemoVehicle.json packaged by `fmu-pack system`
 (`make fmus`):
 
@@ -9,7 +9,7 @@ description tools/systems/DemoVehicle.json packaged by `fmu-pack system`
 
 Each runs the whole mission (the description's stopTime) at h = 10 ms,
 and the mission outcome (distance driven, fuel used, minimum battery SOC)
-agrees within 1 % (issue 15; in practice to 1e-4, see tools/systems/README.md
+agrees within 1 % (in practice to 1e-4, see tools/systems/README.md
 for the coupling each master uses and why they differ at O(h)). Also: the
 SSP is valid against the SSP 1.0 schema (fmpy's XSDs), the container passes
 fmpy's validation and fmutool's check and takes its parameters down to the

@@ -1,4 +1,4 @@
-"""The demonstration vehicle (tools/systems/DemoVehicle.json, issue 15) as a
+"""The demonstration vehicle (tools/systems/DemoVehicle.json) as a
 whole, through tools/demo/vehicle_system.py's fixed-step Jacobi master over
 fmpy: its description wires every port once with matching types and units;
 over the whole notional combat mission the controller drives (speed error,

@@ -1,4 +1,4 @@
-"""Road-load energy on the EPA UDDS and HWFET cycles (issue 14): Vehicle2Dof
+"""Road-load energy on the EPA UDDS and HWFET cycles: Vehicle2Dof
 follows the cycle that MissionMobility plays from its shipped mission, with
 a speed-following driver written here, and the work the vehicle reports
 against the aerodynamic drag and the rolling resistance equals the road-load

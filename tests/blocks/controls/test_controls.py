@@ -1,4 +1,4 @@
-"""The controls library (the demonstration vehicle's blocks, issue 15)
+"""The controls library (the demonstration vehicle's blocks)
 through fmpy: DcBusJunction's sum against Kirchhoff's current law with a
 Battery behind it (the bus bookkeeping the vehicle relies on), and the
 HybridController's driver, energy manager and PFN charging laws, closed

@@ -1,4 +1,4 @@
-"""Electrical couplings and loads (IMPACT summary section 7, issue 13) through fmpy:
+"""Electrical couplings and loads (IMPACT summary section 7) through fmpy:
 DcDcConverter, AcAcConverter, DcDumpResistor, AcDumpResistor,
 FilterCapacitor, against balances and closed forms written here
 independently of the Rust code.
@@ -20,7 +20,7 @@ from helpers import DIST, Slave, start, unpack
 
 IDENTIFIERS = ["DcDcConverter", "AcAcConverter", "DcDumpResistor", "AcDumpResistor", "FilterCapacitor"]
 SQRT3 = math.sqrt(3.0)
-BALANCE = 1e-9  # relative, the issue's tolerance
+BALANCE = 1e-9  # relative tolerance of the power balances
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_every_identifier_is_in_dist():
 
 
 @pytest.mark.parametrize("name", IDENTIFIERS)
-def test_the_issue_names_every_port_and_parameter(fmus, name):
+def test_every_required_port_and_parameter_is_declared(fmus, name):
     required = {
         "DcDcConverter": {"input": ["power.command", "high.voltage", "low.voltage"],
                           "output": ["high.current", "low.current", "power.loss"], "parameter": ["efficiency"]},

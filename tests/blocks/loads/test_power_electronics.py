@@ -1,4 +1,4 @@
-"""Three-phase power electronics and the dynamic bus controller (issue 12)
+"""Three-phase power electronics and the dynamic bus controller
 through fmpy: DiodeRectifier3Ph, PwmInverter, LineCommutatedInverter
 (IMPACT summary section 7) and DynamicBusController (IMPACT summary section 3), against
 limits, levels, balances and closed forms written here independently of
@@ -24,7 +24,7 @@ from helpers import DIST, Slave, unpack
 
 IDENTIFIERS = ["DiodeRectifier3Ph", "PwmInverter", "LineCommutatedInverter", "DynamicBusController"]
 SHIFT = 2.0 * math.pi / 3.0
-BALANCE = 1e-9  # relative, the issue's tolerance for the power balance
+BALANCE = 1e-9  # relative tolerance of the power balance
 
 
 @pytest.fixture(scope="module")
@@ -58,12 +58,12 @@ REQUIRED = {
 
 
 @pytest.mark.parametrize("name", IDENTIFIERS)
-def test_the_issue_names_every_port_and_parameter(fmus, name):
+def test_every_required_port_and_parameter_is_declared(fmus, name):
     u = fmus[name]
     for causality, names in REQUIRED[name].items():
         for n in names:
             assert u.var[n].causality == causality and u.var[n].type == "Real", n
-    # Every input of the issue in its order, and the first a Real (the generic tests set it).
+    # Every required input in its order, and the first a Real (the generic tests set it).
     assert [v.name for v in u.md.modelVariables if v.causality == "input"] == REQUIRED[name]["input"]
     assert u.variables("input")[0].name == REQUIRED[name]["input"][0]
     if name == "PwmInverter":

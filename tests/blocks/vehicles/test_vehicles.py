@@ -47,7 +47,7 @@ def test_every_identifier_is_in_dist():
     assert [n for n in IDENTIFIERS if not (DIST / f"{n}.fmu").exists()] == []
 
 
-def test_the_issue_names_every_port_and_parameter(fmus):
+def test_every_required_port_and_parameter_is_declared(fmus):
     common_parameters = {"massEmpty", "sprocketRadius", "dragCoefficient", "frontalArea", "airDensity",
                          "brakeForceMax", "gravity", "speedInitial"}
     required = {
