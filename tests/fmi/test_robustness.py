@@ -284,9 +284,10 @@ s.free()
 
 
 def fmpy_process(mode, fmu, blob, rows):
+    path = os.pathsep.join(filter(None, [SUBPROCESS_PYTHONPATH, os.environ.get("PYTHONPATH")]))
     subprocess.run(
         [sys.executable, "-c", FMPY_SIDE, mode, str(fmu), str(blob), str(rows), str(BEFORE), str(AFTER)],
-        check=True, cwd=ROOT, timeout=300, env={**os.environ, "PYTHONPATH": SUBPROCESS_PYTHONPATH},
+        check=True, cwd=ROOT, timeout=300, env={**os.environ, "PYTHONPATH": path},
     )
 
 
