@@ -38,7 +38,7 @@ def fmu_paths() -> list[pathlib.Path]:
     (dist/<name>.fmu beside tools/systems/<name>.json) is left out: its
     binary is fmpy's FMU container, not our runtime, which is what the
     generic tests (FMU states, the state table, fuzzing) are about;
-    tests/test_demo_masters.py tests it."""
+    tests/system/test_demo_masters.py tests it."""
     return sorted(p for p in DIST.glob("*.fmu") if not (SYSTEMS / f"{p.stem}.json").exists())
 
 

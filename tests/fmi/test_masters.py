@@ -9,13 +9,13 @@ fmpy for the same FMU, inputs and step:
 - the Rust side: the `fmi` crate's FMI 2.0 importer (tools/fmu-fuzz/master),
   through its integration test and its command-line runner.
 
-libcosim running every FMU alone is tests/test_libcosim.py.
+libcosim running every FMU alone is tests/fmi/test_libcosim.py.
 
 Tolerances: a master calls the same binary with the same arguments, so the
 results are the same bits as long as the communication times are the same
 doubles; ecos and fmpy both add h to the time, and agree bit for bit. The
 comparisons are held to a relative 1e-12 (absolute 1e-12 near zero), the
-bound tests/test_libcosim.py uses, to leave room for a master that computes
+bound tests/fmi/test_libcosim.py uses, to leave room for a master that computes
 t = k * h instead.
 """
 

@@ -14,8 +14,8 @@ FMU as well as a Co-Simulation one, from the same binary.
   message naming the call, the state or the variable; FMU states are saved,
   restored and serialized in Model Exchange as in Co-Simulation.
 
-fmpy validation and fmutool's check of every FMU (tests/test_fmi_conformance.py,
-tests/test_masters.py) cover both interfaces, since both are in the one
+fmpy validation and fmutool's check of every FMU (tests/fmi/test_fmi_conformance.py,
+tests/fmi/test_masters.py) cover both interfaces, since both are in the one
 model description they read.
 """
 

@@ -5,7 +5,7 @@ fixed order, one fixed time stamp, fixed permissions, no build date in the
 model description) and the library's binary (rustc and the linker are
 deterministic given the same sources, flags and paths; the only paths in a
 binary are the panic locations, relative or remapped, see
-tests/test_binaries.py). The first test packs every FMU twice and compares
+tests/fmi/test_binaries.py). The first test packs every FMU twice and compares
 both with dist/; the last builds the binaries again from nothing in a fresh
 cargo target directory and compares an FMU with dist/'s."""
 

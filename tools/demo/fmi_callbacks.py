@@ -19,9 +19,9 @@ goes away with its owner, and a late message for it is dropped rather than
 kept for ever. The struct itself keeps its Log alive, so a caller keeps the
 struct for as long as the instance lives (the FMU may keep the pointer).
 
-tests/fmi_harness.py, tools/demo/vehicle_system.py and
+tests/helpers.py, tools/demo/vehicle_system.py and
 tools/demo/pulsed_power_sequence.py import this module by the one name
-`fmi_callbacks` (tools/demo on sys.path): one copy in the process, one
+`fmi_callbacks` (tools/demo on the path; for the tests, pytest.ini's pythonpath): one copy in the process, one
 registry, one dispatcher.
 """
 
