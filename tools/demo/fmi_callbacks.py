@@ -21,7 +21,7 @@ struct for as long as the instance lives (the FMU may keep the pointer).
 
 tests/helpers.py, tools/demo/vehicle_system.py and
 tools/demo/pulsed_power_sequence.py import this module by the one name
-`fmi_callbacks` (tools/demo on sys.path): one copy in the process, one
+`fmi_callbacks` (tools/demo on the path; for the tests, pytest.ini's pythonpath): one copy in the process, one
 registry, one dispatcher.
 """
 
