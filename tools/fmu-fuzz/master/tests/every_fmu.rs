@@ -2,7 +2,7 @@
 //! its default experiment (at most 2000 steps) with finite outputs, an FMU
 //! state taken and restored reproducing the next steps bit for bit, and a
 //! reset run equal to a fresh one. With no FMU built it says so and passes
-//! (`make test` runs it again through tests/test_masters.py once dist/ exists).
+//! (`make test` runs it again through tests/fmi/test_masters.py once dist/ exists).
 
 use std::path::PathBuf;
 
@@ -26,7 +26,7 @@ fn rows(session: &mut Session, h: f64, n: usize) -> Vec<Vec<u64>> {
 
 /// A system packaged by `fmu-pack system` (dist/<name>.fmu beside
 /// tools/systems/<name>.json) is fmpy's FMU container around our blocks,
-/// without FMU states: tests/test_demo_masters.py runs it, not this test.
+/// without FMU states: tests/system/test_demo_masters.py runs it, not this test.
 fn is_system(fmu: &std::path::Path) -> bool {
     let systems = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../systems");
     fmu.file_stem().is_some_and(|stem| systems.join(stem).with_extension("json").exists())
