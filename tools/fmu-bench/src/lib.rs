@@ -25,7 +25,7 @@
 //!
 //! Every column runs the same [`Plan`]: one line per FMU, with the inputs
 //! set to the value the generic tests use ([`input_value`]), and repetitions
-//! of runs of the FMU's DefaultExperiment (see [`measure`]).
+//! of runs of the FMU's DefaultExperiment (see [`run_interleaved`]).
 
 #![forbid(unsafe_code)]
 
