@@ -164,7 +164,8 @@ impl AmphibiousVehicle {
             self.thrust_n = 0.0;
             self.hull_drag_n = 0.0;
             let drive_n = road_load::drive_force_n(self.drive_torque_n_m, self.sprocket_radius_m);
-            self.land_path_forces(drive_n, speed_m_s)
+            let road = self.road(self.mass_empty_kg);
+            self.land_path_forces(drive_n, speed_m_s, road, self.brake_command)
         }
     }
 
@@ -172,7 +173,10 @@ impl AmphibiousVehicle {
     #[inline]
     fn evaluate(&mut self, pumpjet: &Pumpjet) {
         let forces = self.path_forces(pumpjet);
-        let speed_m_s = self.advance_speed(forces, self.mass_kg());
+        let motion = self.advance_speed(forces, self.mass_kg(self.mass_empty_kg));
+        self.set_path_motion(motion);
+        self.account_road_load_powers(forces, motion.speed_magnitude_m_s);
+        let speed_m_s = motion.speed_m_s;
         if self.water {
             // Afloat the water is level: dx/dt = v; the tracks are disengaged.
             self.der_position_x_m_s = speed_m_s;
@@ -252,7 +256,10 @@ impl Block for AmphibiousVehicle {
     }
 
     fn initialize(&mut self, pumpjet: &Pumpjet) {
-        self.start_path();
+        // speed.magnitude and its direction from speedInitial; distance, position.x and the energies 0.
+        self.start_speed(self.speed_initial_m_s);
+        self.start_path_outputs();
+        self.start_road_load_energies();
         self.evaluate(pumpjet);
     }
 

@@ -64,6 +64,19 @@ pub fn magnitude_rate(direction: i32, magnitude: f64, active: f64, coulomb: f64,
     if magnitude <= 0.0 && net < 0.0 { 0.0 } else { net / inertia }
 }
 
+/// What the longitudinal state's Newton step gives the block: the path
+/// outputs' speed and acceleration, and the speed magnitude the road loads
+/// take their power at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathMotion {
+    /// Signed speed along the path, direction * |speed|, m/s.
+    pub speed_m_s: f64,
+    /// Signed acceleration along the path, direction * d|speed|/dt, m/s2.
+    pub acceleration_m_s2: f64,
+    /// |speed| (>= 0; an integrator stage's undershoot taken as 0), m/s.
+    pub speed_magnitude_m_s: f64,
+}
+
 variable_group! {
     /// What every vehicle sends out about its path: acceleration, speed,
     /// distance and position along x. `inputs` lists what the acceleration
@@ -85,6 +98,21 @@ variable_group! {
         #[output(name = "position.x", unit = "m", display_unit = "km")]
         #[depends(position_x_m)]
         position_x_m: f64 = 0.0,
+    }
+    impl {
+        /// The path states at the start: distance and position 0.
+        fn start_path_outputs(&mut self) {
+            self.distance_m = 0.0;
+            self.position_x_m = 0.0;
+        }
+
+        /// The speed and the acceleration along the path from the
+        /// longitudinal state's `motion` ([`crate::motion::PathMotion`]).
+        #[inline]
+        fn set_path_motion(&mut self, motion: crate::motion::PathMotion) {
+            self.acceleration_m_s2 = motion.acceleration_m_s2;
+            self.speed_m_s = motion.speed_m_s;
+        }
     }
 }
 
@@ -109,14 +137,11 @@ variable_group! {
         der_position_x_m_s: f64 = 0.0,
     }
     impl {
-        /// The path at its start: speedInitial (its sign the direction),
-        /// distance and position 0.
-        fn start_path(&mut self) {
-            self.speed_magnitude_m_s = self.speed_initial_m_s.abs();
-            self.speed_direction = crate::motion::sign_of(self.speed_initial_m_s);
-            self.distance_m = 0.0;
-            self.position_x_m = 0.0;
-            self.start_road_load_energies();
+        /// The speed at its start: the block's speedInitial
+        /// `speed_initial_m_s` (its sign the direction).
+        fn start_speed(&mut self, speed_initial_m_s: f64) {
+            self.speed_magnitude_m_s = speed_initial_m_s.abs();
+            self.speed_direction = crate::motion::sign_of(speed_initial_m_s);
         }
 
         /// At a communication point: the direction of motion over the step
@@ -132,10 +157,12 @@ variable_group! {
         }
 
         /// Newton's second law along the path (Gillespie ch. 2) on the
-        /// stick-slip axis: writes der(speed.magnitude), speed, acceleration,
-        /// der(distance) and the road-load powers; returns the signed speed.
+        /// stick-slip axis: writes der(speed.magnitude) and der(distance);
+        /// returns the signed speed, the acceleration and the magnitude the
+        /// forces act at, for the block to write to the path outputs and
+        /// the road-load powers.
         #[inline]
-        fn advance_speed(&mut self, forces: crate::road_load::PathForces, mass_kg: f64) -> f64 {
+        fn advance_speed(&mut self, forces: crate::road_load::PathForces, mass_kg: f64) -> crate::motion::PathMotion {
             let magnitude = self.speed_magnitude_m_s.max(0.0);
             let rate = crate::motion::magnitude_rate(
                 self.speed_direction,
@@ -147,11 +174,12 @@ variable_group! {
             );
             let direction = self.speed_direction as f64;
             self.der_speed_magnitude_m_s2 = rate;
-            self.acceleration_m_s2 = direction * rate;
-            self.speed_m_s = direction * magnitude;
             self.der_distance_m_s = magnitude;
-            self.account_road_load_powers(forces, magnitude);
-            self.speed_m_s
+            crate::motion::PathMotion {
+                speed_m_s: direction * magnitude,
+                acceleration_m_s2: direction * rate,
+                speed_magnitude_m_s: magnitude,
+            }
         }
 
         /// The speed magnitude the forces are evaluated at (an integrator

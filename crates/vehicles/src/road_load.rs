@@ -41,6 +41,18 @@ pub const BRAKE_FORCE_MAX_N: f64 = 120_000.0;
 /// Terrain block's flat-ground value).
 pub const ROLLING_RESISTANCE: f64 = 0.04;
 
+/// The road under the vehicle at the present inputs (what `road_inputs`
+/// gives the forces of `vehicle_parameters`), clamped to its ranges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Road {
+    /// The vehicle's mass, massEmpty + fuel.mass (fuel >= 0), kg.
+    pub mass_kg: f64,
+    /// The grade, within +/- pi/2, rad.
+    pub grade_rad: f64,
+    /// The rolling-resistance coefficient, >= 0.
+    pub rolling_resistance: f64,
+}
+
 /// The forces along the vehicle's path, split the way the stick-slip axis
 /// of [`crate::motion`] takes them (N, positive forward along +x).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -183,16 +195,29 @@ variable_group! {
         fuel_mass_kg: f64 = crate::road_load::FUEL_MASS_KG,
     }
     impl {
-        /// m = massEmpty + fuel.mass (fuel clamped at >= 0).
+        /// m = massEmpty + fuel.mass (fuel clamped at >= 0), with the
+        /// block's massEmpty `mass_empty_kg`.
         #[inline]
-        fn mass_kg(&self) -> f64 {
-            self.mass_empty_kg + self.fuel_mass_kg.max(0.0)
+        fn mass_kg(&self, mass_empty_kg: f64) -> f64 {
+            mass_empty_kg + self.fuel_mass_kg.max(0.0)
         }
 
         /// The grade, clamped to a slope angle.
         #[inline]
         fn grade_clamped_rad(&self) -> f64 {
             self.grade_rad.clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)
+        }
+
+        /// The road under a vehicle of massEmpty `mass_empty_kg` at the
+        /// present inputs, clamped: its mass with the fuel, the grade and
+        /// the rolling-resistance coefficient (>= 0).
+        #[inline]
+        fn road(&self, mass_empty_kg: f64) -> crate::road_load::Road {
+            crate::road_load::Road {
+                mass_kg: self.mass_kg(mass_empty_kg),
+                grade_rad: self.grade_clamped_rad(),
+                rolling_resistance: self.rolling_resistance.max(0.0),
+            }
         }
     }
 }
@@ -236,10 +261,11 @@ variable_group! {
             crate::road_load::check_vehicle(self.mass_empty_kg, self.sprocket_radius_m)
         }
 
-        /// The brake force the command asks for, clamped to 0..brakeForceMax.
+        /// The brake force the block's `brake_command` (brake.command) asks
+        /// for, clamped to 0..brakeForceMax.
         #[inline]
-        fn brake_force_n(&self) -> f64 {
-            self.brake_command.clamp(0.0, 1.0) * self.brake_force_max_n
+        fn brake_force_n(&self, brake_command: f64) -> f64 {
+            brake_command.clamp(0.0, 1.0) * self.brake_force_max_n
         }
 
         /// Aerodynamic drag at the speed magnitude `speed_m_s` (Gillespie ch. 4).
@@ -249,16 +275,23 @@ variable_group! {
         }
 
         /// The forces on land under the drive force `drive_n` at the speed
-        /// magnitude `speed_m_s` (Gillespie ch. 2 and 4).
+        /// magnitude `speed_m_s`, on the `road` (`road_inputs`' road) with
+        /// the brake at `brake_command` (Gillespie ch. 2 and 4).
         #[inline]
-        fn land_path_forces(&self, drive_n: f64, speed_m_s: f64) -> crate::road_load::PathForces {
+        fn land_path_forces(
+            &self,
+            drive_n: f64,
+            speed_m_s: f64,
+            road: crate::road_load::Road,
+            brake_command: f64,
+        ) -> crate::road_load::PathForces {
             crate::road_load::land_forces(
                 drive_n,
-                self.mass_kg(),
+                road.mass_kg,
                 self.gravity_m_s2,
-                self.grade_clamped_rad(),
-                self.rolling_resistance.max(0.0),
-                self.brake_force_n(),
+                road.grade_rad,
+                road.rolling_resistance,
+                self.brake_force_n(brake_command),
                 self.air_drag_n(speed_m_s),
             )
         }
@@ -283,6 +316,14 @@ variable_group! {
         #[depends(energy_brake_j)]
         energy_brake_j: f64 = 0.0,
     }
+    impl {
+        /// The road-load energies at the start: none spent yet.
+        fn start_road_load_energies(&mut self) {
+            self.energy_drag_j = 0.0;
+            self.energy_rolling_resistance_j = 0.0;
+            self.energy_brake_j = 0.0;
+        }
+    }
 }
 
 variable_group! {
@@ -300,13 +341,6 @@ variable_group! {
         der_energy_brake_w: f64 = 0.0,
     }
     impl {
-        /// The road-load energies at the start: none spent yet.
-        fn start_road_load_energies(&mut self) {
-            self.energy_drag_j = 0.0;
-            self.energy_rolling_resistance_j = 0.0;
-            self.energy_brake_j = 0.0;
-        }
-
         /// P = F |v| for each road load (definition of mechanical power): the
         /// resistances oppose the motion whichever way it goes.
         #[inline]

@@ -192,8 +192,10 @@ impl TrackedVehicleTurning {
     #[inline]
     fn forces(&self) -> (road_load::PathForces, YawMoments) {
         let (left_n, right_n) = self.track_forces_n();
-        let path = self.land_path_forces(left_n + right_n, self.speed_magnitude_effective_m_s());
-        let normal_load_n = self.mass_kg() * self.gravity_m_s2 * self.grade_clamped_rad().cos();
+        let road = self.road(self.mass_empty_kg);
+        let path =
+            self.land_path_forces(left_n + right_n, self.speed_magnitude_effective_m_s(), road, self.brake_command);
+        let normal_load_n = road.mass_kg * self.gravity_m_s2 * road.grade_rad.cos();
         let yaw =
             yaw_moments(left_n, right_n, self.tread_m, self.lateral_resistance, normal_load_n, self.track_length_m);
         (path, yaw)
@@ -204,7 +206,10 @@ impl TrackedVehicleTurning {
     fn evaluate(&mut self) {
         let (path, yaw) = self.forces();
         // Longitudinal: m dv/dt = F_l + F_r - R - D_A - W sin(grade) - F_brake (Gillespie ch. 2; Wong).
-        let speed_m_s = self.advance_speed(path, self.mass_kg());
+        let motion = self.advance_speed(path, self.mass_kg(self.mass_empty_kg));
+        self.set_path_motion(motion);
+        self.account_road_load_powers(path, motion.speed_magnitude_m_s);
+        let speed_m_s = motion.speed_m_s;
         // Yaw: I dr/dt = (F_r - F_l) B / 2 - sign(r) mu_t W L / 4 (Wong), on the stick-slip axis.
         let yaw_magnitude = self.yaw_rate_magnitude_rad_s.max(0.0);
         let yaw_rate = motion::magnitude_rate(
@@ -355,7 +360,10 @@ impl Block for TrackedVehicleTurning {
     }
 
     fn initialize(&mut self, _: &()) {
-        self.start_path();
+        // speed.magnitude and its direction from speedInitial; distance, position.x and the energies 0.
+        self.start_speed(self.speed_initial_m_s);
+        self.start_path_outputs();
+        self.start_road_load_energies();
         self.position_y_m = 0.0;
         self.heading_rad = 0.0;
         self.yaw_rate_magnitude_rad_s = 0.0;

@@ -60,14 +60,18 @@ impl Vehicle2Dof {
     #[inline]
     fn path_forces(&self) -> road_load::PathForces {
         let drive_n = road_load::drive_force_n(self.drive_torque_n_m, self.sprocket_radius_m);
-        self.land_path_forces(drive_n, self.speed_magnitude_effective_m_s())
+        let road = self.road(self.mass_empty_kg);
+        self.land_path_forces(drive_n, self.speed_magnitude_effective_m_s(), road, self.brake_command)
     }
 
     /// Every output and derivative from the states and inputs; allocation-free.
     #[inline]
     fn evaluate(&mut self) {
         let forces = self.path_forces();
-        let speed_m_s = self.advance_speed(forces, self.mass_kg());
+        let motion = self.advance_speed(forces, self.mass_kg(self.mass_empty_kg));
+        self.set_path_motion(motion);
+        self.account_road_load_powers(forces, motion.speed_magnitude_m_s);
+        let speed_m_s = motion.speed_m_s;
         // Kinematics on the slope (definition): dx/dt = v cos(grade), dz/dt = v sin(grade).
         let grade_rad = self.grade_clamped_rad();
         self.der_position_x_m_s = speed_m_s * grade_rad.cos();
@@ -125,7 +129,10 @@ impl Block for Vehicle2Dof {
     }
 
     fn initialize(&mut self, _: &()) {
-        self.start_path();
+        // speed.magnitude and its direction from speedInitial; distance, position.x and the energies 0.
+        self.start_speed(self.speed_initial_m_s);
+        self.start_path_outputs();
+        self.start_road_load_energies();
         self.position_z_m = 0.0;
         self.evaluate();
     }
