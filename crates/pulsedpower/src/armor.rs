@@ -129,6 +129,13 @@ variable_group! {
                  capacitance) <= 2); lower it",
             )
         }
+
+        /// The dump power at the stored energy `energy_j` with the block's
+        /// `dump` switch: v^2 / R = 2 E / (R C) while dump is true.
+        #[inline]
+        fn dump_power_w(&self, dump: bool, energy_j: f64) -> f64 {
+            if dump { 2.0 * energy_j / (self.dump_resistance_ohm * self.capacitance_f) } else { 0.0 }
+        }
     }
 }
 
@@ -168,6 +175,27 @@ variable_group! {
         #[depends $dump_depends]
         power_dump_w: f64 = 0.0,
     }
+    impl {
+        /// The common outputs from the voltage magnitude `magnitude_v` and
+        /// the stored energy `energy_j` (the two are C |v|^2 / 2 apart; each
+        /// block passes its state and the other from it), in the
+        /// bookkeeping's `polarity`, ready at the parameters'
+        /// `energy_rated_j`, with the dump power `power_dump_w`.
+        #[inline]
+        fn set_armor_outputs(
+            &mut self,
+            polarity: f64,
+            magnitude_v: f64,
+            energy_j: f64,
+            energy_rated_j: f64,
+            power_dump_w: f64,
+        ) {
+            self.voltage_v = polarity * magnitude_v;
+            self.energy_j = energy_j;
+            self.ready = energy_j >= energy_rated_j * (1.0 - crate::storage::ENERGY_TOLERANCE);
+            self.power_dump_w = power_dump_w;
+        }
+    }
 }
 
 variable_group! {
@@ -189,27 +217,35 @@ variable_group! {
         energy_delivered_j: f64 = 0.0,
     }
     impl {
-        /// The start: the polarity of voltageInitial, nothing delivered or
-        /// dumped yet; the voltage magnitude at the start.
+        /// The start at the block's voltageInitial `voltage_initial_v`: its
+        /// polarity, nothing delivered or dumped yet; returns the voltage
+        /// magnitude at the start.
         #[inline]
-        fn start_armor(&mut self) -> f64 {
-            self.polarity = if self.voltage_initial_v < 0.0 { -1.0 } else { 1.0 };
+        fn start_armor(&mut self, voltage_initial_v: f64) -> f64 {
+            self.polarity = if voltage_initial_v < 0.0 { -1.0 } else { 1.0 };
             self.energy_dumped_j = 0.0;
             self.energy_delivered_j = 0.0;
-            self.voltage_initial_v.abs()
+            voltage_initial_v.abs()
         }
 
-        /// At a communication point where `hit` is true (IMPACT summary section 8):
-        /// the capacitor holding `energy_j` discharges into the armor,
-        /// leaving latentFraction of its voltage reversed. Returns the
-        /// factor on the voltage magnitude (1 without a hit), for the block
-        /// to apply to its state.
+        /// At a communication point where the block's `hit` is true (IMPACT
+        /// summary section 8): the capacitor holding `energy_j` discharges
+        /// into the armor, leaving `latent_fraction` (latentFraction) of its
+        /// voltage reversed. Returns the factor on the voltage magnitude (1
+        /// without a hit), for the block to apply to its state.
         #[inline]
-        fn hit_when_triggered(&mut self, energy_j: f64, time: f64, log: &mut dyn fmu_runtime::Log) -> f64 {
-            if !self.hit {
+        fn hit_when_triggered(
+            &mut self,
+            hit: bool,
+            latent_fraction: f64,
+            energy_j: f64,
+            time: f64,
+            log: &mut dyn fmu_runtime::Log,
+        ) -> f64 {
+            if !hit {
                 return 1.0;
             }
-            let delivered_j = crate::armor::hit_delivered_j(energy_j, self.latent_fraction);
+            let delivered_j = crate::armor::hit_delivered_j(energy_j, latent_fraction);
             self.energy_delivered_j += delivered_j;
             if energy_j > 0.0 {
                 // The latent voltage is of the opposite sign; the next charge reuses it.
@@ -219,26 +255,14 @@ variable_group! {
                 "{}: hit at t = {time} s, {delivered_j} J delivered to the armor",
                 <Self as fmu_runtime::Block>::IDENTIFIER
             ));
-            self.latent_fraction
+            latent_fraction
         }
 
-        /// The dump power at the stored energy `energy_j`: v^2 / R =
-        /// 2 E / (R C) while dump is true.
+        /// The dump power `power_dump_w` (power.dump) is the rate the
+        /// dumped energy grows at.
         #[inline]
-        fn dump_power_w(&self, energy_j: f64) -> f64 {
-            if self.dump { 2.0 * energy_j / (self.dump_resistance_ohm * self.capacitance_f) } else { 0.0 }
-        }
-
-        /// The common outputs from the voltage magnitude and the stored
-        /// energy (the two are C |v|^2 / 2 apart; each block passes its
-        /// state and the other from it).
-        #[inline]
-        fn set_armor_outputs(&mut self, magnitude_v: f64, energy_j: f64) {
-            self.voltage_v = self.polarity * magnitude_v;
-            self.energy_j = energy_j;
-            self.ready = energy_j >= self.energy_rated_j() * (1.0 - crate::storage::ENERGY_TOLERANCE);
-            self.power_dump_w = self.dump_power_w(energy_j);
-            self.der_energy_dumped_w = self.power_dump_w;
+        fn account_dump_power(&mut self, power_dump_w: f64) {
+            self.der_energy_dumped_w = power_dump_w;
         }
     }
 }

@@ -69,7 +69,10 @@ impl EmArmor {
     fn evaluate(&mut self) {
         let magnitude_v = self.charge_magnitude_c.max(0.0) / self.capacitance_f;
         let current_a = self.charge_current_a.max(0.0);
-        self.set_armor_outputs(magnitude_v, storage::capacitor_energy_j(self.capacitance_f, magnitude_v));
+        let energy_j = storage::capacitor_energy_j(self.capacitance_f, magnitude_v);
+        let power_dump_w = self.dump_power_w(self.dump, energy_j);
+        self.set_armor_outputs(self.polarity, magnitude_v, energy_j, self.energy_rated_j(), power_dump_w);
+        self.account_dump_power(power_dump_w);
         // dq/dt = i - |v| / R (the dump resistor while dump is true).
         let dump_current_a = if self.dump { magnitude_v / self.dump_resistance_ohm } else { 0.0 };
         self.der_charge_magnitude_a = current_a - dump_current_a;
@@ -107,7 +110,7 @@ impl Block for EmArmor {
     }
 
     fn initialize(&mut self, _: &()) {
-        self.charge_magnitude_c = self.capacitance_f * self.start_armor();
+        self.charge_magnitude_c = self.capacitance_f * self.start_armor(self.voltage_initial_v);
         self.energy_charged_j = 0.0;
         self.evaluate();
     }
@@ -115,7 +118,8 @@ impl Block for EmArmor {
     fn discrete_update(&mut self, time: f64, _: &(), log: &mut dyn Log) -> Result<(), BlockError> {
         // The hit within this step (IMPACT summary section 8): |v| -> latentFraction |v|, reversed.
         let magnitude_v = self.charge_magnitude_c.max(0.0) / self.capacitance_f;
-        let factor = self.hit_when_triggered(storage::capacitor_energy_j(self.capacitance_f, magnitude_v), time, log);
+        let energy_j = storage::capacitor_energy_j(self.capacitance_f, magnitude_v);
+        let factor = self.hit_when_triggered(self.hit, self.latent_fraction, energy_j, time, log);
         self.charge_magnitude_c *= factor;
         Ok(())
     }

@@ -110,7 +110,10 @@ impl EmArmorDcCharger {
     #[inline]
     fn evaluate(&mut self) {
         let energy_j = self.energy_j;
-        self.set_armor_outputs(storage::capacitor_voltage_v(self.capacitance_f, energy_j), energy_j);
+        let magnitude_v = storage::capacitor_voltage_v(self.capacitance_f, energy_j);
+        let power_dump_w = self.dump_power_w(self.dump, energy_j);
+        self.set_armor_outputs(self.polarity, magnitude_v, energy_j, self.energy_rated_j(), power_dump_w);
+        self.account_dump_power(power_dump_w);
         self.der_energy_w = self.charger_efficiency * self.power_held_w - self.power_dump_w;
         self.der_energy_from_bus_w = self.power_held_w;
     }
@@ -157,7 +160,7 @@ impl Block for EmArmorDcCharger {
     }
 
     fn initialize(&mut self, _: &()) {
-        let magnitude_v = self.start_armor();
+        let magnitude_v = self.start_armor(self.voltage_initial_v);
         self.energy_j = storage::capacitor_energy_j(self.capacitance_f, magnitude_v);
         self.energy_from_bus_j = 0.0;
         self.power_held_w = 0.0;
@@ -169,7 +172,7 @@ impl Block for EmArmorDcCharger {
         let power_w = self.charger_power_at(self.energy_from_now_j());
         storage::check_bus_voltage(power_w > 0.0, self.bus_voltage_v)?;
         // The hit within this step (IMPACT summary section 8), then the charge from the energy left.
-        let factor = self.hit_when_triggered(self.energy_j, time, log);
+        let factor = self.hit_when_triggered(self.hit, self.latent_fraction, self.energy_j, time, log);
         self.energy_j *= factor * factor;
         self.power_held_w = power_w;
         Ok(())
