@@ -206,10 +206,10 @@ impl TrackedVehicleTurning {
     fn evaluate(&mut self) {
         let (path, yaw) = self.forces();
         // Longitudinal: m dv/dt = F_l + F_r - R - D_A - W sin(grade) - F_brake (Gillespie ch. 2; Wong).
-        let motion = self.advance_speed(path, self.mass_kg(self.mass_empty_kg));
-        self.set_path_motion(motion);
-        self.account_road_load_powers(path, motion.speed_magnitude_m_s);
-        let speed_m_s = motion.speed_m_s;
+        let path_motion = self.advance_speed(path, self.mass_kg(self.mass_empty_kg));
+        self.set_path_motion(path_motion);
+        self.account_road_load_powers(path, path_motion.speed_magnitude_m_s);
+        let speed_m_s = path_motion.speed_m_s;
         // Yaw: I dr/dt = (F_r - F_l) B / 2 - sign(r) mu_t W L / 4 (Wong), on the stick-slip axis.
         let yaw_magnitude = self.yaw_rate_magnitude_rad_s.max(0.0);
         let yaw_rate = motion::magnitude_rate(
