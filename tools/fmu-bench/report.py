@@ -347,10 +347,10 @@ def main() -> int:
     w("- **C ABI**: `tools/fmu-bench/c/harness.c` (gcc -O2) dlopen()s `binaries/linux64/<Identifier>.so` of the "
       "extracted FMU, instantiates it with the GUID of its modelDescription.xml (logging off), and times "
       "`fmi2SetReal(all Real inputs)`, `fmi2DoStep(t, h)`, `fmi2GetReal(all Real outputs)` per step.")
-    w("- **runtime without C ABI**: the same three calls from Rust, as `ffi.rs` makes them behind its call "
+    w("- **runtime without C ABI**: the same three calls from Rust, as the runtime's `ffi/` makes them behind its call "
       "table but without crossing the C boundary: `component::dispatch` (the state guard) into "
       "`Model::set_real`, `Model::do_step`, `Model::get_real` of the block's own `Instance<B>`, all static "
-      "(`fmu_bench::model_run_on`). C ABI minus this is the cost of `ffi.rs` itself (pointer and magic check, "
+      "(`fmu_bench::model_run_on`). C ABI minus this is the cost of the runtime's `ffi/` itself (pointer and magic check, "
       "call table, catch_unwind, slices, status) and of the three calls being apart, which the Rust loop lets "
       "the compiler see through.")
     w("- **physics only**: the concrete block struct with the plan's inputs written into its fields once (they "

@@ -7,7 +7,7 @@
 //!   `binaries/linux64/<Identifier>.so` and per step calls `fmi2SetReal`
 //!   (every Real input), `fmi2DoStep`, `fmi2GetReal` (every Real output);
 //! - **runtime, no C ABI** ([`model_run_on`]): the same three calls on the
-//!   safe side of the boundary, as `ffi.rs` makes them behind its one
+//!   safe side of the boundary, as the runtime's `ffi/` makes them behind its one
 //!   virtual call — `component::dispatch` (the state guard) into the
 //!   block's `Instance<B>`, all static ([`physics::PhysicsEntry::runtime`]);
 //! - **physics only** ([`physics::physics_run`]): the concrete block struct
@@ -201,7 +201,7 @@ fn named(function: FmiFunction) -> impl Fn(FmiError) -> String {
     move |e| format!("{}: {e}", function.name())
 }
 
-/// One call as `ffi.rs` makes it: the state guard, then the method.
+/// One call as the runtime's `ffi/` makes it: the state guard, then the method.
 #[inline]
 fn call<M: Model + ?Sized, R>(
     model: &mut M,
@@ -228,7 +228,7 @@ pub fn initialized(entry: &BlockEntry, plan: &Plan) -> Result<Box<dyn Model>, St
 
 /// The three calls of one communication step from `t`, as the C harness
 /// makes them, on the safe side of the boundary. With `M = Instance<B>`
-/// this is the code `ffi.rs` runs in the block's call table (`Calls`); with
+/// this is the code the runtime's `ffi/` runs in the block's call table (`Calls`); with
 /// `M = dyn Model` every call is dynamically dispatched.
 #[inline]
 pub fn model_step<M: Model + ?Sized>(m: &mut M, plan: &Plan, t: f64, out: &mut [f64]) -> Result<(), String> {

@@ -4,14 +4,14 @@
 //! A counting global allocator (per thread, so the parallel tests do not
 //! see each other's allocations) is armed around steps of every block of
 //! every library and of the benchmark's floor, driven through the safe API
-//! exactly as `ffi.rs` drives it: `component::dispatch` (the state guard),
+//! exactly as the runtime's `ffi/` drives it: `component::dispatch` (the state guard),
 //! then `Model::set_real`, `Model::do_step` and `Model::get_real` on the
 //! `Box<dyn Model>` that `BlockEntry::instantiate` makes, with a logger
-//! that drops everything. The C side of the same path (`ffi.rs` itself) is
+//! that drops everything. The C side of the same path (the runtime's `ffi/` itself) is
 //! counted by the C harness of `make bench` (`c/harness.c`, the
 //! "allocations" figure of every row).
 //!
-//! This file holds the project's only `unsafe` outside `ffi.rs`: a global
+//! This file holds the project's only `unsafe` outside the runtime's `ffi/`: a global
 //! allocator is an `unsafe trait`; it forwards every call to `System`.
 
 use std::alloc::{GlobalAlloc, Layout, System};
