@@ -302,3 +302,17 @@ def chains(fmus, machine):
     yield make
     for s in slaves:
         s.free()
+
+
+def bilinear(table, x, y):
+    """Clamped bilinear interpolation of a JSON map {x, y, z}, written
+    independently of the Rust one (the engine and the efficiency maps)."""
+    xs, ys, z = table["x"], table["y"], table["z"]
+    x = min(max(x, xs[0]), xs[-1])
+    y = min(max(y, ys[0]), ys[-1])
+    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
+    j = max(k for k in range(len(ys) - 1) if ys[k] <= y)
+    wx = (x - xs[i]) / (xs[i + 1] - xs[i])
+    wy = (y - ys[j]) / (ys[j + 1] - ys[j])
+    return ((1 - wx) * ((1 - wy) * z[i][j] + wy * z[i][j + 1])
+            + wx * ((1 - wy) * z[i + 1][j] + wy * z[i + 1][j + 1]))

@@ -8,7 +8,7 @@ import pathlib
 
 import pytest
 
-from helpers import DIST, Slave, start, unpack
+from helpers import DIST, Slave, bilinear, start, unpack
 
 EPS = 2.2204e-16
 
@@ -26,19 +26,6 @@ def speed_out():
 def shipped_map(u):
     path = pathlib.Path(u.directory, "resources", u.var["mapFile"].start)
     return json.loads(path.read_text())
-
-
-def bilinear(table, x, y):
-    """Clamped bilinear interpolation, written independently of the Rust one."""
-    xs, ys, z = table["x"], table["y"], table["z"]
-    x = min(max(x, xs[0]), xs[-1])
-    y = min(max(y, ys[0]), ys[-1])
-    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
-    j = max(k for k in range(len(ys) - 1) if ys[k] <= y)
-    wx = (x - xs[i]) / (xs[i + 1] - xs[i])
-    wy = (y - ys[j]) / (ys[j + 1] - ys[j])
-    return ((1 - wx) * ((1 - wy) * z[i][j] + wy * z[i][j + 1])
-            + wx * ((1 - wy) * z[i + 1][j] + wy * z[i + 1][j + 1]))
 
 
 def test_throttle_lag_has_the_declared_time_constant(speed_in):

@@ -13,7 +13,7 @@ import random
 
 import pytest
 
-from helpers import DIST, Slave, start, unpack
+from helpers import DIST, Slave, bilinear, start, unpack
 
 
 @pytest.fixture(scope="module")
@@ -23,19 +23,6 @@ def machine():
 
 def shipped_map(u):
     return json.loads(pathlib.Path(u.directory, "resources", u.var["mapFile"].start).read_text())
-
-
-def bilinear(table, x, y):
-    """Clamped bilinear interpolation, written independently of the Rust one."""
-    xs, ys, z = table["x"], table["y"], table["z"]
-    x = min(max(x, xs[0]), xs[-1])
-    y = min(max(y, ys[0]), ys[-1])
-    i = max(k for k in range(len(xs) - 1) if xs[k] <= x)
-    j = max(k for k in range(len(ys) - 1) if ys[k] <= y)
-    wx = (x - xs[i]) / (xs[i + 1] - xs[i])
-    wy = (y - ys[j]) / (ys[j + 1] - ys[j])
-    return ((1 - wx) * ((1 - wy) * z[i][j] + wy * z[i][j + 1])
-            + wx * ((1 - wy) * z[i + 1][j] + wy * z[i + 1][j + 1]))
 
 
 def at(s, command, speed, voltage=600.0):
