@@ -1,4 +1,4 @@
-"""One sign rule for every shaft port (../shared/blocks.md): a torque on a
+"""One sign rule for every shaft port (docs/conventions.md): a torque on a
 port is the torque applied to the receiving block's shaft, positive in the
 direction of positive speed. So a generator loading an engine and a
 bearing braking a flywheel are wired output to input with no sign change,

@@ -83,7 +83,7 @@ def test_a_battery_behind_a_junction_supplies_exactly_what_the_loads_draw():
 # --- HybridController ---------------------------------------------------------------
 
 # (controller port, FMU it connects to, that FMU's port): the wiring of the
-# demonstration vehicle, shared/blocks.md "How the blocks wire into a vehicle".
+# demonstration vehicle, tools/systems/DemoVehicle.json.
 CONTROLLER_INPUTS = [
     ("speed.reference", "MissionMobility", "speed.reference"),
     ("vehicle.speed", "TrackedVehicleTurning", "speed"),
@@ -136,7 +136,7 @@ def test_controller_pi_step_response_through_fmpy_is_the_closed_form():
 class Drive:
     """The controller's driver closed around the real drive line: two
     PmsmScalable motors, two SpeedReducers and TrackedVehicleTurning, wired
-    as in shared/blocks.md, Gauss-Seidel at each communication point."""
+    as in tools/systems/DemoVehicle.json, Gauss-Seidel at each communication point."""
 
     def __init__(self, controller_starts=None, vehicle_starts=None):
         self.c = Slave(fmu_named("HybridController"), "controller").initialize(
